@@ -62,8 +62,8 @@ struct GammaTest {
   std::string detail;
   double x_min_eigenvalue = kNotComputed;  // lambda_min(X) / max(1, ||X||_2)
   double y_min_eigenvalue = kNotComputed;
-  double spectral_radius = kNotComputed;   // rho(X Y) / gamma^2
-  double x_residual = kNotComputed;        // relative Riccati residuals
+  double spectral_radius = kNotComputed;  // rho(X Y) / gamma^2
+  double x_residual = kNotComputed;       // relative Riccati residuals
   double y_residual = kNotComputed;
   double closed_loop_margin = kNotComputed;  // -max Re lambda of the closed loop at this gamma
 };
@@ -93,12 +93,12 @@ struct StateFeedbackPlant {
 struct StateFeedbackResult {
   HinfSynthesisStatus status = HinfSynthesisStatus::invalid_input;
   std::string message;
-  double gamma_opt = kNotComputed;  // the optimum within relative_tolerance (feasible end)
-  double gamma = kNotComputed;      // the gamma the gain is designed at
-  Matrix K;                         // nu x n, u = K x
-  Matrix X;                         // n x n ARE solution at gamma
-  solvers::RiccatiResult riccati;   // its certificate (in the normalized u coordinates)
-  double closed_loop_hinf = kNotComputed;           // ||T_zw||_inf with u = K x
+  double gamma_opt = kNotComputed;         // the optimum within relative_tolerance (feasible end)
+  double gamma = kNotComputed;             // the gamma the gain is designed at
+  Matrix K;                                // nu x n, u = K x
+  Matrix X;                                // n x n ARE solution at gamma
+  solvers::RiccatiResult riccati;          // its certificate (in the normalized u coordinates)
+  double closed_loop_hinf = kNotComputed;  // ||T_zw||_inf with u = K x
   double closed_loop_max_real_pole = kNotComputed;  // max Re lambda(A + B2 K)
   std::vector<AssumptionCheck> assumptions;
   std::vector<GammaTest> log;
@@ -128,7 +128,7 @@ struct OutputFeedbackResult {
   double gamma_opt = kNotComputed;
   double gamma = kNotComputed;
   StateSpace controller = StateSpace::gain(Matrix::Zero(0, 0));  // u = K y
-  Matrix X, Y;  // the two ARE solutions at gamma (normalized coordinates)
+  Matrix X, Y;                  // the two ARE solutions at gamma (normalized coordinates)
   double regularization = 0.0;  // eps used (0 = none)
   double closed_loop_hinf = kNotComputed;
   double closed_loop_max_real_pole = kNotComputed;  // discrete: max |lambda| - 1

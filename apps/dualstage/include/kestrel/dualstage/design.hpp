@@ -33,7 +33,7 @@ struct AdaptationSettings {
   ParameterVector initial{};  // theta^(0)
   ParameterVector lower{};    // projection bounds
   ParameterVector upper{};
-  ParameterVector gains{};    // diagonal of Gamma (0 = not adapted)
+  ParameterVector gains{};            // diagonal of Gamma (0 = not adapted)
   double sign_regularization = 1e-3;  // sgn(v) ~ tanh(v / eps) in phi_y [rad/s]
 };
 
@@ -41,16 +41,16 @@ struct AdaptationSettings {
 AdaptationSettings default_adaptation(const PlantParameters& nominal);
 
 struct Design {
-  PlantParameters nominal;         // the model the compensation and the weights are built on
+  PlantParameters nominal;  // the model the compensation and the weights are built on
   lti::StateSpace W1 = lti::StateSpace::gain(Matrix::Zero(2, 2));  // 2 x 2, on v, continuous
   lti::StateSpace W2 = lti::StateSpace::gain(Matrix::Zero(2, 2));  // 2 x 2, on [e; ec], continuous
   lti::StateSpace augmented = lti::StateSpace::gain(Matrix::Zero(0, 0));  // (21): in [w; v], out z
-  Matrix K;                        // 2 x ne, v = K xe
-  Matrix P;                        // ne x ne, the H-inf ARE solution (sigma_i = d_i' P xe)
+  Matrix K;                                                               // 2 x ne, v = K xe
+  Matrix P;  // ne x ne, the H-inf ARE solution (sigma_i = d_i' P xe)
   double gamma_opt = 0.0;
   double gamma = 0.0;
   std::vector<lti::GammaTest> gamma_log;
-  double control_period = 1e-4;    // [s], the controller runs discretely with ZOH
+  double control_period = 1e-4;  // [s], the controller runs discretely with ZOH
   AdaptationSettings adaptation;
 
   Index num_augmented_states() const { return K.cols(); }

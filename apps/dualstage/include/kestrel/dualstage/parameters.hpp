@@ -9,8 +9,8 @@
 
 namespace kestrel::dualstage {
 
-// Coarse stage: gimbal on a DC torque motor, Js w' = (Kt/R)(u - Ke qr') - Bfy qr' - Afy sgn(qr') - dl,
-// with qr' = w - wb the rate relative to the base.
+// Coarse stage: gimbal on a DC torque motor, Js w' = (Kt/R)(u - Ke qr') - Bfy qr' - Afy sgn(qr') -
+// dl, with qr' = w - wb the rate relative to the base.
 struct GimbalParameters {
   double inertia = 0.05;           // Js [kg m^2]
   double torque_constant = 0.5;    // Kt [N m / A]
@@ -55,7 +55,14 @@ struct PlantParameters {
 
 // The adapted parameters of equations (15)-(18), in this order.
 enum AdaptedParameter : std::size_t {
-  kThetaYu, kThetaY1, kThetaY2, kThetaY3, kThetaFu, kThetaF1, kThetaF2, kThetaF3,
+  kThetaYu,
+  kThetaY1,
+  kThetaY2,
+  kThetaY3,
+  kThetaFu,
+  kThetaF1,
+  kThetaF2,
+  kThetaF3,
   kNumAdaptedParameters
 };
 using ParameterVector = std::array<double, kNumAdaptedParameters>;
