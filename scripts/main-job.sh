@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# Builds Kestrel and runs its main job on the bundled default data, writing out/.
-# Until the design pipeline (kestrel design) exists, the main job runs every step of it that
-# exists: analysis of the bundled dual-stage models (data/models/), the certified W1 weights
-# fitted to the bundled synthetic FRFs (data/frf/), and the seed's W2.
+# Builds Kestrel and runs its main job on the bundled default data, writing out/: the
+# dual-stage H-inf design of the seed paper (kestrel dualstage design on
+# data/dualstage/default.json, checked against the bundled measured FRFs), plus the analysis of
+# the bundled stage models (data/models/) and the certified W1 weights fitted to data/frf/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cmake --preset release
@@ -33,4 +33,7 @@ done
 "$kestrel" hinfnorm --model "$models/msl_nominal.json" --out "$out/msl_nominal.hinf.json"
 "$kestrel" step --model "$models/msl_nominal.json" --tfinal 0.02 --out "$out/msl_nominal.step.csv"
 "$kestrel" norm --model "$models/msl_nominal.json" --h2 --out "$out/msl_nominal.h2.json"
-echo "main job: wrote $(ls "$out" | wc -l) files to $out/" >&2
+echo "== dual-stage design (data/dualstage/default.json)" >&2
+"$kestrel" dualstage design --config data/dualstage/default.json --out "$out/dualstage" \
+  --write-config "$out/dualstage/config.json"
+echo "main job: wrote $(find "$out" -type f | wc -l) files to $out/" >&2

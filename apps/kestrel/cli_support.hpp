@@ -27,6 +27,7 @@ void register_weights(CLI::App& app);
 void register_care(CLI::App& app);
 void register_dare(CLI::App& app);
 void register_bench(CLI::App& app);
+void register_dualstage(CLI::App& app);
 
 // Thrown after a result whose status is not ok has been written: main prints the message
 // (one line) and exits with status 2.

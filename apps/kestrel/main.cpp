@@ -39,6 +39,7 @@ int main(int argc, char** argv) {
   kestrel::cli::register_care(app);
   kestrel::cli::register_dare(app);
   kestrel::cli::register_bench(app);
+  kestrel::cli::register_dualstage(app);
 
   std::string command = "kestrel";
   try {

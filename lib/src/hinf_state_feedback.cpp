@@ -8,6 +8,7 @@
 #include "kestrel/lti/analysis.hpp"
 #include "kestrel/lti/hinf_norm.hpp"
 #include "kestrel/lti/hinf_synthesis.hpp"
+#include "kestrel/lti/interconnect.hpp"
 
 namespace kestrel::lti {
 
@@ -42,7 +43,19 @@ std::string format_number(double value) {
 // D12 = U S V'), B2n = B2 T; a gain Kn on the normalized input is K = T Kn.
 struct NormalizedPlant {
   Matrix A, B1, B2, C1, D11, D12;
-  Matrix input_transform;          // T, nu x nu
+  Matrix input_transform;  // T, nu x nu
+  // Diagonal state scaling x = diag(state_scaling) z (lti::balance of [A B; C D]): the AREs are
+  // solved in z, where badly scaled weight states (1e-8 next to 1e5) no longer look like
+  // eigenvalues near the axis.
+  Vector state_scaling;
+
+  Matrix original_gain(const Matrix& Kz) const {
+    return input_transform * Kz * state_scaling.cwiseInverse().asDiagonal();
+  }
+  Matrix original_solution(const Matrix& Xz) const {
+    const auto inverse = state_scaling.cwiseInverse().asDiagonal();
+    return inverse * Xz * inverse;
+  }
   double feedthrough_bound = 0.0;  // sigma_max((I - D12n D12n') D11)
 };
 
@@ -94,6 +107,16 @@ NormalizedPlant check_assumptions(const StateFeedbackPlant& plant,
     normalized.input_transform = svd.matrixV() * sigma.cwiseInverse().asDiagonal();
     normalized.D12 = svd.matrixU();
     normalized.B2 = plant.B2 * normalized.input_transform;
+    const Index nw = plant.B1.cols();
+    Matrix B(n, nw + nu), D(nz, nw + nu);
+    B << normalized.B1, normalized.B2;
+    D << normalized.D11, normalized.D12;
+    const BalanceResult balanced = balance(StateSpace(normalized.A, B, normalized.C1, D));
+    normalized.state_scaling = balanced.scaling;
+    normalized.A = balanced.system.A();
+    normalized.B1 = balanced.system.B().leftCols(nw);
+    normalized.B2 = balanced.system.B().rightCols(nu);
+    normalized.C1 = balanced.system.C();
     const Matrix projected =
         normalized.D11 - normalized.D12 * (normalized.D12.transpose() * normalized.D11);
     normalized.feedthrough_bound =
@@ -253,7 +276,7 @@ bool lq_upper_bound(const StateFeedbackPlant& plant, const NormalizedPlant& norm
     *why = "the LQ (gamma = inf) Riccati equation has no stabilizing solution: " + lq.message;
     return false;
   }
-  const Matrix K = -normalized.input_transform * lq.K;
+  const Matrix K = -normalized.original_gain(lq.K);
   const HinfNormResult norm = hinf_norm(closed_loop_system(plant, K));
   if (norm.status != HinfNormStatus::ok) {
     *why = "the LQ closed loop norm could not be computed: " + norm.message;
@@ -274,7 +297,8 @@ GammaTest hinf_state_feedback_test(const StateFeedbackPlant& plant, double gamma
   if (!checks.front().holds) throw InvalidInput("D12: " + checks.front().detail);
   Matrix Kn;
   GammaTest test = test_gamma(normalized, gamma, riccati_options, &Kn, X, riccati);
-  if (test.feasible && K) *K = normalized.input_transform * Kn;
+  if (test.feasible && K) *K = normalized.original_gain(Kn);
+  if (test.feasible && X) *X = normalized.original_solution(*X);
   return test;
 }
 
@@ -372,7 +396,8 @@ StateFeedbackResult hinf_state_feedback(const StateFeedbackPlant& plant,
                      final_test.failed_test + ": " + final_test.detail + ")";
     return result;
   }
-  result.K = normalized.input_transform * Kn;
+  result.K = normalized.original_gain(Kn);
+  result.X = normalized.original_solution(result.X);
 
   // Independent check on the original (unnormalized) data.
   const StateSpace closed_loop = closed_loop_system(plant, result.K);

@@ -334,5 +334,38 @@ TEST_F(Cli, WeightsFitCertifiesW1OnTheBundledGimbalData) {
   EXPECT_FALSE(fs::exists(never));
 }
 
+TEST_F(Cli, DualstageDesignWritesADesignThatReadsBack) {
+  const RunResult r = run("dualstage design --out " + (dir_ / "design").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("gamma_opt 0.00040966"), std::string::npos) << r.out;
+  for (const char* name :
+       {"design.json", "W1.json", "W2.json", "augmented.json", "summary.json", "closed_loop.csv"})
+    EXPECT_TRUE(fs::exists(dir_ / "design" / name)) << name;
+  const nlohmann::json summary =
+      nlohmann::json::parse(io::read_file(dir_ / "design" / "summary.json"));
+  EXPECT_NEAR(summary["closed_loop"]["overall_bandwidth_hz"].get<double>(), 103.0, 1.5);
+  EXPECT_TRUE(summary["robustness"]["stable_on_measured"].get<bool>());
+  // The augmented plant is a model every other command reads.
+  const RunResult info = run("info --model " + (dir_ / "design" / "augmented.json").string());
+  EXPECT_EQ(info.exit_code, 0) << info.err;
+}
+
+TEST_F(Cli, DualstageDesignRejectsABadConfigurationAndWritesNothing) {
+  const fs::path config = write("bad.json", R"({"plant": {"gimbal": {"inertia": -0.05}}})");
+  const RunResult r =
+      run("dualstage design --config " + config.string() + " --out " + (dir_ / "out").string());
+  expect_one_line_error(r, "plant.gimbal.inertia");
+  EXPECT_FALSE(fs::exists(dir_ / "out"));
+  const fs::path typo = write("typo.json", R"({"weights": {"rho_gimabl": 8}})");
+  expect_one_line_error(
+      run("dualstage design --config " + typo.string() + " --out " + (dir_ / "out").string()),
+      "weights.rho_gimabl: unknown field");
+  const fs::path truncated = write("truncated.json", R"({"weights": {"source": "biq)");
+  expect_one_line_error(
+      run("dualstage design --config " + truncated.string() + " --out " + (dir_ / "out").string()),
+      "truncated.json");
+  EXPECT_FALSE(fs::exists(dir_ / "out"));
+}
+
 }  // namespace
 }  // namespace kestrel

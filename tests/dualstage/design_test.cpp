@@ -1,0 +1,284 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "kestrel/dualstage/design_procedure.hpp"
+#include "kestrel/lti/analysis.hpp"
+#include "kestrel/lti/frequency_response.hpp"
+#include "kestrel/lti/interconnect.hpp"
+#include "kestrel/lti/transfer_function.hpp"
+#include "kestrel/solvers/common.hpp"
+#include "kestrel/weights/w1_fit.hpp"
+#include "test_support.hpp"
+
+namespace kestrel::dualstage {
+namespace {
+
+constexpr double kTwoPi = 2.0 * std::numbers::pi;
+
+DesignConfig biquad_config() {
+  DesignConfig config = default_config(KESTREL_SOURCE_DIR);
+  config.weights.source = WeightSource::biquad;
+  config.weights.auto_rho = false;
+  return config;
+}
+
+// One shared run of the reference design: the synthesis is the expensive part.
+const DesignReport& reference_report() {
+  static const DesignReport report = design_dualstage(biquad_config());
+  return report;
+}
+
+Complex siso_response(const lti::StateSpace& sys, double w) {
+  return lti::frequency_response(sys, (Vector(1) << w).finished()).at(0)(0, 0);
+}
+
+TEST(DualStageDesign, ReproducesTheReferenceReconstruction) {
+  // docs/dualstage-model.md section 7 (section 4 biquads, rho = (8, 22), gamma = 2 gamma_min).
+  const DesignReport& report = reference_report();
+  EXPECT_NEAR(report.design.gamma_opt / 4.098e-4, 1.0, 2e-3);
+  EXPECT_NEAR(report.design.gamma / report.design.gamma_opt, 2.0, 1e-12);
+  EXPECT_NEAR(report.closed_loop.coarse_bandwidth_hz, 25.2, 0.6);
+  EXPECT_NEAR(report.closed_loop.overall_bandwidth_hz, 103.0, 1.5);
+  EXPECT_NEAR(report.closed_loop.peak_sensitivity, 0.98, 0.03);
+  EXPECT_NEAR(report.closed_loop.peak_complementary, 1.30, 0.03);
+  EXPECT_NEAR(report.closed_loop.max_real_pole, -31.7, 0.5);
+  EXPECT_NEAR(report.closed_loop.fastest_pole / 8.5e3, 1.0, 0.03);
+  // K on [ec, ec', e, e'] (section 7, three significant digits).
+  const double reference[2][4] = {{3.79e4, 7.66e2, 2.55e2, 0.66},
+                                  {-4.81e4, -1.00e3, 9.35e5, 3.45e3}};
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < 4; ++j)
+      EXPECT_NEAR(report.design.K(i, j) / reference[i][j], 1.0, 0.015)
+          << "K(" << i << "," << j << ")";
+}
+
+TEST(DualStageDesign, RobustnessOfTheReferenceDesign) {
+  // Section 7: stable against the section 4 measured plant with max Re = -27.4; the bundled
+  // FRFs are that plant plus noise, so the winding-number check must agree with the eigenvalues.
+  const RobustnessCheck& check = reference_report().robustness;
+  EXPECT_TRUE(check.stable_on_measured) << check.message;
+  EXPECT_NEAR(check.measured_max_real_pole, -27.4, 0.5);
+  EXPECT_LT(check.nominal_discrete_radius, 1.0);
+  EXPECT_LT(check.measured_discrete_radius, 1.0);
+  EXPECT_TRUE(check.frf_check_passed) << check.message;
+  ASSERT_EQ(check.frf_winding.size(), 4u);
+  for (int winding : check.frf_winding) EXPECT_EQ(winding, 0);
+  EXPECT_GT(check.frf_min_ratio, 0.0);
+}
+
+TEST(DualStageDesign, FeedbackControllerLoopEqualsTheStateFeedbackLoop) {
+  // The nominal linear compensation cancels the nominal stage dynamics exactly, so the loop of
+  // the stage models with feedback_controller has the poles of Ae + B2e K (plus none other).
+  const Design& design = reference_report().design;
+  const Index n = design.augmented.num_states();
+  const Matrix closed = design.augmented.A() + design.augmented.B().rightCols(2) * design.K;
+  const ComplexVector expected = lti::sorted_eigenvalues(closed);
+  EXPECT_NEAR(reference_report().robustness.nominal_max_real_pole, expected.real().maxCoeff(),
+              1e-6 * expected.cwiseAbs().maxCoeff());
+  const ComplexVector loop = lti::sorted_eigenvalues(reference_loop(design).A());
+  ASSERT_EQ(loop.size(), n);
+  for (Index k = 0; k < n; ++k)
+    EXPECT_LT(std::abs(loop(k) - expected(k)), 1e-7 * std::abs(expected(k)) + 1e-9) << k;
+}
+
+TEST(DualStageDesign, ReferenceLoopIsConsistent) {
+  // yT = theta + Ag eta and e = yd - yT: the e channel is 1 - (yT channel) at every frequency.
+  const lti::StateSpace loop = reference_loop(reference_report().design);
+  const Vector w = (Vector(3) << 1.0, 300.0, 3000.0).finished();
+  const lti::FrequencyResponse response = lti::frequency_response(loop, w);
+  for (Index k = 0; k < w.size(); ++k) {
+    const ComplexMatrix& H = response.at(k);
+    EXPECT_LT(std::abs(H(2, 0) - (1.0 - H(1, 0))), 1e-12 * (1.0 + std::abs(H(1, 0))));
+    EXPECT_LT(std::abs(H(2, 1) + H(1, 1)), 1e-12 * (1.0 + std::abs(H(1, 1))));
+  }
+}
+
+TEST(DualStageDesign, AugmentedPlantMatchesEquation21) {
+  // Static W1 = diag(a, b) and a first-order W2: z1 = W1 v, z2 = W2 [e; ec] with
+  // s^2 ec = w_y - v_y and s^2 e = (w_y + w_f) - (v_y + v_f).
+  const lti::StateSpace W1 = lti::append(lti::StateSpace::gain(Matrix::Constant(1, 1, 2.0)),
+                                         lti::StateSpace::gain(Matrix::Constant(1, 1, 3.0)));
+  const lti::StateSpace w2 = lti::transfer_function((Vector(2) << 0.5, 4.0).finished(),
+                                                    (Vector(2) << 1.0, 0.2).finished());
+  const lti::StateSpace P = augmented_plant(W1, lti::append(w2, w2));
+  ASSERT_EQ(P.num_states(), 6);
+  ASSERT_EQ(P.num_inputs(), 4);
+  ASSERT_EQ(P.num_outputs(), 4);
+  for (double w : {0.3, 7.0, 150.0}) {
+    const ComplexMatrix H = lti::frequency_response(P, (Vector(1) << w).finished()).at(0);
+    const Complex s(0.0, w), W2 = siso_response(w2, w);
+    ComplexMatrix expected = ComplexMatrix::Zero(4, 4);
+    expected(0, 2) = 2.0;
+    expected(1, 3) = 3.0;
+    const Complex g = 1.0 / (s * s);
+    // row 2: z2_e = W2 e, row 3: z2_ec = W2 ec; columns w_y, w_f, v_y, v_f
+    expected(2, 0) = W2 * g;
+    expected(2, 1) = W2 * g;
+    expected(2, 2) = -W2 * g;
+    expected(2, 3) = -W2 * g;
+    expected(3, 0) = W2 * g;
+    expected(3, 2) = -W2 * g;
+    EXPECT_LT((H - expected).norm(), 1e-12 * expected.norm()) << "w = " << w;
+  }
+}
+
+TEST(DualStageDesign, MeasuredModelsHaveTheNominalLowFrequencyResponse) {
+  // The unmodeled dynamics have unit DC gain: at 0.5 Hz the measured and nominal angle
+  // channels agree to the phase lag of the delay and the coil pole, and at the resonance pole
+  // frequency the gimbal channel is larger than the nominal one.
+  const DesignConfig config = biquad_config();
+  const lti::StateSpace g0 = gimbal_nominal_model(config.nominal.gimbal);
+  const lti::StateSpace g1 = gimbal_measured_model(config.nominal.gimbal, config.measured);
+  const lti::StateSpace l0 = lens_nominal_model(config.nominal.lens);
+  const lti::StateSpace l1 = lens_measured_model(config.nominal.lens, config.measured);
+  const double w = kTwoPi * 0.5;
+  const Complex rg =
+      siso_response(lti::select(g1, {0}, {0}), w) / siso_response(lti::select(g0, {0}, {0}), w);
+  const Complex rl =
+      siso_response(lti::select(l1, {0}, {0}), w) / siso_response(lti::select(l0, {0}, {0}), w);
+  EXPECT_NEAR(std::abs(rg), 1.0, 1e-3);
+  EXPECT_NEAR(std::abs(rl), 1.0, 1e-3);
+  EXPECT_NEAR(std::arg(rl), -w * (config.measured.delay + 1.0 / (kTwoPi * 2000.0)), 1e-4);
+  // The derivative output is the angle output times s.
+  const Complex angle = siso_response(lti::select(l1, {0}, {0}), 900.0);
+  const Complex rate = siso_response(lti::select(l1, {1}, {0}), 900.0);
+  EXPECT_LT(std::abs(rate - Complex(0.0, 900.0) * angle), 1e-10 * std::abs(rate));
+  const double wp = kTwoPi * config.measured.gimbal.pole_hz;
+  EXPECT_GT(std::abs(siso_response(lti::select(g1, {0}, {0}), wp)),
+            2.0 * std::abs(siso_response(lti::select(g0, {0}, {0}), wp)));
+}
+
+TEST(DualStageDesign, RhoScalesTheBandwidths) {
+  // Section 4 design knobs: a larger rho_G penalizes the coarse effort, so the coarse loop gets
+  // slower; the overall bandwidth stays with the fine stage.
+  DesignConfig config = biquad_config();
+  config.weights.rho_gimbal = 16.0;
+  config.relative_tolerance = 1e-4;
+  const DesignReport heavier = design_dualstage(config);
+  EXPECT_LT(heavier.closed_loop.coarse_bandwidth_hz,
+            0.9 * reference_report().closed_loop.coarse_bandwidth_hz);
+  EXPECT_GT(heavier.design.gamma_opt, reference_report().design.gamma_opt);
+}
+
+TEST(DualStageDesign, AutoRhoReachesTheBandwidthTargets) {
+  DesignConfig config = biquad_config();
+  config.weights.auto_rho = true;
+  config.weights.coarse_bandwidth_hz = 20.0;
+  config.weights.overall_bandwidth_hz = 90.0;
+  config.relative_tolerance = 1e-4;
+  const DesignReport report = design_dualstage(config);
+  EXPECT_NEAR(report.closed_loop.coarse_bandwidth_hz / 20.0, 1.0, 5e-3);
+  EXPECT_NEAR(report.closed_loop.overall_bandwidth_hz / 90.0, 1.0, 5e-3);
+  EXPECT_FALSE(report.rho_log.empty());
+}
+
+TEST(DualStageDesign, SlowSampleTimeIsNamed) {
+  DesignConfig config = biquad_config();
+  config.control_period = 1e-3;  // Ts |lambda| = 8.5
+  config.relative_tolerance = 1e-3;
+  try {
+    design_dualstage(config);
+    FAIL() << "a 1 kHz controller was accepted";
+  } catch (const std::runtime_error& error) {
+    EXPECT_NE(std::string(error.what()).find("controller.sample_time"), std::string::npos)
+        << error.what();
+  }
+}
+
+TEST(DualStageDesign, MeasuredFrfWeightsAreCertifiedAndStableOnTheMeasuredPlant) {
+  // data/dualstage/measured-frf.json: W1 fitted to the bundled FRFs. The fits are certified
+  // overbounds of the radius, the zeros above max_zero_hz are capped (so the fastest loop pole
+  // stays near 2 pi 1350 rad/s), and the continuous loop is stable on the measured model and
+  // passes the winding check. (Its sampled loop on the measured model is not stable at 10 kHz:
+  // docs/dualstage.md; the check reports it.)
+  DesignConfig config =
+      read_config(std::string(KESTREL_SOURCE_DIR) + "/data/dualstage/measured-frf.json");
+  config.relative_tolerance = 1e-3;
+  const DesignReport report = design_dualstage(config);
+  for (const StageWeight* stage : {&report.gimbal_weight, &report.lens_weight}) {
+    ASSERT_TRUE(stage->fit.has_value());
+    EXPECT_TRUE(stage->fit->certified) << stage->fit->message;
+    const weights::WeightCertificate certificate =
+        weights::certify_weight(stage->weight, stage->frequencies, stage->radius);
+    EXPECT_TRUE(certificate.certified) << certificate.message;
+  }
+  EXPECT_LT(report.closed_loop.fastest_pole, 1.05 * kTwoPi * config.weights.max_zero_hz);
+  EXPECT_TRUE(report.robustness.stable_on_measured) << report.robustness.message;
+  EXPECT_TRUE(report.robustness.frf_check_passed) << report.robustness.message;
+  EXPECT_LT(report.robustness.nominal_discrete_radius, 1.0);
+}
+
+TEST(DualStageConfig, BundledDefaultIsTheReferenceDesign) {
+  const DesignConfig config =
+      read_config(std::string(KESTREL_SOURCE_DIR) + "/data/dualstage/default.json");
+  EXPECT_EQ(config.weights.source, WeightSource::biquad);
+  EXPECT_FALSE(config.weights.auto_rho);
+  EXPECT_EQ(config.weights.gimbal_frf.size(), 4u);
+  EXPECT_EQ(config_to_json(config), config_to_json([] {
+              DesignConfig reference = biquad_config();
+              return reference;
+            }()));
+}
+
+TEST(DualStageConfig, JsonRoundTripKeepsEveryField) {
+  DesignConfig config = default_config(KESTREL_SOURCE_DIR);
+  config.nominal.gimbal.inertia = 0.031;
+  config.weights.fit_min_hz = 2.5;
+  config.weights.auto_rho = false;
+  config.weights.rho_gimbal = 7.5;
+  config.adaptation.gains[kThetaY2] = 3e6;
+  const nlohmann::json document = config_to_json(config);
+  const DesignConfig back = config_from_json(document, "/");
+  EXPECT_EQ(config_to_json(back), document);
+  EXPECT_DOUBLE_EQ(back.nominal.gimbal.inertia, 0.031);
+  EXPECT_DOUBLE_EQ(back.weights.rho_gimbal, 7.5);
+  EXPECT_FALSE(back.weights.auto_rho);
+  ASSERT_EQ(back.weights.gimbal_frf.size(), 4u);
+}
+
+void expect_config_error(const std::string& patch, const std::string& expected) {
+  nlohmann::json document = config_to_json(default_config(KESTREL_SOURCE_DIR));
+  document.merge_patch(nlohmann::json::parse(patch));
+  try {
+    config_from_json(document, "/");
+    FAIL() << "accepted " << patch;
+  } catch (const InvalidInput& error) {
+    EXPECT_NE(std::string(error.what()).find(expected), std::string::npos)
+        << patch << " -> " << error.what();
+  }
+}
+
+TEST(DualStageConfig, BadFieldsAreNamed) {
+  expect_config_error(R"({"plant": {"gimbal": {"inertia": -1}}})", "plant.gimbal.inertia");
+  expect_config_error(R"({"plant": {"lens": {"damping": "x"}}})",
+                      "plant.lens.damping: expected a number");
+  expect_config_error(R"({"weights": {"source": "guess"}})", "weights.source");
+  expect_config_error(R"({"weights": {"fit_max_hz": 1.0}})", "weights.fit_max_hz");
+  expect_config_error(R"({"weights": {"rho_lens": "big"}})", "weights.rho_lens");
+  expect_config_error(R"({"performance": {"peak_sensitivity": 0.5}})",
+                      "performance.peak_sensitivity");
+  expect_config_error(R"({"adaptation": {"lower": {"theta_y2": 100}}})", "adaptation");
+  expect_config_error(R"({"adaptation": {"gains": {"theta_q": 1}}})",
+                      "adaptation.gains.theta_q: unknown parameter");
+  expect_config_error(R"({"weights": {"gimbal_frf": []}})", "weights.gimbal_frf");
+  expect_config_error(R"({"wieghts": {}})", "wieghts: unknown field");
+  expect_config_error(R"({"plant": {"gimbal": {"inertai": 0.03}}})",
+                      "plant.gimbal.inertai: unknown field");
+}
+
+TEST(DualStageConfig, MissingFrfFileIsNamed) {
+  DesignConfig config = default_config(KESTREL_SOURCE_DIR);
+  config.weights.gimbal_frf.front() = "/nonexistent/gimbal.csv";
+  try {
+    design_dualstage(config);
+    FAIL() << "a missing FRF file was accepted";
+  } catch (const std::exception& error) {
+    EXPECT_NE(std::string(error.what()).find("/nonexistent/gimbal.csv"), std::string::npos)
+        << error.what();
+  }
+}
+
+}  // namespace
+}  // namespace kestrel::dualstage
