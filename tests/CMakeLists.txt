@@ -16,7 +16,8 @@ function(kestrel_test_suite name dir)
     KESTREL_SHARED_DIR="${KESTREL_SHARED_DIR}"
     KESTREL_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
     KESTREL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    KESTREL_CLI_PATH="$<TARGET_FILE:kestrel>")
+    KESTREL_CLI_PATH="$<TARGET_FILE:kestrel>"
+    KESTREL_CXX_COMPILER="${CMAKE_CXX_COMPILER}")
   if(KESTREL_HAVE_SLICOT)
     target_link_libraries(${name} PRIVATE kestrel_slicot_reference)
   endif()

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <iostream>
+#include <sstream>
 
 #include "kestrel/io/atomic_file.hpp"
 
@@ -35,5 +36,21 @@ nlohmann::json number_to_json(double value) {
 }
 
 nlohmann::json complex_to_json(const Complex& z) { return {{"re", z.real()}, {"im", z.imag()}}; }
+
+Vector parse_vector(const std::string& text, const char* option) {
+  std::vector<double> values;
+  std::stringstream stream(text);
+  std::string item;
+  while (std::getline(stream, item, ',')) {
+    try {
+      std::size_t used = 0;
+      values.push_back(std::stod(item, &used));
+      if (used != item.size()) throw std::invalid_argument(item);
+    } catch (const std::exception&) {
+      throw_invalid(option, "expected comma-separated numbers, got '" + item + "'");
+    }
+  }
+  return Eigen::Map<Vector>(values.data(), static_cast<Index>(values.size()));
+}
 
 }  // namespace kestrel::cli

@@ -28,6 +28,7 @@ void register_care(CLI::App& app);
 void register_dare(CLI::App& app);
 void register_bench(CLI::App& app);
 void register_dualstage(CLI::App& app);
+void register_codegen(CLI::App& app);
 
 // Thrown after a result whose status is not ok has been written: main prints the message
 // (one line) and exits with status 2.
@@ -46,6 +47,9 @@ void emit_json(const std::string& out_path, const nlohmann::json& document);
 
 // A double as JSON; +-inf and NaN (which JSON cannot hold) become "inf", "-inf", "nan".
 nlohmann::json number_to_json(double value);
+
+// "1,2,3" -> vector; a bad entry is InvalidInput naming the option.
+Vector parse_vector(const std::string& text, const char* option);
 
 // JSON for a complex number: {"re": .., "im": ..}.
 nlohmann::json complex_to_json(const Complex& z);

@@ -10,23 +10,6 @@ namespace kestrel::cli {
 
 namespace {
 
-// "1,2,3" -> vector; names the option on a bad entry.
-Vector parse_vector(const std::string& text, const char* option) {
-  std::vector<double> values;
-  std::stringstream stream(text);
-  std::string item;
-  while (std::getline(stream, item, ',')) {
-    try {
-      std::size_t used = 0;
-      values.push_back(std::stod(item, &used));
-      if (used != item.size()) throw std::invalid_argument(item);
-    } catch (const std::exception&) {
-      throw_invalid(option, "expected comma-separated numbers, got '" + item + "'");
-    }
-  }
-  return Eigen::Map<Vector>(values.data(), static_cast<Index>(values.size()));
-}
-
 // Output table: t, then the named columns of y (and x when asked).
 std::string response_table(const lti::TimeResponse& response, const std::vector<std::string>& names,
                            bool with_states) {

@@ -40,6 +40,7 @@ int main(int argc, char** argv) {
   kestrel::cli::register_dare(app);
   kestrel::cli::register_bench(app);
   kestrel::cli::register_dualstage(app);
+  kestrel::cli::register_codegen(app);
 
   std::string command = "kestrel";
   try {

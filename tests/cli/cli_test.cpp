@@ -367,5 +367,31 @@ TEST_F(Cli, DualstageDesignRejectsABadConfigurationAndWritesNothing) {
   EXPECT_FALSE(fs::exists(dir_ / "out"));
 }
 
+TEST_F(Cli, CodegenWritesAModuleAndRejectsBadRequests) {
+  const std::string model = model_path("msl_nominal.json");
+  const RunResult r =
+      run("codegen --model " + model + " --ts 1e-4 --name lens --precision float --out " +
+          (dir_ / "gen").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string header = io::read_file(dir_ / "gen" / "lens.hpp");
+  EXPECT_NE(header.find("using lens_real = float;"), std::string::npos);
+  EXPECT_NE(header.find("static_assert(sizeof(float) == 4"), std::string::npos);
+  // Same request, same bytes.
+  ASSERT_EQ(run("codegen --model " + model + " --ts 1e-4 --name lens --precision float --out " +
+                (dir_ / "gen2").string())
+                .exit_code,
+            0);
+  EXPECT_EQ(io::read_file(dir_ / "gen2" / "lens.cpp"), io::read_file(dir_ / "gen" / "lens.cpp"));
+  expect_one_line_error(run("codegen --model " + model + " --out " + (dir_ / "bad").string()),
+                        "expected a discrete model");
+  expect_one_line_error(
+      run("codegen --model " + model + " --ts 1e-4 --name 9lives --out " + (dir_ / "bad").string()),
+      "name: expected a C identifier");
+  expect_one_line_error(run("codegen --model " + model +
+                            " --ts 1e-4 --y-min 1,2 --y-max 3,4 --out " + (dir_ / "bad").string()),
+                        "output limits");
+  EXPECT_FALSE(fs::exists(dir_ / "bad"));
+}
+
 }  // namespace
 }  // namespace kestrel
