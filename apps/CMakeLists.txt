@@ -1,2 +1,3 @@
 # Floor 4: the applications.
+add_subdirectory(dualstage)
 add_subdirectory(kestrel)
