@@ -83,7 +83,7 @@ double max_abs(const ComplexVector& values) {
 ControllerModel make_controller(const Design& design, const ControllerOptions& options) {
   ControllerModel m;
   m.compensation = options.compensation;
-  m.Ts = options.control_period > 0.0 ? options.control_period : design.control_period;
+  m.Ts = options.control_period == 0.0 ? design.control_period : options.control_period;
   if (!(m.Ts > 0.0) || !std::isfinite(m.Ts))
     throw_invalid("control_period", "expected a finite value > 0, got " + format_double(m.Ts));
   require_weight(design.W1, "W1");

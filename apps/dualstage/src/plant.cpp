@@ -56,11 +56,11 @@ void TruthPlantSettings::validate() const {
   require_nonnegative(cable_stiffness, "cable_stiffness");
   require_nonnegative(disturbance_amplitude, "disturbance_amplitude");
   require_nonnegative(disturbance_frequency, "disturbance_frequency");
-  if (unmodeled.enabled) {
-    validate_pair(unmodeled.gimbal, "unmodeled.gimbal");
-    validate_pair(unmodeled.lens, "unmodeled.lens");
-    require_nonnegative(unmodeled.coil_pole_hz, "unmodeled.coil_pole_hz");
-    require_nonnegative(unmodeled.lens_delay, "unmodeled.lens_delay");
+  if (unmodeled) {
+    validate_pair(unmodeled->gimbal, "unmodeled.gimbal");
+    validate_pair(unmodeled->lens, "unmodeled.lens");
+    require_nonnegative(unmodeled->coil_pole_hz, "unmodeled.coil_pole_hz");
+    require_nonnegative(unmodeled->delay, "unmodeled.delay");
   }
 }
 
@@ -70,7 +70,7 @@ TruthPlantSettings no_extra_effects(const PlantParameters& plant) {
   settings.stribeck_ratio = 1.0;
   settings.cable_stiffness = 0.0;
   settings.disturbance_amplitude = 0.0;
-  settings.unmodeled.enabled = false;
+  settings.unmodeled.reset();
   return settings;
 }
 
@@ -82,16 +82,16 @@ double BaseMotion::rate(double t) const {
   return amplitude * kTwoPi * frequency * std::cos(kTwoPi * frequency * t);
 }
 
-TruthPlant::Biquad TruthPlant::make_biquad(const ResonancePair& pair, bool enabled) {
+TruthPlant::Biquad TruthPlant::make_biquad(const ResonancePair* pair) {
   Biquad f;
-  if (!enabled || !pair.active()) return f;
-  const double wz = kTwoPi * pair.zero_hz;
-  const double wp = kTwoPi * pair.pole_hz;
+  if (pair == nullptr || pair->zero_hz == 0.0) return f;
+  const double wz = kTwoPi * pair->zero_hz;
+  const double wp = kTwoPi * pair->pole_hz;
   f.active = true;
   f.a0 = wz * wz;
-  f.a1 = 2.0 * pair.damping * wz;
+  f.a1 = 2.0 * pair->damping * wz;
   f.b0 = wp * wp;
-  f.b1 = 2.0 * pair.damping * wp;
+  f.b1 = 2.0 * pair->damping * wp;
   f.g = (wp * wp) / (wz * wz);
   return f;
 }
@@ -103,10 +103,10 @@ double TruthPlant::biquad_output(const Biquad& f, double q0, double q1, double u
 
 TruthPlant::TruthPlant(const TruthPlantSettings& settings) : settings_(settings) {
   settings_.validate();
-  const bool on = settings_.unmodeled.enabled;
-  gimbal_mode_ = make_biquad(settings_.unmodeled.gimbal, on);
-  lens_mode_ = make_biquad(settings_.unmodeled.lens, on);
-  coil_rate_ = on ? kTwoPi * settings_.unmodeled.coil_pole_hz : 0.0;
+  const std::optional<UnmodeledDynamics>& u = settings_.unmodeled;
+  gimbal_mode_ = make_biquad(u ? &u->gimbal : nullptr);
+  lens_mode_ = make_biquad(u ? &u->lens : nullptr);
+  coil_rate_ = u ? kTwoPi * u->coil_pole_hz : 0.0;
   const GimbalParameters& g = settings_.plant.gimbal;
   kt_over_r_ = g.torque_constant / g.resistance;
   ke_ = g.back_emf_constant;

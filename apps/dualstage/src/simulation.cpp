@@ -73,7 +73,7 @@ Scenario make_scenario(CaseId id, const PlantParameters& nominal, double duratio
     case CaseId::experiment:
       s.duration = 5.0;
       s.base = {2.0 * deg, 2.0};
-      s.truth.unmodeled.enabled = true;
+      s.truth.unmodeled = UnmodeledDynamics{};
       break;
   }
   if (duration > 0.0) s.duration = duration;
@@ -98,8 +98,8 @@ SimulationResult simulate(const ControllerModel& controller, const Scenario& sce
   const long substeps = std::max(1L, static_cast<long>(std::ceil(Ts / scenario.max_step - 1e-9)));
   const double h = Ts / static_cast<double>(substeps);
   const long steps = static_cast<long>(std::llround(scenario.duration / Ts));
-  const UnmodeledDynamics& um = scenario.truth.unmodeled;
-  const long delay_steps = um.enabled ? std::lround(um.lens_delay / h) : 0L;
+  const std::optional<UnmodeledDynamics>& um = scenario.truth.unmodeled;
+  const long delay_steps = um ? std::lround(um->delay / h) : 0L;
   std::vector<double> uf_history(static_cast<std::size_t>(steps), 0.0);
 
   SimulationResult result;

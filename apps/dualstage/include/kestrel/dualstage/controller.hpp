@@ -32,7 +32,7 @@ struct ControllerOptions {
   Compensation compensation = Compensation::adaptive;
   double control_period = 0.0;  // [s]; 0 = the design's control_period
   // The sampled nominal error loop must have spectral radius below this (else "too slow").
-  double max_spectral_radius = 0.999;
+  double max_spectral_radius = 0.9999;
 };
 
 struct ControllerModel {

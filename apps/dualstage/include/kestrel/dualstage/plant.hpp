@@ -13,35 +13,20 @@
 // Unmodeled dynamics (the "measured" plant of section 4), all on the actuator inputs so that
 // the linear FRFs are exactly G_nom(s) * F(s):
 //   um = F_G(s) umy_sat,   uf_eff = F_M(s) / (s / wc + 1) * uf_sat(t - tau)
-// with F(s) = (s^2/wz^2 + 2 z s/wz + 1) / (s^2/wp^2 + 2 z s/wp + 1) (unit DC gain). The delay
+// with F(s) = (s^2/wz^2 + 2 z s/wz + 1) / (s^2/wp^2 + 2 z s/wp + 1) (unit DC gain; zero_hz = 0
+// turns a pair off). The delay
 // tau is a delay line on the zero-order-held input (exact, no Pade), applied by the simulation.
 #pragma once
 
 #include <array>
 #include <cmath>
 #include <cstddef>
+#include <optional>
 
 #include "kestrel/dualstage/parameters.hpp"
+#include "kestrel/dualstage/unmodeled_dynamics.hpp"
 
 namespace kestrel::dualstage {
-
-// A collocated antiresonance/resonance pair with unit DC gain; zero_hz = 0 turns it off.
-struct ResonancePair {
-  double zero_hz = 0.0;  // antiresonance fz [Hz]
-  double pole_hz = 0.0;  // resonance fp [Hz]
-  double damping = 0.1;  // zeta, shared by both
-
-  bool active() const { return zero_hz > 0.0; }
-};
-
-// Section 4 of dualstage-model.md. Off unless enabled.
-struct UnmodeledDynamics {
-  bool enabled = false;
-  ResonancePair gimbal{130.0, 180.0, 0.10};  // on the motor voltage
-  ResonancePair lens{700.0, 900.0, 0.05};    // second flexure mode, on the VCM input
-  double coil_pole_hz = 2000.0;              // coil/driver pole on the VCM input (0 = none)
-  double lens_delay = 0.3e-3;                // [s] driver + ADC latency on the VCM input (0 = none)
-};
 
 // Everything the truth plant needs beyond the nominal model. The defaults are the truth of
 // section 7 (Stribeck Fs/Fc = 1.5 at vs = 0.01 rad/s, cable spring 0.5 N m/rad, 0.01 N m at
@@ -54,7 +39,8 @@ struct TruthPlantSettings {
   double cable_stiffness = 0.5;       // kc [N m / rad] on theta - theta_b
   double disturbance_amplitude = 0.01;  // dd(t) = a sin(2 pi f t) [N m]
   double disturbance_frequency = 2.0;   // [Hz]
-  UnmodeledDynamics unmodeled;
+  // The "measured" plant of section 4 when set (pade_order is ignored: the delay is exact).
+  std::optional<UnmodeledDynamics> unmodeled;
 
   // Throws InvalidInput "<field>: expected ..., got ..." for a non-physical setting.
   void validate() const;
@@ -127,7 +113,7 @@ class TruthPlant {
     bool active = false;
     double a0 = 0, a1 = 0, b0 = 0, b1 = 0, g = 1;
   };
-  static Biquad make_biquad(const ResonancePair& pair, bool enabled);
+  static Biquad make_biquad(const ResonancePair* pair);
   static double biquad_output(const Biquad& f, double q0, double q1, double u);
 
   TruthPlantSettings settings_;

@@ -1,0 +1,210 @@
+#include "kestrel/dualstage/monte_carlo.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <exception>
+#include <mutex>
+#include <thread>
+#include <tuple>
+
+#include "kestrel/solvers/common.hpp"
+
+namespace kestrel::dualstage {
+
+namespace {
+
+constexpr std::uint64_t kGolden = 0x9E3779B97F4A7C15ull;
+
+// The SplitMix64 finalizer (Steele, Lea & Flood 2014).
+std::uint64_t mix(std::uint64_t z) {
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+// A SplitMix64 stream: tiny, and its output does not depend on the standard library, unlike
+// std::uniform_real_distribution.
+class Generator {
+ public:
+  explicit Generator(std::uint64_t seed) : state_(seed) {}
+  double uniform(const FactorRange& range) {
+    state_ += kGolden;
+    const double u = static_cast<double>(mix(state_) >> 11) * 0x1.0p-53;  // [0, 1)
+    return range.lower + (range.upper - range.lower) * u;
+  }
+
+ private:
+  std::uint64_t state_;
+};
+
+void validate_range(const FactorRange& r, const char* name) {
+  if (!(r.lower > 0.0) || !std::isfinite(r.upper))
+    throw_invalid(name, "expected a factor range with 0 < lower <= upper, got [" +
+                            format_double(r.lower) + ", " + format_double(r.upper) + "]");
+  if (r.lower > r.upper)
+    throw_invalid(name, "inverted range: lower " + format_double(r.lower) + " > upper " +
+                            format_double(r.upper));
+}
+
+double percentile(const std::vector<double>& sorted, double p) {
+  const double position = p * static_cast<double>(sorted.size() - 1);
+  const std::size_t below = static_cast<std::size_t>(std::floor(position));
+  const std::size_t above = std::min(below + 1, sorted.size() - 1);
+  const double fraction = position - static_cast<double>(below);
+  return sorted[below] + fraction * (sorted[above] - sorted[below]);
+}
+
+// The acceptance check of one finished simulation; empty when it passed.
+std::string failure_of(const SimulationMetrics& m, double limit_deg) {
+  if (m.diverged) return "diverged at t = " + format_double(m.diverged_at) + " s";
+  if (!(m.max_error_deg <= limit_deg))
+    return "max |e| " + format_double(m.max_error_deg) + " deg above the limit " +
+           format_double(limit_deg) + " deg";
+  if (m.stroke_exceeded)
+    return "lens stroke exceeded (usage " + format_double(m.stroke_usage) + ")";
+  return "";
+}
+
+}  // namespace
+
+void MonteCarloBounds::validate() const {
+  validate_range(inertia, "bounds.inertia");
+  validate_range(torque_constant, "bounds.torque_constant");
+  validate_range(back_emf_constant, "bounds.back_emf_constant");
+  validate_range(viscous, "bounds.viscous");
+  validate_range(coulomb, "bounds.coulomb");
+  validate_range(lens_frequency, "bounds.lens_frequency");
+  validate_range(lens_damping, "bounds.lens_damping");
+  validate_range(lens_input_gain, "bounds.lens_input_gain");
+  validate_range(resonance_frequency, "bounds.resonance_frequency");
+  validate_range(resonance_damping, "bounds.resonance_damping");
+}
+
+std::uint64_t draw_seed(std::uint64_t seed, int index) {
+  return mix(seed + static_cast<std::uint64_t>(index) * kGolden + kGolden);
+}
+
+TruthPlantSettings draw_truth(const TruthPlantSettings& base, const MonteCarloBounds& bounds,
+                              std::uint64_t seed) {
+  Generator g(seed);
+  TruthPlantSettings truth = base;
+  GimbalParameters& gimbal = truth.plant.gimbal;
+  LensParameters& lens = truth.plant.lens;
+  // Always draw every factor, in a fixed order, so a draw does not depend on the scenario.
+  gimbal.inertia *= g.uniform(bounds.inertia);
+  gimbal.torque_constant *= g.uniform(bounds.torque_constant);
+  gimbal.back_emf_constant *= g.uniform(bounds.back_emf_constant);
+  gimbal.viscous *= g.uniform(bounds.viscous);
+  gimbal.coulomb *= g.uniform(bounds.coulomb);
+  lens.natural_frequency *= g.uniform(bounds.lens_frequency);
+  lens.damping *= g.uniform(bounds.lens_damping);
+  lens.input_gain *= g.uniform(bounds.lens_input_gain);
+  const double gimbal_frequency = g.uniform(bounds.resonance_frequency);
+  const double gimbal_damping = g.uniform(bounds.resonance_damping);
+  const double lens_mode_frequency = g.uniform(bounds.resonance_frequency);
+  const double lens_mode_damping = g.uniform(bounds.resonance_damping);
+  if (truth.unmodeled) {
+    for (auto [pair, f, z] : {std::tuple{&truth.unmodeled->gimbal, gimbal_frequency, gimbal_damping},
+                              std::tuple{&truth.unmodeled->lens, lens_mode_frequency,
+                                         lens_mode_damping}}) {
+      pair->zero_hz *= f;
+      pair->pole_hz *= f;
+      pair->damping *= z;
+    }
+  }
+  return truth;
+}
+
+Distribution distribution(std::vector<double> values) {
+  Distribution d;
+  if (values.empty()) return d;
+  std::sort(values.begin(), values.end());
+  d.min = values.front();
+  d.p50 = percentile(values, 0.50);
+  d.p90 = percentile(values, 0.90);
+  d.p95 = percentile(values, 0.95);
+  d.p99 = percentile(values, 0.99);
+  d.max = values.back();
+  return d;
+}
+
+MonteCarloSummary run_monte_carlo(const ControllerModel& controller,
+                                  const PlantParameters& nominal, const MonteCarloOptions& options) {
+  if (options.runs < 1)
+    throw_invalid("runs", "expected at least 1, got " + std::to_string(options.runs));
+  if (options.threads < 0)
+    throw_invalid("threads", "expected >= 0 (0 = all cores), got " +
+                                 std::to_string(options.threads));
+  if (!(options.max_error_limit_deg > 0.0))
+    throw_invalid("max_error_limit_deg",
+                  "expected > 0, got " + format_double(options.max_error_limit_deg));
+  options.bounds.validate();
+  const Scenario scenario_template = make_scenario(options.case_id, nominal, options.duration);
+
+  MonteCarloSummary summary;
+  summary.runs = options.runs;
+  summary.draws.resize(static_cast<std::size_t>(options.runs));
+  std::atomic<int> next{0};
+  std::mutex progress_mutex;
+  int finished = 0;
+
+  auto worker = [&] {
+    for (int i = next++; i < options.runs; i = next++) {
+      MonteCarloDraw& draw = summary.draws[static_cast<std::size_t>(i)];
+      draw.index = i;
+      draw.seed = draw_seed(options.seed, i);
+      try {
+        Scenario scenario = scenario_template;
+        scenario.log_interval = 0.0;
+        scenario.truth = draw_truth(scenario_template.truth, options.bounds, draw.seed);
+        draw.truth = scenario.truth;
+        draw.metrics = simulate(controller, scenario).metrics;
+        draw.failure = failure_of(draw.metrics, options.max_error_limit_deg);
+      } catch (const std::exception& error) {
+        draw.failure = std::string("simulation failed: ") + error.what();
+      }
+      draw.failed = !draw.failure.empty();
+      if (options.progress) {
+        const std::lock_guard<std::mutex> lock(progress_mutex);
+        options.progress(++finished, options.runs);
+      }
+    }
+  };
+  const int hardware = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int threads = std::min(options.runs, options.threads > 0 ? options.threads : hardware);
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+  worker();  // the calling thread is one of the pool
+  for (std::thread& thread : pool) thread.join();
+
+  // Worst: the first draw that did not finish (diverged or threw), else the largest max |e|.
+  std::vector<double> max_error, rms_error, umy, uf, stroke;
+  int worst_finished = -1, first_unfinished = -1;
+  for (const MonteCarloDraw& draw : summary.draws) {
+    summary.failures += draw.failed ? 1 : 0;
+    const SimulationMetrics& m = draw.metrics;
+    const bool finished_run = !m.diverged && draw.failure.rfind("simulation failed", 0) != 0;
+    if (!finished_run) {
+      if (first_unfinished < 0) first_unfinished = draw.index;
+      continue;
+    }
+    max_error.push_back(m.max_error_deg);
+    rms_error.push_back(m.rms_error_deg);
+    umy.push_back(m.max_umy);
+    uf.push_back(m.max_uf);
+    stroke.push_back(m.stroke_usage);
+    if (worst_finished < 0 ||
+        m.max_error_deg > summary.draws[static_cast<std::size_t>(worst_finished)].metrics.max_error_deg)
+      worst_finished = draw.index;
+  }
+  summary.worst_index = first_unfinished >= 0 ? first_unfinished : worst_finished;
+  summary.max_error_deg = distribution(max_error);
+  summary.rms_error_deg = distribution(rms_error);
+  summary.max_umy = distribution(umy);
+  summary.max_uf = distribution(uf);
+  summary.stroke_usage = distribution(stroke);
+  return summary;
+}
+
+}  // namespace kestrel::dualstage

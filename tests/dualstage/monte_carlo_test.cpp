@@ -1,0 +1,119 @@
+// Monte-Carlo robustness: deterministic per-draw seeds (the summary does not depend on the
+// thread count), draws inside their bounds, percentiles, failures reported with their plant.
+#include <gtest/gtest.h>
+
+#include <numeric>
+
+#include "dualstage_fixture.hpp"
+#include "kestrel/dualstage/monte_carlo.hpp"
+
+namespace kestrel::dualstage {
+namespace {
+
+using testing::dualstage_design;
+using testing::expect_invalid;
+
+MonteCarloOptions short_runs(int threads) {
+  MonteCarloOptions options;
+  options.runs = 5;
+  options.seed = 42;
+  options.threads = threads;
+  options.duration = 1.0;
+  return options;
+}
+
+TEST(MonteCarlo, SameSeedGivesTheSameSummaryWithOneAndTwoThreads) {
+  const ControllerModel model = make_controller(dualstage_design());
+  int calls = 0, last = 0;
+  MonteCarloOptions one = short_runs(1);
+  one.progress = [&](int finished, int total) {
+    ++calls;
+    EXPECT_EQ(total, 5);
+    EXPECT_EQ(finished, last + 1);  // serialized and counting up
+    last = finished;
+  };
+  const MonteCarloSummary a = run_monte_carlo(model, dualstage_design().nominal, one);
+  const MonteCarloSummary b = run_monte_carlo(model, dualstage_design().nominal, short_runs(2));
+  EXPECT_EQ(calls, 5);
+  ASSERT_EQ(a.draws.size(), 5u);
+  ASSERT_EQ(b.draws.size(), 5u);
+  for (std::size_t i = 0; i < a.draws.size(); ++i) {
+    EXPECT_EQ(a.draws[i].seed, b.draws[i].seed);
+    EXPECT_EQ(a.draws[i].truth.plant.gimbal.inertia, b.draws[i].truth.plant.gimbal.inertia);
+    EXPECT_EQ(a.draws[i].metrics.max_error_deg, b.draws[i].metrics.max_error_deg) << i;
+    EXPECT_EQ(a.draws[i].metrics.rms_error_deg, b.draws[i].metrics.rms_error_deg) << i;
+  }
+  EXPECT_EQ(a.max_error_deg.max, b.max_error_deg.max);
+  EXPECT_EQ(a.max_error_deg.p50, b.max_error_deg.p50);
+  EXPECT_EQ(a.worst_index, b.worst_index);
+  EXPECT_EQ(a.failures, b.failures);
+  // Distinct draws, and the experiment case stays well inside the paper's AH error.
+  EXPECT_NE(a.draws[0].truth.plant.gimbal.inertia, a.draws[1].truth.plant.gimbal.inertia);
+  EXPECT_EQ(a.failures, 0);
+  EXPECT_LT(a.max_error_deg.max, 0.011);
+  EXPECT_EQ(a.max_error_deg.max, a.draws[static_cast<std::size_t>(a.worst_index)].metrics.max_error_deg);
+}
+
+TEST(MonteCarlo, DrawsStayInsideTheirBounds) {
+  TruthPlantSettings base = make_scenario(CaseId::experiment, PlantParameters{}).truth;
+  const MonteCarloBounds bounds;
+  double min_factor = 2.0, max_factor = 0.0;
+  for (int i = 0; i < 200; ++i) {
+    const TruthPlantSettings t = draw_truth(base, bounds, draw_seed(3, i));
+    const double f = t.plant.gimbal.inertia / base.plant.gimbal.inertia;
+    min_factor = std::min(min_factor, f);
+    max_factor = std::max(max_factor, f);
+    EXPECT_GE(t.plant.gimbal.viscous, 0.5 * base.plant.gimbal.viscous);
+    EXPECT_LE(t.plant.gimbal.viscous, 2.0 * base.plant.gimbal.viscous);
+    // Both frequencies of a pair scale together.
+    EXPECT_NEAR(t.unmodeled->gimbal.pole_hz / t.unmodeled->gimbal.zero_hz, 180.0 / 130.0, 1e-12);
+    EXPECT_GE(t.unmodeled->lens.damping, 0.8 * 0.05);
+    EXPECT_LE(t.unmodeled->lens.damping, 1.2 * 0.05);
+  }
+  EXPECT_GE(min_factor, 0.8);
+  EXPECT_LE(max_factor, 1.2);
+  EXPECT_LT(min_factor, 0.82);  // 200 uniform draws cover the range
+  EXPECT_GT(max_factor, 1.18);
+}
+
+TEST(MonteCarlo, PercentilesInterpolateBetweenOrderStatistics) {
+  std::vector<double> values(101);
+  std::iota(values.begin(), values.end(), 0.0);
+  std::reverse(values.begin(), values.end());
+  const Distribution d = distribution(values);
+  EXPECT_EQ(d.min, 0.0);
+  EXPECT_EQ(d.p50, 50.0);
+  EXPECT_EQ(d.p90, 90.0);
+  EXPECT_EQ(d.max, 100.0);
+  const Distribution two = distribution({1.0, 3.0});
+  EXPECT_DOUBLE_EQ(two.p90, 2.8);
+}
+
+TEST(MonteCarlo, FailuresCarryTheirReasonAndPlant) {
+  const ControllerModel model = make_controller(dualstage_design());
+  MonteCarloOptions options = short_runs(2);
+  options.runs = 3;
+  options.max_error_limit_deg = 1e-9;  // nothing meets this
+  const MonteCarloSummary s = run_monte_carlo(model, dualstage_design().nominal, options);
+  EXPECT_EQ(s.failures, 3);
+  for (const MonteCarloDraw& d : s.draws) {
+    EXPECT_TRUE(d.failed);
+    EXPECT_NE(d.failure.find("above the limit"), std::string::npos) << d.failure;
+    EXPECT_GT(d.truth.plant.gimbal.inertia, 0.0);
+  }
+}
+
+TEST(MonteCarlo, RejectsBadOptions) {
+  const ControllerModel model = make_controller(dualstage_design());
+  MonteCarloOptions options = short_runs(1);
+  options.runs = 0;
+  expect_invalid([&] { run_monte_carlo(model, PlantParameters{}, options); },
+                 "runs: expected at least 1, got 0");
+  options = short_runs(1);
+  options.bounds.inertia = {1.2, 0.8};
+  expect_invalid([&] { run_monte_carlo(model, PlantParameters{}, options); },
+                 "bounds.inertia: inverted range");
+}
+
+}  // namespace
+}  // namespace kestrel::dualstage
