@@ -1,6 +1,9 @@
 # Google Benchmark programs, one per benchmarks/*_benchmark.cpp. References
 # (SLICOT) are linked only here and in tests, never into Kestrel's libraries.
 file(GLOB KESTREL_BENCHMARK_SOURCES CONFIGURE_DEPENDS *_benchmark.cpp)
+if(NOT TARGET kestrel_dualstage)
+  list(FILTER KESTREL_BENCHMARK_SOURCES EXCLUDE REGEX "dualstage_[a-z_]*_benchmark\\.cpp$")
+endif()
 foreach(source ${KESTREL_BENCHMARK_SOURCES})
   get_filename_component(name ${source} NAME_WE)
   add_executable(kestrel_${name} ${source})
@@ -11,6 +14,10 @@ foreach(source ${KESTREL_BENCHMARK_SOURCES})
   endif()
   if(name STREQUAL "w1_fit_benchmark" AND TARGET kestrel_weights)
     target_link_libraries(kestrel_${name} PRIVATE kestrel_weights)
+  endif()
+  if(name STREQUAL "dualstage_simulation_benchmark")
+    target_link_libraries(kestrel_${name} PRIVATE kestrel_dualstage)
+    target_compile_definitions(kestrel_${name} PRIVATE KESTREL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   endif()
 endforeach()
 # The Riccati benchmark uses the CAREX / DAREX generators and the shared harness.

@@ -5,7 +5,9 @@
 #include <numbers>
 
 #include "dualstage_fixture.hpp"
+#include "kestrel/dualstage/design_procedure.hpp"
 #include "kestrel/dualstage/plant.hpp"
+#include "kestrel/lti/frequency_response.hpp"
 #include "kestrel/solvers/common.hpp"
 
 namespace kestrel::dualstage {
@@ -151,6 +153,57 @@ TEST(TruthPlant, UnmodeledDynamicsHaveUnitDcGain) {
   const PlantState b = without.derivative(0.0, x, {1.0, 0.5}, {});
   EXPECT_NEAR(a[kOmega], b[kOmega], 1e-9 * std::abs(b[kOmega]));
   EXPECT_NEAR(a[kEtaRate], b[kEtaRate], 1e-9 * std::abs(b[kEtaRate]));
+}
+
+// Independent cross-check of the truth plant against the design's linear models: the Jacobian
+// of derivative() (friction, spring and offsets off, so the plant is linear) evaluated as a
+// frequency response equals G_nom(s) F(s) of gimbal_measured_model / lens_measured_model (the
+// delay is left out: the truth applies it in the simulation, the linear model as a Pade).
+TEST(TruthPlant, LinearizationMatchesTheMeasuredModels) {
+  UnmodeledDynamics unmodeled;
+  unmodeled.delay = 0.0;
+  TruthPlantSettings s = no_extra_effects(PlantParameters{});
+  s.plant.gimbal.coulomb = 0.0;
+  s.plant.gimbal.load_offset = 0.0;
+  s.plant.lens.lever_arm = 0.0;  // the design's lens model has no coupling term
+  s.unmodeled = unmodeled;
+  const TruthPlant plant(s);
+  const Index n = kNumPlantStates;
+  Matrix A(n, n), B(n, 2);
+  const PlantState x0{};
+  const double dx = 1e-6, du = 1e-3;
+  for (Index j = 0; j < n; ++j) {
+    PlantState plus = x0, minus = x0;
+    plus[static_cast<std::size_t>(j)] += dx;
+    minus[static_cast<std::size_t>(j)] -= dx;
+    const PlantState fp = plant.derivative(0.0, plus, {}, {});
+    const PlantState fm = plant.derivative(0.0, minus, {}, {});
+    for (Index i = 0; i < n; ++i) A(i, j) = (fp[i] - fm[i]) / (2.0 * dx);
+  }
+  for (Index j = 0; j < 2; ++j) {
+    const PlantInput plus = j == 0 ? PlantInput{du, 0.0} : PlantInput{0.0, du};
+    const PlantInput minus = j == 0 ? PlantInput{-du, 0.0} : PlantInput{0.0, -du};
+    const PlantState fp = plant.derivative(0.0, x0, plus, {});
+    const PlantState fm = plant.derivative(0.0, x0, minus, {});
+    for (Index i = 0; i < n; ++i) B(i, j) = (fp[i] - fm[i]) / (2.0 * du);
+  }
+  Matrix C = Matrix::Zero(2, n);
+  C(0, kTheta) = 1.0;
+  C(1, kEta) = s.plant.lens.los_gain;
+  const lti::StateSpace truth(A, B, C, Matrix::Zero(2, 2));
+  const lti::StateSpace gimbal = gimbal_measured_model(s.plant.gimbal, unmodeled);
+  const lti::StateSpace lens = lens_measured_model(s.plant.lens, unmodeled);
+  lti::FrequencyResponseEvaluator truth_eval(truth), gimbal_eval(gimbal), lens_eval(lens);
+  ComplexMatrix Gt, Gg, Gl;
+  for (double f : {1.0, 30.0, 130.0, 180.0, 700.0, 900.0, 2000.0}) {
+    const Complex jw(0.0, 2.0 * std::numbers::pi * f);
+    truth_eval.evaluate(jw, Gt);
+    gimbal_eval.evaluate(jw, Gg);
+    lens_eval.evaluate(jw, Gl);
+    EXPECT_LT(std::abs(Gt(0, 0) - Gg(0, 0)), 1e-7 * std::abs(Gg(0, 0))) << f << " Hz";
+    EXPECT_LT(std::abs(Gt(1, 1) - Gl(0, 0)), 1e-7 * std::abs(Gl(0, 0))) << f << " Hz";
+    EXPECT_LT(std::abs(Gt(0, 1)), 1e-12 * std::abs(Gg(0, 0)));  // no lens-to-gimbal path
+  }
 }
 
 TEST(TruthPlant, RejectsNonPhysicalSettings) {

@@ -80,6 +80,22 @@ double max_abs(const ComplexVector& values) {
 
 }  // namespace
 
+const char* to_string(Compensation compensation) {
+  switch (compensation) {
+    case Compensation::adaptive: return "adaptive";
+    case Compensation::nominal_linear: return "nominal_linear";
+    case Compensation::none: return "none";
+  }
+  return "?";
+}
+
+Compensation compensation_from_string(const std::string& name) {
+  for (Compensation c : {Compensation::adaptive, Compensation::nominal_linear, Compensation::none})
+    if (name == to_string(c)) return c;
+  throw_invalid("compensation",
+                "expected adaptive, nominal_linear or none, got '" + name + "'");
+}
+
 ControllerModel make_controller(const Design& design, const ControllerOptions& options) {
   ControllerModel m;
   m.compensation = options.compensation;

@@ -23,10 +23,16 @@
 //   xW1 <- AW1d xW1 + BW1d v,  xW2 <- AW2d xW2 + BW2d [e; ec]   (W1, W2 by ZOH at Ts)
 #pragma once
 
+#include <string>
+
 #include "kestrel/dualstage/design.hpp"
 #include "kestrel/solvers/common.hpp"
 
 namespace kestrel::dualstage {
+
+// "adaptive", "nominal_linear", "none"; compensation_from_string throws InvalidInput otherwise.
+const char* to_string(Compensation compensation);
+Compensation compensation_from_string(const std::string& name);
 
 struct ControllerOptions {
   Compensation compensation = Compensation::adaptive;

@@ -1,0 +1,168 @@
+// kestrel dualstage simulate / montecarlo: the scenarios of dualstage-model.md section 8 and the
+// Monte-Carlo robustness runs, on a design.json written by `kestrel dualstage design`.
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "cli_support.hpp"
+#include "kestrel/dualstage/design_io.hpp"
+#include "kestrel/dualstage/monte_carlo.hpp"
+#include "kestrel/dualstage/simulation_io.hpp"
+#include "kestrel/io/atomic_file.hpp"
+
+namespace kestrel::cli {
+
+namespace {
+
+namespace ds = dualstage;
+
+std::vector<ds::CaseId> parse_cases(const std::string& name) {
+  if (name == "all")
+    return {ds::CaseId::case1, ds::CaseId::case2, ds::CaseId::case3, ds::CaseId::experiment};
+  try {
+    return {ds::case_from_string(name)};
+  } catch (const InvalidInput&) {
+    throw InvalidInput("--case: expected 1, 2, 3, experiment or all, got '" + name + "'");
+  }
+}
+
+std::vector<ds::Compensation> parse_compensations(const std::string& name) {
+  if (name == "all")
+    return {ds::Compensation::adaptive, ds::Compensation::nominal_linear, ds::Compensation::none};
+  try {
+    return {ds::compensation_from_string(name)};
+  } catch (const InvalidInput&) {
+    throw InvalidInput("--compensation: expected adaptive, nominal_linear, none or all, got '" +
+                       name + "'");
+  }
+}
+
+ds::ControllerModel controller_for(const ds::Design& design, ds::Compensation compensation) {
+  ds::ControllerOptions options;
+  options.compensation = compensation;
+  return ds::make_controller(design, options);
+}
+
+}  // namespace
+
+void register_dualstage_simulate(CLI::App& group) {
+  auto* command = group.add_subcommand(
+      "simulate",
+      "time-domain scenarios (case 1: 5 deg at 0.3 Hz; 2: base 2 deg at 2 Hz; 3: case 2 with "
+      "+10% Coulomb friction; experiment: case 2 on the measured truth) on the truth plant");
+  struct Args {
+    std::string case_name = "all", compensation = "all", design, out;
+    double duration = 0.0, log_interval = 1e-3;
+  };
+  auto args = std::make_shared<Args>();
+  command->add_option("--case", args->case_name, "1, 2, 3, experiment or all (default all)");
+  command->add_option("--design,-d", args->design, "design.json from `kestrel dualstage design`")
+      ->required();
+  command->add_option("--out,-o", args->out, "output directory")->required();
+  command->add_option("--compensation", args->compensation,
+                      "adaptive (AH), nominal_linear (H-lin), none (H-raw) or all (default all)");
+  command->add_option("--duration", args->duration, "seconds (default: the scenario's)");
+  command->add_option("--log-interval", args->log_interval,
+                      "time-series row every this many seconds (default 1e-3)");
+  command->callback([args] {
+    const std::vector<ds::CaseId> cases = parse_cases(args->case_name);
+    const std::vector<ds::Compensation> compensations = parse_compensations(args->compensation);
+    if (!(args->log_interval > 0.0))
+      throw InvalidInput("--log-interval: expected > 0, got " + format_double(args->log_interval));
+    if (args->duration < 0.0)
+      throw InvalidInput("--duration: expected > 0, got " + format_double(args->duration));
+    const ds::Design design = ds::read_design(args->design);
+
+    // Everything is computed before the first file is written; each file is atomic.
+    nlohmann::json metrics = {{"format", ds::kMetricsFormat},
+                              {"version", ds::kSimulationFormatVersion},
+                              {"design", args->design},
+                              {"control_period", design.control_period},
+                              {"cases", nlohmann::json::object()}};
+    std::vector<std::pair<std::string, std::string>> files;
+    for (ds::Compensation compensation : compensations) {
+      const ds::ControllerModel controller = controller_for(design, compensation);
+      for (ds::CaseId id : cases) {
+        ds::Scenario scenario = ds::make_scenario(id, design.nominal, args->duration);
+        scenario.log_interval = args->log_interval;
+        const ds::SimulationResult result = ds::simulate(controller, scenario);
+        const std::string name = std::string(ds::to_string(id)) + "_" + ds::to_string(compensation);
+        std::cerr << "kestrel dualstage simulate: " << name << ": max |e| "
+                  << result.metrics.max_error_deg << " deg, rms " << result.metrics.rms_error_deg
+                  << " deg" << (result.metrics.diverged ? " (diverged)" : "") << "\n";
+        nlohmann::json entry = ds::metrics_to_json(result.metrics);
+        entry["duration"] = scenario.duration;
+        entry["series"] = name + ".csv";
+        metrics["cases"][ds::to_string(id)][ds::to_string(compensation)] = std::move(entry);
+        files.emplace_back(name + ".csv", ds::series_csv(result));
+      }
+    }
+    const std::filesystem::path out = args->out;
+    std::filesystem::create_directories(out);
+    for (const auto& [name, text] : files) io::write_file_atomically(out / name, text);
+    io::write_file_atomically(out / "metrics.json", metrics.dump(2) + "\n");
+    std::cout << "wrote " << (out / "metrics.json").string() << " and " << files.size()
+              << " time series\n";
+  });
+}
+
+void register_dualstage_montecarlo(CLI::App& group) {
+  auto* command = group.add_subcommand(
+      "montecarlo",
+      "random truth plants (inertia, motor constants, friction, lens, resonances) within "
+      "factor bounds, each simulated in one scenario, in parallel on all cores");
+  struct Args {
+    std::string design, out, case_name = "experiment", compensation = "adaptive";
+    int runs = 100, threads = 0;
+    std::uint64_t seed = 1;
+    double duration = 0.0, max_error_deg = 0.011;
+  };
+  auto args = std::make_shared<Args>();
+  command->add_option("--design,-d", args->design, "design.json from `kestrel dualstage design`")
+      ->required();
+  command->add_option("--out,-o", args->out, "output directory")->required();
+  command->add_option("--runs,-n", args->runs, "number of draws (default 100)");
+  command->add_option("--seed", args->seed, "seed of the draw sequence (default 1)");
+  command->add_option("--threads", args->threads, "worker threads (default 0: all cores)");
+  command->add_option("--case", args->case_name, "1, 2, 3 or experiment (default experiment)");
+  command->add_option("--compensation", args->compensation,
+                      "adaptive, nominal_linear or none (default adaptive)");
+  command->add_option("--duration", args->duration, "seconds per draw (default: the scenario's)");
+  command->add_option("--max-error-deg", args->max_error_deg,
+                      "a draw fails above this max |e| (default 0.011, the paper's AH)");
+  command->callback([args] {
+    ds::MonteCarloOptions options;
+    const std::vector<ds::CaseId> cases = parse_cases(args->case_name);
+    if (cases.size() != 1) throw InvalidInput("--case: expected one case, got 'all'");
+    const std::vector<ds::Compensation> compensations = parse_compensations(args->compensation);
+    if (compensations.size() != 1)
+      throw InvalidInput("--compensation: expected one compensation, got 'all'");
+    options.case_id = cases.front();
+    options.runs = args->runs;
+    options.seed = args->seed;
+    options.threads = args->threads;
+    options.duration = args->duration;
+    options.max_error_limit_deg = args->max_error_deg;
+    const ds::Design design = ds::read_design(args->design);
+    const ds::ControllerModel controller = controller_for(design, compensations.front());
+    // About 20 progress lines however many runs.
+    const int every = std::max(1, options.runs / 20);
+    options.progress = [every](int finished, int total) {
+      if (finished % every == 0 || finished == total)
+        std::cerr << "kestrel dualstage montecarlo: " << finished << "/" << total << "\n";
+    };
+    const ds::MonteCarloSummary summary = ds::run_monte_carlo(controller, design.nominal, options);
+    const nlohmann::json document = ds::monte_carlo_to_json(summary, options);
+    const std::filesystem::path out = args->out;
+    std::filesystem::create_directories(out);
+    io::write_file_atomically(out / "montecarlo.json", document.dump(2) + "\n");
+    std::cout << summary.runs << " draws, " << summary.failures << " failed; max |e| p50 "
+              << summary.max_error_deg.p50 << " deg, p95 " << summary.max_error_deg.p95
+              << " deg, worst " << summary.max_error_deg.max << " deg (draw "
+              << summary.worst_index << ")\nwrote " << (out / "montecarlo.json").string() << "\n";
+  });
+}
+
+}  // namespace kestrel::cli

@@ -1,0 +1,122 @@
+// kestrel dualstage simulate / montecarlo, run as a user would: the section 7 design (biquad
+// weights, rho 8 and 22) written by `dualstage design`, then scenarios and a small Monte-Carlo;
+// bad arguments give one line on stderr, exit status 1 and no output.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "kestrel/io/atomic_file.hpp"
+#include "kestrel/io/csv_table.hpp"
+#include "kestrel/io/model_json.hpp"
+
+namespace kestrel {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CliRun {
+  int exit_code = -1;
+  std::string out, err;
+};
+
+class DualstageCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("kestrel_dualstage_cli_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  CliRun run(const std::string& arguments) {
+    const fs::path out = dir_ / "stdout.txt", err = dir_ / "stderr.txt";
+    const std::string command = std::string(KESTREL_CLI_PATH) + " " + arguments + " >" +
+                                out.string() + " 2>" + err.string();
+    const int status = std::system(command.c_str());
+    CliRun result;
+    result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    result.out = io::read_file(out);
+    result.err = io::read_file(err);
+    return result;
+  }
+
+  // The section 7 design, written by `kestrel dualstage design`.
+  std::string design() {
+    const fs::path config = dir_ / "section7.json";
+    std::ofstream(config) << R"({"weights": {"source": "biquad", "rho_gimbal": 8, "rho_lens": 22}})";
+    const CliRun r = run("dualstage design --config " + config.string() + " --out " +
+                         (dir_ / "design").string());
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return (dir_ / "design" / "design.json").string();
+  }
+
+  fs::path dir_;
+};
+
+void expect_one_line_error(const CliRun& r, const std::string& fragment) {
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_NE(r.err.find(fragment), std::string::npos) << r.err;
+}
+
+TEST_F(DualstageCli, SimulateWritesSeriesAndMetrics) {
+  const std::string design_path = design();
+  const fs::path out = dir_ / "sim";
+  const CliRun r = run("dualstage simulate --case 2 --duration 1.5 --design " + design_path +
+                       " --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto metrics = io::parse_json(io::read_file(out / "metrics.json"));
+  EXPECT_EQ(metrics["format"], "kestrel-dualstage-metrics");
+  const double ah = metrics["cases"]["case2"]["adaptive"]["max_error_deg"].get<double>();
+  const double lin = metrics["cases"]["case2"]["nominal_linear"]["max_error_deg"].get<double>();
+  const double raw = metrics["cases"]["case2"]["none"]["max_error_deg"].get<double>();
+  EXPECT_GT(ah, 0.0);
+  EXPECT_LT(ah, 0.5 * lin);
+  EXPECT_LT(lin, raw);
+  for (const char* name : {"case2_adaptive.csv", "case2_nominal_linear.csv", "case2_none.csv"}) {
+    const io::CsvTable table = io::read_csv_table(out / name);
+    EXPECT_EQ(table.values.rows(), 1500) << name;  // 1 ms rows over 1.5 s
+    const Index e = table.column("e");
+    EXPECT_NEAR(table.values(1499, table.column("t")), 1.499, 1e-12);
+    EXPECT_LT(std::abs(table.values(1499, e)), 1e-3);
+  }
+}
+
+TEST_F(DualstageCli, MonteCarloWritesTheSummary) {
+  const std::string design_path = design();
+  const fs::path out = dir_ / "mc";
+  const CliRun r = run("dualstage montecarlo --runs 3 --seed 5 --threads 2 --duration 1 --design " +
+                       design_path + " --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("montecarlo: 3/3"), std::string::npos) << r.err;  // progress
+  const auto summary = io::parse_json(io::read_file(out / "montecarlo.json"));
+  EXPECT_EQ(summary["runs"], 3);
+  EXPECT_EQ(summary["draws"].size(), 3u);
+  EXPECT_LE(summary["max_error_deg"]["p50"].get<double>(),
+            summary["max_error_deg"]["max"].get<double>());
+}
+
+TEST_F(DualstageCli, BadArgumentsGiveOneLineAndNoOutput) {
+  const fs::path out = dir_ / "never";
+  const std::string missing = (dir_ / "missing.json").string();
+  expect_one_line_error(run("dualstage simulate --case 4 --design " + missing + " --out " +
+                            out.string()),
+                        "--case: expected 1, 2, 3, experiment or all, got '4'");
+  expect_one_line_error(run("dualstage simulate --case 1 --compensation pid --design " + missing +
+                            " --out " + out.string()),
+                        "--compensation: expected adaptive, nominal_linear, none or all");
+  expect_one_line_error(run("dualstage simulate --case 1 --design " + missing + " --out " +
+                            out.string()),
+                        missing);
+  expect_one_line_error(run("dualstage montecarlo --runs 3 --design " + missing + " --out " +
+                            out.string()),
+                        missing);
+  EXPECT_FALSE(fs::exists(out));
+}
+
+}  // namespace
+}  // namespace kestrel
