@@ -32,7 +32,7 @@ void scenario(benchmark::State& state, ds::CaseId id, ds::Compensation compensat
   for (auto _ : state) {
     const ds::SimulationResult result = ds::simulate(controller, s);
     error = result.metrics.max_error_deg;
-    benchmark::DoNotOptimize(error);
+    benchmark::ClobberMemory();
   }
   state.counters["max_error_deg"] = error;
   state.counters["simulated_s"] = s.duration;

@@ -6,14 +6,21 @@
 #include <functional>
 #include <string>
 
-#include "kestrel/dualstage/design.hpp"
-#include "kestrel/dualstage/reference_design.hpp"
+#include "kestrel/dualstage/config.hpp"
+#include "kestrel/dualstage/design_procedure.hpp"
 #include "kestrel/solvers/common.hpp"
 
 namespace kestrel::testing {
 
+// The design of dualstage-model.md section 7: the fixed biquad weights of section 4 at
+// rho = (8, 22), gamma = 2 gamma_opt (gamma_opt 4.098e-4), 10 kHz.
 inline const dualstage::Design& dualstage_design() {
-  static const dualstage::Design design = dualstage::reference_design();
+  static const dualstage::Design design = [] {
+    dualstage::DesignConfig config = dualstage::default_config(KESTREL_SOURCE_DIR);
+    config.weights.source = dualstage::WeightSource::biquad;
+    config.weights.auto_rho = false;
+    return dualstage::design_dualstage(config).design;
+  }();
   return design;
 }
 

@@ -209,7 +209,7 @@ TEST(TruthPlant, LinearizationMatchesTheMeasuredModels) {
 TEST(TruthPlant, RejectsNonPhysicalSettings) {
   TruthPlantSettings s = no_extra_effects(PlantParameters{});
   s.plant.gimbal.inertia = -0.05;
-  testing::expect_invalid([&] { TruthPlant p(s); }, "gimbal.inertia: expected a finite value > 0");
+  testing::expect_invalid([&] { TruthPlant p(s); }, "plant.gimbal.inertia: expected a positive value");
   s = no_extra_effects(PlantParameters{});
   s.unmodeled = UnmodeledDynamics{};
   s.unmodeled->delay = -1e-3;

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <string>
 
+#include "kestrel/dualstage/config.hpp"
 #include "kestrel/lti/analysis.hpp"
 #include "kestrel/lti/discretization.hpp"
 
@@ -40,36 +41,6 @@ void require_weight(const lti::StateSpace& W, const char* name) {
     throw_invalid(name, "expected 2 inputs and 2 outputs, got " + std::to_string(W.num_inputs()) +
                             " and " + std::to_string(W.num_outputs()));
   if (W.is_discrete()) throw_invalid(name, "expected a continuous-time weight");
-}
-
-void validate_adaptation(const AdaptationSettings& a) {
-  static const char* names[kNumAdaptedParameters] = {"theta_yu", "theta_y1", "theta_y2",
-                                                     "theta_y3", "theta_fu", "theta_f1",
-                                                     "theta_f2", "theta_f3"};
-  for (std::size_t i = 0; i < kNumAdaptedParameters; ++i) {
-    const std::string name = std::string("adaptation.") + names[i];
-    if (!std::isfinite(a.lower[i]) || !std::isfinite(a.upper[i]) || !std::isfinite(a.initial[i]))
-      throw_invalid(name, "bounds and initial value must be finite");
-    if (a.lower[i] > a.upper[i])
-      throw_invalid(name, "inverted bounds: lower " + format_double(a.lower[i]) + " > upper " +
-                              format_double(a.upper[i]));
-    if (a.initial[i] < a.lower[i] || a.initial[i] > a.upper[i])
-      throw_invalid(name, "initial value " + format_double(a.initial[i]) + " outside [" +
-                              format_double(a.lower[i]) + ", " + format_double(a.upper[i]) + "]");
-    if (!(a.gains[i] >= 0.0) || !std::isfinite(a.gains[i]))
-      throw_invalid(name, "adaptation gain must be finite and >= 0, got " +
-                              format_double(a.gains[i]));
-  }
-  // The inputs are divided by theta_yu and theta_fu: their bounds must exclude 0.
-  if (!(a.lower[kThetaYu] > 0.0))
-    throw_invalid("adaptation.theta_yu", "lower bound must be > 0 (the control divides by it), got " +
-                                             format_double(a.lower[kThetaYu]));
-  if (!(a.lower[kThetaFu] > 0.0))
-    throw_invalid("adaptation.theta_fu", "lower bound must be > 0 (the control divides by it), got " +
-                                             format_double(a.lower[kThetaFu]));
-  if (!(a.sign_regularization > 0.0))
-    throw_invalid("adaptation.sign_regularization",
-                  "expected > 0, got " + format_double(a.sign_regularization));
 }
 
 double max_abs(const ComplexVector& values) {
@@ -111,7 +82,7 @@ ControllerModel make_controller(const Design& design, const ControllerOptions& o
   require_shape(design.P, m.n_e, m.n_e, "P");
   require_finite(design.K, "K");
   require_finite(design.P, "P");
-  validate_adaptation(design.adaptation);
+  validate(design.adaptation);  // bounds, gains, theta_yu and theta_fu away from 0 (config.hpp)
   if (!(design.nominal.gimbal.theta_yu() > 0.0) || !(design.nominal.lens.theta_fu() > 0.0) ||
       !(design.nominal.lens.los_gain > 0.0))
     throw_invalid("nominal", "theta_yu, theta_fu and Ag must be > 0");

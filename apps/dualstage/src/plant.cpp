@@ -4,6 +4,7 @@
 #include <numbers>
 #include <string>
 
+#include "kestrel/dualstage/config.hpp"
 #include "kestrel/solvers/common.hpp"
 
 namespace kestrel::dualstage {
@@ -32,24 +33,11 @@ void validate_pair(const ResonancePair& pair, const std::string& name) {
 }  // namespace
 
 void TruthPlantSettings::validate() const {
-  const GimbalParameters& g = plant.gimbal;
-  const LensParameters& l = plant.lens;
-  require_positive(g.inertia, "gimbal.inertia");
-  require_positive(g.torque_constant, "gimbal.torque_constant");
-  require_nonnegative(g.back_emf_constant, "gimbal.back_emf_constant");
-  require_positive(g.resistance, "gimbal.resistance");
-  require_nonnegative(g.viscous, "gimbal.viscous");
-  require_nonnegative(g.coulomb, "gimbal.coulomb");
-  if (!std::isfinite(g.load_offset)) throw_invalid("gimbal.load_offset", "expected a finite value");
-  require_positive(g.voltage_limit, "gimbal.voltage_limit");
-  require_positive(l.natural_frequency, "lens.natural_frequency");
-  require_positive(l.damping, "lens.damping");
-  require_positive(l.input_gain, "lens.input_gain");
-  require_positive(l.voltage_limit, "lens.voltage_limit");
-  require_positive(l.stroke, "lens.stroke");
-  require_positive(l.los_gain, "lens.los_gain");
-  require_nonnegative(l.lever_arm, "lens.lever_arm");
-  if (!std::isfinite(l.load_offset)) throw_invalid("lens.load_offset", "expected a finite value");
+  dualstage::validate(plant);  // "plant.gimbal.inertia: ..." (config.hpp)
+  if (!std::isfinite(plant.gimbal.load_offset))
+    throw_invalid("plant.gimbal.load_offset", "expected a finite value");
+  if (!std::isfinite(plant.lens.load_offset))
+    throw_invalid("plant.lens.load_offset", "expected a finite value");
   require_positive(sign_regularization, "sign_regularization");
   require_positive(stribeck_ratio, "stribeck_ratio");
   require_positive(stribeck_velocity, "stribeck_velocity");
