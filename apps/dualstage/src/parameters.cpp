@@ -17,23 +17,26 @@ ParameterVector nominal_parameter_vector(const PlantParameters& plant) {
   return theta;
 }
 
-// docs/dualstage-model.md section 6: start at the nominal values; only the Coulomb term adapts.
 AdaptationSettings default_adaptation(const PlantParameters& nominal) {
+  // docs/dualstage-model.md section 6: the bounds, and only the Coulomb term adapted.
   AdaptationSettings settings;
-  const ParameterVector theta = nominal_parameter_vector(nominal);
-  settings.initial = theta;
-  for (std::size_t i = 0; i < kNumAdaptedParameters; ++i) {
-    settings.lower[i] = 0.5 * theta[i];
-    settings.upper[i] = 2.0 * theta[i];
-  }
-  settings.lower[kThetaY1] = 0.3 * theta[kThetaY1];
-  settings.upper[kThetaY1] = 3.0 * theta[kThetaY1];
+  settings.initial = nominal_parameter_vector(nominal);
+  const ParameterVector& theta = settings.initial;
+  auto scaled = [&](std::size_t i, double low, double high) {
+    settings.lower[i] = low * theta[i];
+    settings.upper[i] = high * theta[i];
+  };
+  scaled(kThetaYu, 0.5, 2.0);
+  scaled(kThetaY1, 0.3, 3.0);
   settings.lower[kThetaY2] = 0.0;
   settings.upper[kThetaY2] = 3.0 * theta[kThetaY2] + 1.0;
   settings.lower[kThetaY3] = -5.0;
   settings.upper[kThetaY3] = 5.0;
-  settings.lower[kThetaF3] = -1e3;
-  settings.upper[kThetaF3] = 1e3;
+  scaled(kThetaFu, 0.5, 2.0);
+  scaled(kThetaF1, 0.5, 2.0);
+  scaled(kThetaF2, 0.5, 2.0);
+  settings.lower[kThetaF3] = -10.0;
+  settings.upper[kThetaF3] = 10.0;
   settings.gains.fill(0.0);
   settings.gains[kThetaY2] = 1e7;
   settings.sign_regularization = 1e-3;
