@@ -39,7 +39,10 @@ AdaptationSettings default_adaptation(const PlantParameters& nominal) {
   settings.upper[kThetaF3] = 10.0;
   settings.gains.fill(0.0);
   settings.gains[kThetaY2] = 1e7;
-  settings.sign_regularization = 1e-3;
+  // sgn(qr') ~ tanh(qr'/eps) at the truth plant's 1e-4 rad/s (section 6 used 1e-3): the sign
+  // regularization dominates the AH residual (ambiguity 9.6); at 1e-3 the Case 1 error is
+  // 0.0009 deg, 0.74 of H-lin's, at 1e-4 it is 0.00054 deg, 0.44 (docs/dualstage-simulation.md).
+  settings.sign_regularization = 1e-4;
   return settings;
 }
 
