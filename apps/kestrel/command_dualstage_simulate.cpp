@@ -160,8 +160,8 @@ void register_dualstage_montecarlo(CLI::App& group) {
     io::write_file_atomically(out / "montecarlo.json", document.dump(2) + "\n");
     std::cout << summary.runs << " draws, " << summary.failures << " failed; max |e| p50 "
               << summary.max_error_deg.p50 << " deg, p95 " << summary.max_error_deg.p95
-              << " deg, worst " << summary.max_error_deg.max << " deg (draw "
-              << summary.worst_index << ")\nwrote " << (out / "montecarlo.json").string() << "\n";
+              << " deg, worst " << summary.max_error_deg.max << " deg (draw " << summary.worst_index
+              << ")\nwrote " << (out / "montecarlo.json").string() << "\n";
   });
 }
 

@@ -47,7 +47,8 @@ class DualstageCli : public ::testing::Test {
   // The section 7 design, written by `kestrel dualstage design`.
   std::string design() {
     const fs::path config = dir_ / "section7.json";
-    std::ofstream(config) << R"({"weights": {"source": "biquad", "rho_gimbal": 8, "rho_lens": 22}})";
+    std::ofstream(config)
+        << R"({"weights": {"source": "biquad", "rho_gimbal": 8, "rho_lens": 22}})";
     const CliRun r = run("dualstage design --config " + config.string() + " --out " +
                          (dir_ / "design").string());
     EXPECT_EQ(r.exit_code, 0) << r.err;
@@ -103,18 +104,21 @@ TEST_F(DualstageCli, MonteCarloWritesTheSummary) {
 TEST_F(DualstageCli, BadArgumentsGiveOneLineAndNoOutput) {
   const fs::path out = dir_ / "never";
   const std::string missing = (dir_ / "missing.json").string();
-  expect_one_line_error(run("dualstage simulate --case 4 --design " + missing + " --out " +
-                            out.string()),
-                        "--case: expected 1, 2, 3, experiment or all, got '4'");
+  expect_one_line_error(
+      run("dualstage simulate --case 4 --design " + missing + " --out " + out.string()),
+      "--case: expected 1, 2, 3, experiment or all, got '4'");
   expect_one_line_error(run("dualstage simulate --case 1 --compensation pid --design " + missing +
                             " --out " + out.string()),
                         "--compensation: expected adaptive, nominal_linear, none or all");
-  expect_one_line_error(run("dualstage simulate --case 1 --design " + missing + " --out " +
+  expect_one_line_error(
+      run("dualstage simulate --case 1 --design " + missing + " --out " + out.string()), missing);
+  expect_one_line_error(
+      run("dualstage montecarlo --runs 3 --design " + missing + " --out " + out.string()), missing);
+  const fs::path empty = dir_ / "empty_design.json";
+  std::ofstream(empty) << "{}";
+  expect_one_line_error(run("dualstage simulate --case 2 --design " + empty.string() + " --out " +
                             out.string()),
-                        missing);
-  expect_one_line_error(run("dualstage montecarlo --runs 3 --design " + missing + " --out " +
-                            out.string()),
-                        missing);
+                        empty.string());
   EXPECT_FALSE(fs::exists(out));
 }
 

@@ -1,6 +1,8 @@
 // The runtime controller: the control law (14)-(16) and (25) against a hand evaluation, the
 // weight states, the adaptation law and projection (17)-(19), the sample-time check, and that a
 // step allocates nothing.
+#include "kestrel/dualstage/controller.hpp"
+
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -9,7 +11,6 @@
 #include <random>
 
 #include "dualstage_fixture.hpp"
-#include "kestrel/dualstage/controller.hpp"
 
 // Counting heap allocations: on glibc (without a sanitizer, which owns malloc) the test binary
 // interposes malloc, which every allocation in the process goes through (operator new, Eigen,
@@ -155,8 +156,8 @@ TEST(Controller, AdaptationStepIsTheGradientLaw) {
 TEST(Controller, ProjectionKeepsEveryEstimateWithinItsBounds) {
   Design design = dualstage_design();
   for (std::size_t i = 0; i < kNumAdaptedParameters; ++i)  // normalized: scaled by theta_i^2
-    design.adaptation.gains[i] = 1e12 * std::max(1.0, design.adaptation.initial[i] *
-                                                          design.adaptation.initial[i]);
+    design.adaptation.gains[i] =
+        1e12 * std::max(1.0, design.adaptation.initial[i] * design.adaptation.initial[i]);
   ControllerOptions options;
   const ControllerModel model = make_controller(design, options);
   ControllerData data = make_controller_data(model);

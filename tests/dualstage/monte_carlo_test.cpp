@@ -1,11 +1,12 @@
 // Monte-Carlo robustness: deterministic per-draw seeds (the summary does not depend on the
 // thread count), draws inside their bounds, percentiles, failures reported with their plant.
+#include "kestrel/dualstage/monte_carlo.hpp"
+
 #include <gtest/gtest.h>
 
 #include <numeric>
 
 #include "dualstage_fixture.hpp"
-#include "kestrel/dualstage/monte_carlo.hpp"
 
 namespace kestrel::dualstage {
 namespace {
@@ -51,7 +52,8 @@ TEST(MonteCarlo, SameSeedGivesTheSameSummaryWithOneAndTwoThreads) {
   EXPECT_NE(a.draws[0].truth.plant.gimbal.inertia, a.draws[1].truth.plant.gimbal.inertia);
   EXPECT_EQ(a.failures, 0);
   EXPECT_LT(a.max_error_deg.max, 0.011);
-  EXPECT_EQ(a.max_error_deg.max, a.draws[static_cast<std::size_t>(a.worst_index)].metrics.max_error_deg);
+  EXPECT_EQ(a.max_error_deg.max,
+            a.draws[static_cast<std::size_t>(a.worst_index)].metrics.max_error_deg);
 }
 
 TEST(MonteCarlo, DrawsStayInsideTheirBounds) {

@@ -1,4 +1,6 @@
 // The truth plant: energy and limit checks of the model equations (dualstage-model.md (5)-(8)).
+#include "kestrel/dualstage/plant.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -6,7 +8,6 @@
 
 #include "dualstage_fixture.hpp"
 #include "kestrel/dualstage/design_procedure.hpp"
-#include "kestrel/dualstage/plant.hpp"
 #include "kestrel/lti/frequency_response.hpp"
 #include "kestrel/solvers/common.hpp"
 
@@ -209,7 +210,8 @@ TEST(TruthPlant, LinearizationMatchesTheMeasuredModels) {
 TEST(TruthPlant, RejectsNonPhysicalSettings) {
   TruthPlantSettings s = no_extra_effects(PlantParameters{});
   s.plant.gimbal.inertia = -0.05;
-  testing::expect_invalid([&] { TruthPlant p(s); }, "plant.gimbal.inertia: expected a positive value");
+  testing::expect_invalid([&] { TruthPlant p(s); },
+                          "plant.gimbal.inertia: expected a positive value");
   s = no_extra_effects(PlantParameters{});
   s.unmodeled = UnmodeledDynamics{};
   s.unmodeled->delay = -1e-3;

@@ -1,6 +1,8 @@
 // The scenarios of dualstage-model.md section 8 on the truth plant: the acceptance
 // targets, and the reference reconstruction's numbers of section 7 as an independent cross-check
 // (a Python model with Euler integration at 10 us; ours is RK4, so only close, not equal).
+#include "kestrel/dualstage/simulation.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -8,7 +10,6 @@
 #include <numbers>
 
 #include "dualstage_fixture.hpp"
-#include "kestrel/dualstage/simulation.hpp"
 
 namespace kestrel::dualstage {
 namespace {

@@ -53,9 +53,12 @@ double max_abs(const ComplexVector& values) {
 
 const char* to_string(Compensation compensation) {
   switch (compensation) {
-    case Compensation::adaptive: return "adaptive";
-    case Compensation::nominal_linear: return "nominal_linear";
-    case Compensation::none: return "none";
+    case Compensation::adaptive:
+      return "adaptive";
+    case Compensation::nominal_linear:
+      return "nominal_linear";
+    case Compensation::none:
+      return "none";
   }
   return "?";
 }
@@ -63,8 +66,7 @@ const char* to_string(Compensation compensation) {
 Compensation compensation_from_string(const std::string& name) {
   for (Compensation c : {Compensation::adaptive, Compensation::nominal_linear, Compensation::none})
     if (name == to_string(c)) return c;
-  throw_invalid("compensation",
-                "expected adaptive, nominal_linear or none, got '" + name + "'");
+  throw_invalid("compensation", "expected adaptive, nominal_linear or none, got '" + name + "'");
 }
 
 ControllerModel make_controller(const Design& design, const ControllerOptions& options) {
@@ -125,12 +127,12 @@ ControllerModel make_controller(const Design& design, const ControllerOptions& o
   M.bottomRightCorner(m.n_w2, m.n_w2) = m.AW2;
   m.spectral_radius = max_abs(lti::sorted_eigenvalues(M));
   if (!(m.spectral_radius < options.max_spectral_radius))
-    throw_invalid("control_period",
-                  format_double(m.Ts) + " s is too slow for the fastest closed-loop pole (|lambda| = " +
-                      format_double(m.fastest_pole) + " 1/s, Ts |lambda| = " +
-                      format_double(m.Ts * m.fastest_pole) +
-                      "): the sampled loop has spectral radius " + format_double(m.spectral_radius) +
-                      " >= " + format_double(options.max_spectral_radius));
+    throw_invalid(
+        "control_period",
+        format_double(m.Ts) + " s is too slow for the fastest closed-loop pole (|lambda| = " +
+            format_double(m.fastest_pole) + " 1/s, Ts |lambda| = " +
+            format_double(m.Ts * m.fastest_pole) + "): the sampled loop has spectral radius " +
+            format_double(m.spectral_radius) + " >= " + format_double(options.max_spectral_radius));
   return m;
 }
 
@@ -152,8 +154,8 @@ void reset(const ControllerModel& model, ControllerData& data) {
   data.xe.setZero();
   data.w1.setZero();
   data.w2.setZero();
-  data.theta_hat = model.compensation == Compensation::adaptive ? model.adaptation.initial
-                                                                 : model.nominal;
+  data.theta_hat =
+      model.compensation == Compensation::adaptive ? model.adaptation.initial : model.nominal;
   data.umy = data.uf = 0.0;
   data.umy_saturated = data.uf_saturated = false;
 }

@@ -105,9 +105,9 @@ TruthPlantSettings draw_truth(const TruthPlantSettings& base, const MonteCarloBo
   const double lens_mode_frequency = g.uniform(bounds.resonance_frequency);
   const double lens_mode_damping = g.uniform(bounds.resonance_damping);
   if (truth.unmodeled) {
-    for (auto [pair, f, z] : {std::tuple{&truth.unmodeled->gimbal, gimbal_frequency, gimbal_damping},
-                              std::tuple{&truth.unmodeled->lens, lens_mode_frequency,
-                                         lens_mode_damping}}) {
+    for (auto [pair, f, z] :
+         {std::tuple{&truth.unmodeled->gimbal, gimbal_frequency, gimbal_damping},
+          std::tuple{&truth.unmodeled->lens, lens_mode_frequency, lens_mode_damping}}) {
       pair->zero_hz *= f;
       pair->pole_hz *= f;
       pair->damping *= z;
@@ -129,13 +129,13 @@ Distribution distribution(std::vector<double> values) {
   return d;
 }
 
-MonteCarloSummary run_monte_carlo(const ControllerModel& controller,
-                                  const PlantParameters& nominal, const MonteCarloOptions& options) {
+MonteCarloSummary run_monte_carlo(const ControllerModel& controller, const PlantParameters& nominal,
+                                  const MonteCarloOptions& options) {
   if (options.runs < 1)
     throw_invalid("runs", "expected at least 1, got " + std::to_string(options.runs));
   if (options.threads < 0)
-    throw_invalid("threads", "expected >= 0 (0 = all cores), got " +
-                                 std::to_string(options.threads));
+    throw_invalid("threads",
+                  "expected >= 0 (0 = all cores), got " + std::to_string(options.threads));
   if (!(options.max_error_limit_deg > 0.0))
     throw_invalid("max_error_limit_deg",
                   "expected > 0, got " + format_double(options.max_error_limit_deg));
@@ -195,7 +195,8 @@ MonteCarloSummary run_monte_carlo(const ControllerModel& controller,
     uf.push_back(m.max_uf);
     stroke.push_back(m.stroke_usage);
     if (worst_finished < 0 ||
-        m.max_error_deg > summary.draws[static_cast<std::size_t>(worst_finished)].metrics.max_error_deg)
+        m.max_error_deg >
+            summary.draws[static_cast<std::size_t>(worst_finished)].metrics.max_error_deg)
       worst_finished = draw.index;
   }
   summary.worst_index = first_unfinished >= 0 ? first_unfinished : worst_finished;

@@ -62,9 +62,7 @@ TruthPlantSettings no_extra_effects(const PlantParameters& plant) {
   return settings;
 }
 
-double BaseMotion::angle(double t) const {
-  return amplitude * std::sin(kTwoPi * frequency * t);
-}
+double BaseMotion::angle(double t) const { return amplitude * std::sin(kTwoPi * frequency * t); }
 
 double BaseMotion::rate(double t) const {
   return amplitude * kTwoPi * frequency * std::cos(kTwoPi * frequency * t);
@@ -142,11 +140,12 @@ PlantState TruthPlant::derivative(double t, const PlantState& x, const PlantInpu
     dx[kGimbalMode1] = umy - gimbal_mode_.b0 * x[kGimbalMode0] - gimbal_mode_.b1 * x[kGimbalMode1];
   }
   const double relative_rate = x[kOmega] - base.rate(t);
-  double torque = kt_over_r_ * (motor_voltage - ke_ * relative_rate) - friction_torque(relative_rate) -
-                  g.load_offset - settings_.cable_stiffness * (x[kTheta] - base.angle(t));
+  double torque = kt_over_r_ * (motor_voltage - ke_ * relative_rate) -
+                  friction_torque(relative_rate) - g.load_offset -
+                  settings_.cable_stiffness * (x[kTheta] - base.angle(t));
   if (settings_.disturbance_amplitude != 0.0)
-    torque -= settings_.disturbance_amplitude *
-              std::sin(kTwoPi * settings_.disturbance_frequency * t);
+    torque -=
+        settings_.disturbance_amplitude * std::sin(kTwoPi * settings_.disturbance_frequency * t);
   dx[kTheta] = x[kOmega];
   dx[kOmega] = torque * inv_js_;
 

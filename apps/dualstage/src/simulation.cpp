@@ -17,9 +17,8 @@ void require_positive(double value, const char* name) {
 }
 
 std::vector<std::string> series_header() {
-  return {"t",      "yd",     "theta",  "theta_b", "eta",    "los",    "e",
-          "ec",     "umy",    "uf",     "th_yu",   "th_y1",  "th_y2",  "th_y3",
-          "th_fu",  "th_f1",  "th_f2",  "th_f3"};
+  return {"t",  "yd",    "theta", "theta_b", "eta",   "los",   "e",     "ec",    "umy",
+          "uf", "th_yu", "th_y1", "th_y2",   "th_y3", "th_fu", "th_f1", "th_f2", "th_f3"};
 }
 
 }  // namespace
@@ -32,10 +31,14 @@ Reference SineReference::at(double t) const {
 
 const char* to_string(CaseId id) {
   switch (id) {
-    case CaseId::case1: return "case1";
-    case CaseId::case2: return "case2";
-    case CaseId::case3: return "case3";
-    case CaseId::experiment: return "experiment";
+    case CaseId::case1:
+      return "case1";
+    case CaseId::case2:
+      return "case2";
+    case CaseId::case3:
+      return "case3";
+    case CaseId::experiment:
+      return "experiment";
   }
   return "?";
 }
@@ -91,8 +94,8 @@ SimulationResult simulate(const ControllerModel& controller, const Scenario& sce
   if (!(scenario.log_interval >= 0.0))
     throw_invalid("log_interval", "expected >= 0, got " + format_double(scenario.log_interval));
   if (!(scenario.metric_start >= 0.0) || scenario.metric_start >= scenario.duration)
-    throw_invalid("metric_start", "expected in [0, duration), got " +
-                                      format_double(scenario.metric_start));
+    throw_invalid("metric_start",
+                  "expected in [0, duration), got " + format_double(scenario.metric_start));
   const TruthPlant plant(scenario.truth);
   const double Ts = controller.Ts;
   const long substeps = std::max(1L, static_cast<long>(std::ceil(Ts / scenario.max_step - 1e-9)));
@@ -146,7 +149,8 @@ SimulationResult simulate(const ControllerModel& controller, const Scenario& sce
       ++count;
     }
     if (scenario.period > 0.0) {
-      if (t < scenario.period) m.first_period_max_error_deg = std::max(m.first_period_max_error_deg, abs_e);
+      if (t < scenario.period)
+        m.first_period_max_error_deg = std::max(m.first_period_max_error_deg, abs_e);
       if (t >= last_period_start)
         m.last_period_max_error_deg = std::max(m.last_period_max_error_deg, abs_e);
     }
@@ -182,8 +186,10 @@ SimulationResult simulate(const ControllerModel& controller, const Scenario& sce
   }
   if (log_every > 0) result.series.conservativeResize(rows, result.series.cols());
   m.rms_error_deg = count > 0 ? std::sqrt(sum_sq / static_cast<double>(count)) : 0.0;
-  m.umy_saturated_fraction = steps > 0 ? static_cast<double>(umy_sat) / static_cast<double>(steps) : 0.0;
-  m.uf_saturated_fraction = steps > 0 ? static_cast<double>(uf_sat) / static_cast<double>(steps) : 0.0;
+  m.umy_saturated_fraction =
+      steps > 0 ? static_cast<double>(umy_sat) / static_cast<double>(steps) : 0.0;
+  m.uf_saturated_fraction =
+      steps > 0 ? static_cast<double>(uf_sat) / static_cast<double>(steps) : 0.0;
   m.stroke_usage = m.max_eta / stroke;
   m.stroke_exceeded = m.max_eta > stroke;
   m.final_estimates = data.theta_hat;

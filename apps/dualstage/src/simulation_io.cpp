@@ -69,8 +69,10 @@ json distribution_to_json(const Distribution& d) {
 json monte_carlo_to_json(const MonteCarloSummary& s, const MonteCarloOptions& options) {
   json failures = json::array(), draws = json::array();
   for (const MonteCarloDraw& d : s.draws) {
-    json draw = {{"index", d.index},   {"seed", d.seed},
-                 {"failed", d.failed}, {"metrics", metrics_to_json(d.metrics)}};
+    json draw = {{"index", d.index},
+                 {"seed", d.seed},
+                 {"failed", d.failed},
+                 {"metrics", metrics_to_json(d.metrics)}};
     if (d.failed) {
       draw["failure"] = d.failure;
       failures.push_back({{"index", d.index},
@@ -82,33 +84,32 @@ json monte_carlo_to_json(const MonteCarloSummary& s, const MonteCarloOptions& op
   }
   const MonteCarloBounds& b = options.bounds;
   auto range = [](const FactorRange& r) { return json::array({r.lower, r.upper}); };
-  json out = {
-      {"format", kMonteCarloFormat},
-      {"version", kSimulationFormatVersion},
-      {"case", to_string(options.case_id)},
-      {"runs", s.runs},
-      {"seed", options.seed},
-      {"max_error_limit_deg", options.max_error_limit_deg},
-      {"bounds",
-       {{"inertia", range(b.inertia)},
-        {"torque_constant", range(b.torque_constant)},
-        {"back_emf_constant", range(b.back_emf_constant)},
-        {"viscous", range(b.viscous)},
-        {"coulomb", range(b.coulomb)},
-        {"lens_frequency", range(b.lens_frequency)},
-        {"lens_damping", range(b.lens_damping)},
-        {"lens_input_gain", range(b.lens_input_gain)},
-        {"resonance_frequency", range(b.resonance_frequency)},
-        {"resonance_damping", range(b.resonance_damping)}}},
-      {"failures", s.failures},
-      {"worst_index", s.worst_index},
-      {"max_error_deg", distribution_to_json(s.max_error_deg)},
-      {"rms_error_deg", distribution_to_json(s.rms_error_deg)},
-      {"max_umy", distribution_to_json(s.max_umy)},
-      {"max_uf", distribution_to_json(s.max_uf)},
-      {"stroke_usage", distribution_to_json(s.stroke_usage)},
-      {"failed_draws", std::move(failures)},
-      {"draws", std::move(draws)}};
+  json out = {{"format", kMonteCarloFormat},
+              {"version", kSimulationFormatVersion},
+              {"case", to_string(options.case_id)},
+              {"runs", s.runs},
+              {"seed", options.seed},
+              {"max_error_limit_deg", options.max_error_limit_deg},
+              {"bounds",
+               {{"inertia", range(b.inertia)},
+                {"torque_constant", range(b.torque_constant)},
+                {"back_emf_constant", range(b.back_emf_constant)},
+                {"viscous", range(b.viscous)},
+                {"coulomb", range(b.coulomb)},
+                {"lens_frequency", range(b.lens_frequency)},
+                {"lens_damping", range(b.lens_damping)},
+                {"lens_input_gain", range(b.lens_input_gain)},
+                {"resonance_frequency", range(b.resonance_frequency)},
+                {"resonance_damping", range(b.resonance_damping)}}},
+              {"failures", s.failures},
+              {"worst_index", s.worst_index},
+              {"max_error_deg", distribution_to_json(s.max_error_deg)},
+              {"rms_error_deg", distribution_to_json(s.rms_error_deg)},
+              {"max_umy", distribution_to_json(s.max_umy)},
+              {"max_uf", distribution_to_json(s.max_uf)},
+              {"stroke_usage", distribution_to_json(s.stroke_usage)},
+              {"failed_draws", std::move(failures)},
+              {"draws", std::move(draws)}};
   if (s.worst_index >= 0)
     out["worst_truth"] = truth_to_json(s.draws[static_cast<std::size_t>(s.worst_index)].truth);
   return out;

@@ -11,16 +11,15 @@
 //   x   = [yd - theta, yd' - w, yd - theta - Ag eta, yd' - w - Ag eta']      (12)
 //   xe  = [x; xW1; xW2],  v = [vy; vf] = K xe                                (25)
 //   adaptive:       umy = (yd'' + th_y' phi_y + vy) / th_yu,  uf = (th_f' phi_f + vf/Ag) / th_fu
-//   nominal_linear: umy = (th_y1 qr' + vy) / th_yu,           uf = (th_f1 eta + th_f2 eta' + vf/Ag) / th_fu
-//   none:           umy = vy / th_yu,                          uf = vf / (Ag th_fu)
-//   phi_y = [qr', tanh(qr'/eps), 1],  phi_f = [eta, eta', -1]; both voltages clipped to the
-//   amplifier limits, and the clipped values are what the adaptation sees.
-//   sigma = De' P xe (De = [D; 0; 0]);  tau_y = phi_y sigma_y, tau_yu = -umy sigma_y,
-//   tau_f = Ag phi_f sigma_f, tau_fu = -Ag uf sigma_f;
-//   th <- clip(th + Ts Gamma tau, lower, upper) element-wise. For a DIAGONAL Gamma this clip is
-//   exactly the discontinuous projection (19) (Yao & Tomizuka 1997) applied to the forward-Euler
-//   step; for a non-diagonal Gamma it would not be, which is why Gamma is a vector here.
-//   xW1 <- AW1d xW1 + BW1d v,  xW2 <- AW2d xW2 + BW2d [e; ec]   (W1, W2 by ZOH at Ts)
+//   nominal_linear: umy = (th_y1 qr' + vy) / th_yu,           uf = (th_f1 eta + th_f2 eta' + vf/Ag)
+//   / th_fu none:           umy = vy / th_yu,                          uf = vf / (Ag th_fu) phi_y =
+//   [qr', tanh(qr'/eps), 1],  phi_f = [eta, eta', -1]; both voltages clipped to the amplifier
+//   limits, and the clipped values are what the adaptation sees. sigma = De' P xe (De = [D; 0; 0]);
+//   tau_y = phi_y sigma_y, tau_yu = -umy sigma_y, tau_f = Ag phi_f sigma_f, tau_fu = -Ag uf
+//   sigma_f; th <- clip(th + Ts Gamma tau, lower, upper) element-wise. For a DIAGONAL Gamma this
+//   clip is exactly the discontinuous projection (19) (Yao & Tomizuka 1997) applied to the
+//   forward-Euler step; for a non-diagonal Gamma it would not be, which is why Gamma is a vector
+//   here. xW1 <- AW1d xW1 + BW1d v,  xW2 <- AW2d xW2 + BW2d [e; ec]   (W1, W2 by ZOH at Ts)
 #pragma once
 
 #include <string>
@@ -52,17 +51,17 @@ struct ControllerModel {
   AdaptationSettings adaptation;      // initial, bounds, gains (used by adaptive)
   double los_gain = 0.0;              // Ag
   double umy_limit = 0.0, uf_limit = 0.0;
-  double spectral_radius = 0.0;       // of the sampled nominal error loop (certificate)
-  double fastest_pole = 0.0;          // max |lambda(Ae + B2e K)| of the continuous loop [1/s]
+  double spectral_radius = 0.0;  // of the sampled nominal error loop (certificate)
+  double fastest_pole = 0.0;     // max |lambda(Ae + B2e K)| of the continuous loop [1/s]
 };
 
 struct ControllerData {
-  Vector xe;                      // n_e: [x; xW1; xW2] of the current step
-  Vector w1, w2;                  // W1 and W2 states
-  Vector w1_next, w2_next;        // workspace
-  Vector v, sigma, w2_input;      // 2 each
-  ParameterVector theta_hat{};    // current estimates
-  double umy = 0.0, uf = 0.0;     // last applied (clipped) voltages
+  Vector xe;                    // n_e: [x; xW1; xW2] of the current step
+  Vector w1, w2;                // W1 and W2 states
+  Vector w1_next, w2_next;      // workspace
+  Vector v, sigma, w2_input;    // 2 each
+  ParameterVector theta_hat{};  // current estimates
+  double umy = 0.0, uf = 0.0;   // last applied (clipped) voltages
   bool umy_saturated = false, uf_saturated = false;
 };
 

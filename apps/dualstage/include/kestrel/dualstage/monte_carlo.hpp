@@ -3,7 +3,8 @@
 // unmodeled dynamics of section 4) and checked against acceptance limits.
 //
 // Draw i uses its own generator, seeded with output i of a SplitMix64 stream from seed, so every
-// draw, and therefore the summary, is the same whatever the number of threads and the order they finish in.
+// draw, and therefore the summary, is the same whatever the number of threads and the order they
+// finish in.
 #pragma once
 
 #include <cstdint>
@@ -30,9 +31,9 @@ struct MonteCarloBounds {
   FactorRange coulomb{0.8, 1.2};            // Afy
   // The fine loop is the sensitive one (docs/dualstage.md): with the nominal spring cancelled, a
   // true wf 10 percent low or Af 20 percent high locks the lens at its stroke.
-  FactorRange lens_frequency{0.95, 1.05};   // wf
-  FactorRange lens_damping{0.8, 1.2};       // df
-  FactorRange lens_input_gain{0.9, 1.1};    // Af
+  FactorRange lens_frequency{0.95, 1.05};  // wf
+  FactorRange lens_damping{0.8, 1.2};      // df
+  FactorRange lens_input_gain{0.9, 1.1};   // Af
   // Unmodeled dynamics (when the scenario has them): both frequencies of each pair scale by the
   // same factor (the zero/pole ratio is the mode's mass ratio), the damping by its own.
   FactorRange resonance_frequency{0.9, 1.1};
@@ -72,8 +73,8 @@ struct Distribution {
 struct MonteCarloSummary {
   int runs = 0;
   int failures = 0;
-  int worst_index = -1;          // the draw with the largest max |e|
-  Distribution max_error_deg;    // over the draws that ran to the end
+  int worst_index = -1;        // the draw with the largest max |e|
+  Distribution max_error_deg;  // over the draws that ran to the end
   Distribution rms_error_deg;
   Distribution max_umy, max_uf, stroke_usage;
   std::vector<MonteCarloDraw> draws;  // all, in index order
@@ -87,8 +88,8 @@ TruthPlantSettings draw_truth(const TruthPlantSettings& base, const MonteCarloBo
 std::uint64_t draw_seed(std::uint64_t seed, int index);
 
 // Runs every draw on a pool of options.threads threads. Throws InvalidInput for bad options.
-MonteCarloSummary run_monte_carlo(const ControllerModel& controller,
-                                  const PlantParameters& nominal, const MonteCarloOptions& options);
+MonteCarloSummary run_monte_carlo(const ControllerModel& controller, const PlantParameters& nominal,
+                                  const MonteCarloOptions& options);
 
 Distribution distribution(std::vector<double> values);
 

@@ -32,11 +32,11 @@ namespace kestrel::dualstage {
 // section 7 (Stribeck Fs/Fc = 1.5 at vs = 0.01 rad/s, cable spring 0.5 N m/rad, 0.01 N m at
 // 2 Hz); no_extra_effects() switches them off.
 struct TruthPlantSettings {
-  PlantParameters plant;              // the true physical parameters
-  double sign_regularization = 1e-4;  // sgn(v) ~ tanh(v / eps) [rad/s]
-  double stribeck_ratio = 1.5;        // Fs / Fc (1 = plain Coulomb)
-  double stribeck_velocity = 0.01;    // vs [rad/s]
-  double cable_stiffness = 0.5;       // kc [N m / rad] on theta - theta_b
+  PlantParameters plant;                // the true physical parameters
+  double sign_regularization = 1e-4;    // sgn(v) ~ tanh(v / eps) [rad/s]
+  double stribeck_ratio = 1.5;          // Fs / Fc (1 = plain Coulomb)
+  double stribeck_velocity = 0.01;      // vs [rad/s]
+  double cable_stiffness = 0.5;         // kc [N m / rad] on theta - theta_b
   double disturbance_amplitude = 0.01;  // dd(t) = a sin(2 pi f t) [N m]
   double disturbance_frequency = 2.0;   // [Hz]
   // The "measured" plant of section 4 when set (pade_order is ignored: the delay is exact).

@@ -26,15 +26,15 @@ struct SineReference {
 
 struct Scenario {
   std::string name;
-  double duration = 1.0;      // [s]
-  SineReference reference;    // LOS reference
-  BaseMotion base;            // carrier motion
-  TruthPlantSettings truth;   // the plant simulated
-  double metric_start = 0.5;  // max/RMS errors over t >= metric_start [s]
-  double period = 0.0;        // > 0: first/last-period errors over this period [s]
-  double max_step = 1e-5;     // RK4 step bound [s]
-  double log_interval = 1e-3; // time-series row every (rounded to control periods) [s]; 0 = no log
-  double divergence_limit = 0.1;  // |e| beyond this [rad] ends the run as diverged
+  double duration = 1.0;       // [s]
+  SineReference reference;     // LOS reference
+  BaseMotion base;             // carrier motion
+  TruthPlantSettings truth;    // the plant simulated
+  double metric_start = 0.5;   // max/RMS errors over t >= metric_start [s]
+  double period = 0.0;         // > 0: first/last-period errors over this period [s]
+  double max_step = 1e-5;      // RK4 step bound [s]
+  double log_interval = 1e-3;  // time-series row every (rounded to control periods) [s]; 0 = no log
+  double divergence_limit = 0.1;     // |e| beyond this [rad] ends the run as diverged
   double estimate_check_time = 0.0;  // > 0: record the Coulomb estimate error at this time [s]
 };
 
@@ -53,17 +53,17 @@ Scenario make_scenario(CaseId id, const PlantParameters& nominal, double duratio
 
 struct SimulationMetrics {
   bool diverged = false;
-  double diverged_at = 0.0;           // [s]
-  double max_error_deg = 0.0;         // max |e| = |yd - yT| over t >= metric_start
+  double diverged_at = 0.0;    // [s]
+  double max_error_deg = 0.0;  // max |e| = |yd - yT| over t >= metric_start
   double rms_error_deg = 0.0;
-  double max_coarse_error_deg = 0.0;  // max |ec| = |yd - theta| over t >= metric_start
+  double max_coarse_error_deg = 0.0;        // max |ec| = |yd - theta| over t >= metric_start
   double first_period_max_error_deg = 0.0;  // when scenario.period > 0
   double last_period_max_error_deg = 0.0;
-  double max_umy = 0.0, max_uf = 0.0;       // peak |voltage| commanded (after the clip) [V]
-  double umy_saturated_fraction = 0.0;      // fraction of control steps at the limit
+  double max_umy = 0.0, max_uf = 0.0;   // peak |voltage| commanded (after the clip) [V]
+  double umy_saturated_fraction = 0.0;  // fraction of control steps at the limit
   double uf_saturated_fraction = 0.0;
-  double max_eta = 0.0;                     // peak |eta| [m]
-  double stroke_usage = 0.0;                // max_eta / stroke
+  double max_eta = 0.0;       // peak |eta| [m]
+  double stroke_usage = 0.0;  // max_eta / stroke
   bool stroke_exceeded = false;
   ParameterVector final_estimates{};
   double coulomb_error_at_check = 0.0;  // relative, at scenario.estimate_check_time
