@@ -29,6 +29,9 @@ void register_dare(CLI::App& app);
 void register_bench(CLI::App& app);
 void register_dualstage(CLI::App& app);
 void register_codegen(CLI::App& app);
+// The `dualstage simulate` and `dualstage montecarlo` subcommands (command_dualstage_simulate.cpp).
+void register_dualstage_simulate(CLI::App& dualstage_group);
+void register_dualstage_montecarlo(CLI::App& dualstage_group);
 
 // Thrown after a result whose status is not ok has been written: main prints the message
 // (one line) and exits with status 2.

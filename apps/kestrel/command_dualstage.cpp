@@ -75,6 +75,8 @@ void register_dualstage(CLI::App& app) {
       "dualstage", "the dual-stage inertially stabilized platform (Song et al. 2018)");
   group->require_subcommand(1);
   register_design(*group);
+  register_dualstage_simulate(*group);
+  register_dualstage_montecarlo(*group);
 }
 
 }  // namespace kestrel::cli
