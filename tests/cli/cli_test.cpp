@@ -393,5 +393,19 @@ TEST_F(Cli, CodegenWritesAModuleAndRejectsBadRequests) {
   EXPECT_FALSE(fs::exists(dir_ / "bad"));
 }
 
+TEST_F(Cli, CodegenFromADualstageDesign) {
+  ASSERT_EQ(run("dualstage design --out " + (dir_ / "design").string()).exit_code, 0);
+  const RunResult r = run("codegen --design " + (dir_ / "design" / "design.json").string() +
+                          " --name isp --out " + (dir_ / "gen").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string source = io::read_file(dir_ / "gen" / "isp.cpp");
+  EXPECT_NE(source.find("std::tanh"), std::string::npos);  // the adaptive law
+  expect_one_line_error(run("codegen --design " + (dir_ / "missing.json").string() + " --out " +
+                            (dir_ / "bad").string()),
+                        "missing.json");
+  expect_one_line_error(run("codegen --out " + (dir_ / "bad").string()), "give --design");
+  EXPECT_FALSE(fs::exists(dir_ / "bad"));
+}
+
 }  // namespace
 }  // namespace kestrel

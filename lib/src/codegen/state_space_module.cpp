@@ -22,21 +22,7 @@ void validate(const lti::StateSpace& sys, const ModuleOptions& options) {
     throw InvalidInput(
         "model: expected a discrete model (Ts > 0); discretize it first (lti::c2d, or kestrel "
         "codegen --ts)");
-  if (!is_identifier(options.name))
-    throw InvalidInput("name: expected a C identifier, got '" + options.name + "'");
-  if (!options.name_space.empty()) {
-    std::string part;
-    std::size_t start = 0;
-    while (start <= options.name_space.size()) {
-      const std::size_t end = options.name_space.find("::", start);
-      part = options.name_space.substr(start, end == std::string::npos ? end : end - start);
-      if (!is_identifier(part))
-        throw InvalidInput("namespace: expected identifiers separated by ::, got '" +
-                           options.name_space + "'");
-      if (end == std::string::npos) break;
-      start = end + 2;
-    }
-  }
+  validate_names(options);
   // StateSpace itself rejects non-finite matrices.
   const Index p = sys.num_outputs();
   if (options.output_min.size() != options.output_max.size() ||
@@ -51,27 +37,6 @@ void validate(const lti::StateSpace& sys, const ModuleOptions& options) {
       throw InvalidInput("output limits: output " + std::to_string(i) + " needs min <= max, got [" +
                          format_constant(options.output_min(i), Precision::float64) + ", " +
                          format_constant(options.output_max(i), Precision::float64) + "]");
-}
-
-std::uint64_t fnv1a(const std::string& text) {
-  std::uint64_t hash = 14695981039346656037ull;
-  for (unsigned char c : text) {
-    hash ^= c;
-    hash *= 1099511628211ull;
-  }
-  return hash;
-}
-
-// A brace list of the matrix in row-major order; an empty matrix is {0} (arrays have size >= 1).
-std::string row_major(const Matrix& M, Precision precision) {
-  std::string out = "{";
-  if (M.size() == 0) return out + format_constant(0.0, precision) + "}";
-  for (Index i = 0; i < M.rows(); ++i)
-    for (Index j = 0; j < M.cols(); ++j) {
-      if (i + j > 0) out += ", ";
-      out += format_constant(M(i, j), precision);
-    }
-  return out + "}";
 }
 
 std::string limit_list(const Vector& v, Precision precision) {
@@ -91,6 +56,45 @@ std::string limit_list(const Vector& v, Precision precision) {
 std::string size_or_one(Index count) { return std::to_string(count > 0 ? count : 1); }
 
 }  // namespace
+
+// A brace list of the matrix in row-major order; an empty matrix is {0} (arrays have size >= 1).
+std::string row_major_list(const Matrix& M, Precision precision) {
+  std::string out = "{";
+  if (M.size() == 0) return out + format_constant(0.0, precision) + "}";
+  for (Index i = 0; i < M.rows(); ++i)
+    for (Index j = 0; j < M.cols(); ++j) {
+      if (i + j > 0) out += ", ";
+      out += format_constant(M(i, j), precision);
+    }
+  return out + "}";
+}
+
+void validate_names(const ModuleOptions& options) {
+  if (!is_identifier(options.name))
+    throw InvalidInput("name: expected a C identifier, got '" + options.name + "'");
+  if (!options.name_space.empty()) {
+    std::string part;
+    std::size_t start = 0;
+    while (start <= options.name_space.size()) {
+      const std::size_t end = options.name_space.find("::", start);
+      part = options.name_space.substr(start, end == std::string::npos ? end : end - start);
+      if (!is_identifier(part))
+        throw InvalidInput("namespace: expected identifiers separated by ::, got '" +
+                           options.name_space + "'");
+      if (end == std::string::npos) break;
+      start = end + 2;
+    }
+  }
+}
+
+std::uint64_t fnv1a_hash(const std::string& text) {
+  std::uint64_t hash = 14695981039346656037ull;
+  for (unsigned char c : text) {
+    hash ^= c;
+    hash *= 1099511628211ull;
+  }
+  return hash;
+}
 
 Precision precision_from_string(const std::string& name) {
   if (name == "double") return Precision::float64;
@@ -122,16 +126,17 @@ GeneratedModule generate_state_space_module(const lti::StateSpace& sys,
   const std::string real = precision == Precision::float32 ? "float" : "double";
   const std::string zero = format_constant(0.0, precision);
 
-  std::string constants = "    " + row_major(sys.A(), precision) + ",\n    " +
-                          row_major(sys.B(), precision) + ",\n    " +
-                          row_major(sys.C(), precision) + ",\n    " + row_major(sys.D(), precision);
+  std::string constants = "    " + row_major_list(sys.A(), precision) + ",\n    " +
+                          row_major_list(sys.B(), precision) + ",\n    " +
+                          row_major_list(sys.C(), precision) + ",\n    " +
+                          row_major_list(sys.D(), precision);
   if (clip)
     constants += ",\n    " + limit_list(options.output_min, precision) + ",\n    " +
                  limit_list(options.output_max, precision);
   GeneratedModule module;
   module.header_name = N + ".hpp";
   module.source_name = N + ".cpp";
-  module.data_hash = fnv1a(constants);
+  module.data_hash = fnv1a_hash(constants);
   module.multiply_adds = static_cast<long>(n * (n + m) + p * (n + m));
   char hash[32];
   std::snprintf(hash, sizeof hash, "0x%016" PRIx64, module.data_hash);

@@ -51,6 +51,17 @@ struct GeneratedModule {
 GeneratedModule generate_state_space_module(const lti::StateSpace& discrete,
                                             const ModuleOptions& options);
 
+// Throws InvalidInput unless options.name is a C identifier and options.name_space is empty or
+// identifiers joined by "::".
+void validate_names(const ModuleOptions& options);
+
+// "{a, b, ...}" of M in row-major order with format_constant; an empty M gives "{0}" (the
+// generated arrays have at least one element).
+std::string row_major_list(const Matrix& M, Precision precision);
+
+// FNV-1a 64 of text: the data hash recorded in generated headers.
+std::uint64_t fnv1a_hash(const std::string& text);
+
 // Shortest text that reads back to the same value in C++: %.17g (double), %.9g "f" (float).
 std::string format_constant(double value, Precision precision);
 
