@@ -27,6 +27,9 @@ add_library(kestrel_lapack INTERFACE)
 target_include_directories(kestrel_lapack INTERFACE ${LAPACKE_INCLUDE_DIR})
 target_link_libraries(kestrel_lapack INTERFACE ${LAPACKE_LIBRARY} LAPACK::LAPACK BLAS::BLAS)
 
+set(THREADS_PREFER_PTHREAD_FLAG ON)
+find_package(Threads REQUIRED)
+
 find_package(nlohmann_json 3.10 QUIET)
 kestrel_require(nlohmann_json_FOUND "nlohmann/json" nlohmann-json3-dev)
 find_package(CLI11 QUIET)

@@ -24,7 +24,7 @@ function(kestrel_test_suite name dir)
 endfunction()
 
 kestrel_test_suite(kestrel_solvers_tests solvers kestrel_solvers kestrel_riccati_benchmarks kestrel_lapack)
-kestrel_test_suite(kestrel_lti_tests lib kestrel_lti kestrel_lapack)
+kestrel_test_suite(kestrel_lti_tests lib kestrel_lti kestrel_lapack PkgConfig::MATIO)
 if(TARGET kestrel_weights)
   kestrel_test_suite(kestrel_weights_tests weights kestrel_weights PkgConfig::MATIO)
 endif()

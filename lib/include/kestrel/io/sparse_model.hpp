@@ -1,0 +1,22 @@
+// Sparse descriptor models (lti::SparseStateSpace) from files:
+//
+//   MATLAB .mat (v5 or v7.3, read by matio): variables A, B, C and optionally E, D, each
+//     sparse or full real double (the Oberwolfach / MORwiki layout, e.g. ../shared/rail);
+//   Matrix Market: <base>.A, <base>.B, <base>.C and optionally <base>.E, <base>.D (the
+//     Oberwolfach benchmark naming), each coordinate or array, read as stored.
+//
+// Every error names the file and the variable.
+#pragma once
+
+#include <filesystem>
+
+#include "kestrel/lti/sparse_state_space.hpp"
+
+namespace kestrel::io {
+
+// True for a ".mat" path or a base whose "<base>.A" file exists.
+bool is_sparse_model_path(const std::filesystem::path& path);
+
+lti::SparseStateSpace read_sparse_model(const std::filesystem::path& path);
+
+}  // namespace kestrel::io

@@ -1,0 +1,235 @@
+#include "kestrel/solvers/sparse_riccati.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <limits>
+#include <random>
+
+#include "kestrel/solvers/riccati.hpp"
+#include "kestrel/solvers/sparse_pencil.hpp"
+#include "test_support.hpp"
+
+namespace kestrel::solvers {
+namespace {
+
+using ::testing::HasSubstr;
+using kestrel::testing::random_matrix;
+using kestrel::testing::relative_difference;
+
+// 1-D heat equation, finite elements on n nodes: stiffness -A = tridiag(-1, 2, -1) * (n+1),
+// mass E = tridiag(1, 4, 1) / (6 (n+1)). Symmetric, A negative definite, E positive definite.
+SparseRiccatiProblem heat_problem(Index n, Index m, Index p, std::uint64_t seed) {
+  SparseRiccatiProblem problem;
+  std::vector<Eigen::Triplet<double>> a, e;
+  const double h = 1.0 / double(n + 1);
+  for (Index i = 0; i < n; ++i) {
+    a.emplace_back(i, i, -2.0 / h);
+    e.emplace_back(i, i, 4.0 * h / 6.0);
+    if (i + 1 < n) {
+      a.emplace_back(i, i + 1, 1.0 / h);
+      a.emplace_back(i + 1, i, 1.0 / h);
+      e.emplace_back(i, i + 1, h / 6.0);
+      e.emplace_back(i + 1, i, h / 6.0);
+    }
+  }
+  problem.A.resize(n, n);
+  problem.A.setFromTriplets(a.begin(), a.end());
+  problem.E.resize(n, n);
+  problem.E.setFromTriplets(e.begin(), e.end());
+  problem.B = random_matrix(n, m, seed);
+  problem.C = random_matrix(p, n, seed + 1);
+  return problem;
+}
+
+// Nonsymmetric and non-normal: A = -D + (S - S') + T, S random sparse (complex spectrum),
+// D diagonal in [1, 10], T a small random upper band; E = I.
+SparseRiccatiProblem oscillator_problem(Index n, Index m, Index p, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> decay(1.0, 10.0), value(-5.0, 5.0);
+  std::uniform_int_distribution<Index> index(0, n - 1);
+  std::vector<Eigen::Triplet<double>> a;
+  for (Index i = 0; i < n; ++i) {
+    a.emplace_back(i, i, -decay(rng));
+    if (i + 2 < n) a.emplace_back(i, i + 2, 0.3 * value(rng));
+  }
+  for (Index k = 0; k < 3 * n; ++k) {
+    const Index i = index(rng), j = index(rng);
+    const double v = value(rng);
+    a.emplace_back(i, j, v);
+    a.emplace_back(j, i, -v);
+  }
+  SparseRiccatiProblem problem;
+  problem.A.resize(n, n);
+  problem.A.setFromTriplets(a.begin(), a.end());
+  problem.B = random_matrix(n, m, seed + 1);
+  problem.C = random_matrix(p, n, seed + 2);
+  return problem;
+}
+
+RiccatiResult dense_solution(const SparseRiccatiProblem& p) {
+  RiccatiProblem d;
+  d.A = Matrix(p.A);
+  d.B = p.B;
+  d.Q = p.C.transpose() * p.C;
+  d.R = Matrix::Identity(p.B.cols(), p.B.cols());
+  if (p.E.size() != 0) d.E = Matrix(p.E);
+  const RiccatiResult r = solve_care(d);
+  EXPECT_TRUE(r.ok()) << r.message;
+  return r;
+}
+
+SparseRiccatiOptions radi(ShiftStrategy shifts = ShiftStrategy::hamiltonian) {
+  SparseRiccatiOptions options;
+  options.method = SparseRiccatiMethod::radi;
+  options.shifts = shifts;
+  options.verify_residual = true;
+  options.tolerance = 1e-12;
+  return options;
+}
+
+TEST(SparsePencil, SolvesAgainstDenseLuRealAndComplexShifts) {
+  const SparseRiccatiProblem p = oscillator_problem(60, 2, 2, 7);
+  const SparseRiccatiProblem h = heat_problem(60, 2, 2, 7);
+  const SparsePencil pencil(p.A, h.E);
+  const Matrix A(p.A), E(h.E);
+  const Matrix Y = random_matrix(60, 3, 11);
+  for (const Complex s : {Complex(-0.7, 0.0), Complex(0.3, -2.5)}) {
+    const PencilFactorization f = pencil.factor(s);
+    ASSERT_TRUE(f.ok()) << f.message();
+    EXPECT_EQ(f.is_complex(), s.imag() != 0.0);
+    const ComplexMatrix M = A.cast<Complex>() + s * E.cast<Complex>();
+    ComplexMatrix X = Y.cast<Complex>();
+    f.solve(X);
+    EXPECT_LT((M * X - Y.cast<Complex>()).norm() / Y.norm(), 1e-12);
+    ComplexMatrix Xa = Y.cast<Complex>();
+    f.solve_adjoint(Xa);
+    EXPECT_LT((M.adjoint() * Xa - Y.cast<Complex>()).norm() / Y.norm(), 1e-12);
+    const double rcond = f.rcond();
+    const double exact = 1.0 / (M.cwiseAbs().colwise().sum().maxCoeff() *
+                                M.inverse().cwiseAbs().colwise().sum().maxCoeff());
+    // The 1-norm estimator bounds the condition number from below, usually within a factor 3.
+    EXPECT_GE(rcond, exact * (1 - 1e-10));
+    EXPECT_LE(rcond, 10 * exact);
+  }
+}
+
+TEST(SparsePencil, ReportsASingularShiftedMatrix) {
+  // A = diag(1, 2, 3), E = I: A + s E is singular at s = -2.
+  SparseMatrix A(3, 3);
+  A.insert(0, 0) = 1;
+  A.insert(1, 1) = 2;
+  A.insert(2, 2) = 3;
+  const SparsePencil pencil(A, SparseMatrix());
+  const PencilFactorization f = pencil.factor(-2.0);
+  EXPECT_FALSE(f.ok());
+  EXPECT_THAT(f.message(), HasSubstr("singular"));
+  EXPECT_TRUE(pencil.factor(-2.5).ok());
+}
+
+TEST(SparseRiccati, RadiMatchesDenseCareWithMassMatrix) {
+  const SparseRiccatiProblem p = heat_problem(150, 2, 3, 21);
+  const RiccatiResult dense = dense_solution(p);
+  for (const ShiftStrategy shifts : {ShiftStrategy::hamiltonian, ShiftStrategy::projection}) {
+    const SparseRiccatiResult r = solve_sparse_care(p, radi(shifts));
+    ASSERT_TRUE(r.ok()) << to_string(shifts) << ": " << r.message;
+    EXPECT_LE(r.relative_residual, 1e-12);
+    // The recurrence's residual is the true residual of Z Z' (checked from scratch).
+    EXPECT_LE(r.verified_residual, 1e-11);
+    EXPECT_LT(relative_difference(r.K, dense.K), 1e-9) << to_string(shifts);
+    EXPECT_LT(relative_difference(Matrix(r.Z * r.Z.transpose()), dense.X), 1e-9);
+    EXPECT_EQ(r.rank, r.Z.cols());
+    EXPECT_EQ(Index(r.shifts.size()), Index(r.iterations));
+    EXPECT_EQ(r.method, "radi");
+    for (const Complex s : r.shifts) EXPECT_LT(s.real(), 0.0);
+  }
+}
+
+TEST(SparseRiccati, RadiMatchesDenseCareWithComplexShifts) {
+  const SparseRiccatiProblem p = oscillator_problem(120, 2, 2, 5);
+  const RiccatiResult dense = dense_solution(p);
+  for (const ShiftStrategy shifts : {ShiftStrategy::hamiltonian, ShiftStrategy::projection}) {
+    const SparseRiccatiResult r = solve_sparse_care(p, radi(shifts));
+    ASSERT_TRUE(r.ok()) << to_string(shifts) << ": " << r.message;
+    bool complex_shift = false;
+    for (const Complex s : r.shifts) complex_shift = complex_shift || s.imag() != 0.0;
+    EXPECT_TRUE(complex_shift) << "the example is meant to exercise conjugate pairs";
+    EXPECT_LE(r.verified_residual, 1e-11);
+    EXPECT_LT(relative_difference(r.K, dense.K), 1e-9) << to_string(shifts);
+    // The closed loop A - B K is stable.
+    const Matrix Ac = Matrix(p.A) - p.B * r.K;
+    EXPECT_LT(Eigen::EigenSolver<Matrix>(Ac, false).eigenvalues().real().maxCoeff(), 0.0);
+  }
+}
+
+TEST(SparseRiccati, AutomaticUsesDenseBelowTheCrossover) {
+  const SparseRiccatiProblem p = heat_problem(40, 1, 1, 3);
+  SparseRiccatiOptions options;
+  options.dense_crossover = 50;
+  options.verify_residual = true;
+  const SparseRiccatiResult small = solve_sparse_care(p, options);
+  ASSERT_TRUE(small.ok()) << small.message;
+  EXPECT_THAT(small.method, HasSubstr("dense"));
+  EXPECT_LE(small.relative_residual, 1e-12);
+  EXPECT_LE(small.verified_residual, 1e-11);  // Z from the eigenvectors of X
+  options.dense_crossover = 10;
+  const SparseRiccatiResult large = solve_sparse_care(p, options);
+  ASSERT_TRUE(large.ok()) << large.message;
+  EXPECT_EQ(large.method, "radi");
+  EXPECT_LT(relative_difference(large.K, small.K), 1e-8);
+}
+
+TEST(SparseRiccati, LowRankResidualMatchesTheDenseFormula) {
+  const SparseRiccatiProblem p = heat_problem(30, 2, 2, 9);
+  const Matrix Z = random_matrix(30, 4, 10) * 0.1;
+  const Matrix A(p.A), E(p.E), X = Z * Z.transpose();
+  const Matrix res = A.transpose() * X * E + E.transpose() * X * A -
+                     E.transpose() * X * p.B * p.B.transpose() * X * E + p.C.transpose() * p.C;
+  const double expected = res.norm() / (p.C * p.C.transpose()).norm();
+  EXPECT_NEAR(low_rank_care_residual(p, Z), expected, 1e-12 * expected);
+}
+
+TEST(SparseRiccati, NoOutputGivesTheZeroSolution) {
+  SparseRiccatiProblem p = heat_problem(20, 1, 1, 1);
+  p.C.resize(0, 20);
+  const SparseRiccatiResult r = solve_sparse_care(p, radi());
+  ASSERT_TRUE(r.ok()) << r.message;
+  EXPECT_EQ(r.rank, 0);
+  EXPECT_EQ(r.K.norm(), 0.0);
+}
+
+TEST(SparseRiccati, RejectsBadInputNamingTheArgument) {
+  const SparseRiccatiProblem good = heat_problem(10, 1, 1, 1);
+  auto message = [](const SparseRiccatiProblem& p) {
+    const SparseRiccatiResult r = solve_sparse_care(p, radi());
+    EXPECT_EQ(r.status, Status::invalid_input);
+    return r.message;
+  };
+  SparseRiccatiProblem p = good;
+  p.A.resize(10, 9);
+  EXPECT_THAT(message(p), HasSubstr("A: expected a square matrix"));
+  p = good;
+  p.E.resize(9, 9);
+  EXPECT_THAT(message(p), HasSubstr("E: expected 10 x 10"));
+  p = good;
+  p.B = Matrix::Ones(9, 1);
+  EXPECT_THAT(message(p), HasSubstr("B: expected 10 rows"));
+  p = good;
+  p.C = Matrix::Ones(1, 11);
+  EXPECT_THAT(message(p), HasSubstr("C: expected 10 columns"));
+  p = good;
+  p.A.coeffRef(3, 3) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THAT(message(p), HasSubstr("A: entry (4, 4) is not finite"));
+  p = good;
+  p.B(2, 0) = std::numeric_limits<double>::infinity();
+  EXPECT_THAT(message(p), HasSubstr("B:"));
+  p = good;
+  for (Index j = 0; j < 10; ++j) p.E.coeffRef(5, j) = 0.0;  // a zero row: E singular
+  p.E.prune(0.0);
+  EXPECT_THAT(message(p), HasSubstr("E: singular"));
+}
+
+}  // namespace
+}  // namespace kestrel::solvers
