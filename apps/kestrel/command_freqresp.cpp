@@ -4,7 +4,9 @@
 
 #include "cli_support.hpp"
 #include "kestrel/io/csv_table.hpp"
+#include "kestrel/io/sparse_model.hpp"
 #include "kestrel/lti/frequency_response.hpp"
+#include "kestrel/lti/sparse_frequency_response.hpp"
 
 namespace kestrel::cli {
 
@@ -14,9 +16,11 @@ struct FreqrespArgs {
   std::string model, out, grid, format = "bode";
   double w_min = 0.0, w_max = 0.0;
   Index points = 400;
+  unsigned threads = 0;
 };
 
-Vector frequency_grid(const FreqrespArgs& args, const lti::StateSpace& sys) {
+// The explicit grid (--grid, or --wmin/--wmax), empty when neither is given.
+Vector explicit_grid(const FreqrespArgs& args) {
   if (!args.grid.empty()) {
     const io::CsvTable table = io::read_csv_table(args.grid);
     for (const auto& name : table.header) {
@@ -28,7 +32,12 @@ Vector frequency_grid(const FreqrespArgs& args, const lti::StateSpace& sys) {
   if (args.w_min > 0.0 || args.w_max > 0.0) {
     return lti::log_frequency_grid(args.w_min, args.w_max, args.points);
   }
-  return lti::default_frequency_grid(sys, args.points);
+  return Vector();
+}
+
+Vector frequency_grid(const FreqrespArgs& args, const lti::StateSpace& sys) {
+  const Vector w = explicit_grid(args);
+  return w.size() > 0 ? w : lti::default_frequency_grid(sys, args.points);
 }
 
 // "out_in" with CSV-hostile characters replaced.
@@ -39,7 +48,9 @@ std::string channel(const std::string& output, const std::string& input) {
   return name;
 }
 
-std::string format_response(const FreqrespArgs& args, const lti::StateSpace& sys,
+// Model: lti::StateSpace or lti::SparseStateSpace (only sizes and signal names are used).
+template <typename Model>
+std::string format_response(const FreqrespArgs& args, const Model& sys,
                             const lti::FrequencyResponse& response) {
   const Index nw = response.num_frequencies(), p = sys.num_outputs(), m = sys.num_inputs();
   std::vector<std::string> header{"w_rad_s", "freq_hz"};
@@ -98,7 +109,11 @@ void register_freqresp(CLI::App& app) {
   auto* command = app.add_subcommand(
       "freqresp", "frequency response H(jw) (or H(e^jwTs)) as CSV, one row per frequency");
   auto args = std::make_shared<FreqrespArgs>();
-  add_model_option(*command, args->model);
+  command
+      ->add_option("--model,-m", args->model,
+                   "model JSON (Kestrel format or a COMPleib plant), or a sparse model (.mat, JSON "
+                   "with A_mtx, Matrix Market base)")
+      ->required();
   command->add_option("--out,-o", args->out, "output CSV file (default: stdout)");
   command->add_option("--wmin", args->w_min, "lowest frequency, rad/s (with --wmax)");
   command->add_option("--wmax", args->w_max, "highest frequency, rad/s (with --wmin)");
@@ -109,7 +124,20 @@ void register_freqresp(CLI::App& app) {
       ->add_option("--format", args->format,
                    "bode (magnitude dB, unwrapped phase deg), reim, or sigma (singular values)")
       ->check(CLI::IsMember({"bode", "reim", "sigma"}));
+  command->add_option("--threads", args->threads,
+                      "sparse models: threads over frequencies (default: all cores)");
   command->callback([args] {
+    if (io::is_sparse_model_path(args->model)) {
+      // Sparse descriptor model: KLU per frequency; no pole-based default grid.
+      const lti::SparseStateSpace sys = io::read_sparse_model(args->model);
+      const Vector w = explicit_grid(*args);
+      if (w.size() == 0)
+        throw InvalidInput("--wmin: a sparse model needs --wmin and --wmax (or --grid)");
+      lti::SparseFrequencyResponseOptions options;
+      options.threads = args->threads;
+      emit(args->out, format_response(*args, sys, lti::frequency_response(sys, w, options)));
+      return;
+    }
     const io::ModelFile file = load_model(args->model);
     const Vector w = frequency_grid(*args, file.model);
     const lti::FrequencyResponse response = lti::frequency_response(file.model, w);

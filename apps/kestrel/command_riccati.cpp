@@ -9,6 +9,7 @@
 #include "kestrel/benchmarks/riccati_harness.hpp"
 #include "kestrel/io/atomic_file.hpp"
 #include "kestrel/solvers/riccati.hpp"
+#include "sparse_commands.hpp"
 
 namespace kestrel::cli {
 namespace {
@@ -69,15 +70,41 @@ void register_riccati(CLI::App& app, bool discrete) {
           : "continuous algebraic Riccati equation Q + A'XE + E'XA - (E'XB+S)R^-1(B'XE+S') = 0");
   struct Args {
     std::string in, out, method = "auto";
-    bool refine = false;
+    bool refine = false, sparse = false;
+    SparseCareArgs sparse_args;
   };
   auto args = std::make_shared<Args>();
-  command->add_option("--in,-i", args->in, "problem JSON: A, B, Q, R [, S, E] or A, G, Q")
+  command->add_option("--in,-i", args->in,
+                      discrete ? "problem JSON: A, B, Q, R [, S, E] or A, G, Q"
+                               : "problem JSON: A, B, Q, R [, S, E] or A, G, Q; with --sparse a "
+                                 "sparse model (.mat, JSON with A_mtx, Matrix Market base)")
       ->required();
-  command->add_option("--method", args->method, "schur | gschur | newton | sign | sda | auto");
+  command->add_option("--method", args->method,
+                      discrete ? "schur | gschur | newton | sign | sda | auto"
+                               : "schur | gschur | newton | sign | sda | auto; with --sparse: "
+                                 "radi | dense | auto");
   command->add_flag("--refine", args->refine, "Newton refinement of the backend's X");
   command->add_option("--out,-o", args->out, "result JSON file (default: stdout)");
+  if (!discrete) {
+    SparseCareArgs& s = args->sparse_args;
+    command->add_flag("--sparse", args->sparse,
+                      "low-rank CARE A'XE + E'XA - E'XBB'XE + C'C = 0 of a sparse model (X = ZZ')");
+    command->add_option("--shifts", s.shifts, "--sparse: hamiltonian | projection");
+    command->add_option("--tol", s.tolerance, "--sparse: normalized residual tolerance");
+    command->add_option("--max-iter", s.max_iterations, "--sparse: most RADI steps");
+    command->add_flag("--verify", s.verify, "--sparse: recompute the residual from Z");
+    command->add_flag("--no-factor", s.no_factor, "--sparse: omit Z from the result (K only)");
+  }
   command->callback([args, discrete] {
+    if (args->sparse) {
+      if (args->refine) throw InvalidInput("--refine: not available with --sparse");
+      SparseCareArgs s = args->sparse_args;
+      s.model = args->in;
+      s.out = args->out;
+      s.method = args->method;
+      run_sparse_care(s);
+      return;
+    }
     solvers::RiccatiOptions options;
     options.method = solvers::riccati_method_from_string(args->method);
     options.refine = args->refine;
@@ -140,15 +167,25 @@ void register_bench(CLI::App& app) {
                 sizes = "100,200,400", json, data, examples;
   };
   auto args = std::make_shared<Args>();
-  riccati->add_option("--suite", args->suite, "carex | darex | random | random-dare");
+  riccati->add_option("--suite", args->suite, "carex | darex | random | random-dare | rail");
   riccati->add_option("--methods", args->methods,
                       "comma-separated backends; the first is the ratio baseline");
   riccati->add_option("--sizes", args->sizes, "sizes for the random suites");
   riccati->add_option("--examples", args->examples,
                       "comma-separated example numbers, e.g. 1.1,2.3 (default: all)");
-  riccati->add_option("--data", args->data, "folder with BB01xxx.dat / BB02xxx.dat");
+  riccati->add_option("--data", args->data,
+                      "folder with BB01xxx.dat / BB02xxx.dat (rail: with rail_<n>.mat)");
   riccati->add_option("--json", args->json, "also write the rows as JSON");
-  riccati->callback([args] {
+  riccati->callback([args, riccati] {
+    if (args->suite == "rail") {
+      // Sparse methods and rail sizes; defaults unless given.
+      const bool methods_given = riccati->get_option("--methods")->count() > 0;
+      const bool sizes_given = riccati->get_option("--sizes")->count() > 0;
+      if (!args->examples.empty()) throw InvalidInput("--examples: not used by the rail suite");
+      run_rail_bench(methods_given ? args->methods : "", sizes_given ? args->sizes : "",
+                     args->data, args->json);
+      return;
+    }
     std::vector<solvers::RiccatiMethod> methods;
     std::vector<std::string> names;
     {

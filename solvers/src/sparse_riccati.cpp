@@ -383,6 +383,25 @@ void solve_radi(const SparseRiccatiProblem& p, const Data& d, const SparsePencil
   }
 }
 
+// -max Re lambda(A - B K, E) by LAPACK dggev on dense copies; infinite eigenvalues (beta = 0,
+// only for singular E, which the solver rejects) are skipped.
+double closed_loop_margin(const SparseRiccatiProblem& p, const Data& d, const Matrix& K) {
+  if (d.n == 0) return std::numeric_limits<double>::infinity();
+  Matrix Ac = Matrix(p.A) - p.B * K;
+  Matrix E = d.has_e ? Matrix(p.E) : Matrix::Identity(d.n, d.n);
+  Vector alpha_re(d.n), alpha_im(d.n), beta(d.n);
+  const auto n = static_cast<lapack_int>(d.n);
+  double unused = 0.0;
+  const lapack_int info =
+      LAPACKE_dggev(LAPACK_COL_MAJOR, 'N', 'N', n, Ac.data(), n, E.data(), n, alpha_re.data(),
+                    alpha_im.data(), beta.data(), &unused, 1, &unused, 1);
+  if (info != 0) return std::numeric_limits<double>::quiet_NaN();
+  double top = -std::numeric_limits<double>::infinity();
+  for (Index i = 0; i < d.n; ++i)
+    if (beta(i) != 0.0) top = std::max(top, alpha_re(i) / beta(i));
+  return -top;
+}
+
 }  // namespace
 
 double low_rank_care_residual(const SparseRiccatiProblem& problem, const Matrix& Z) {
@@ -421,8 +440,9 @@ SparseRiccatiResult solve_sparse_care(const SparseRiccatiProblem& problem,
   r.verified_residual = std::numeric_limits<double>::quiet_NaN();
   try {
     validate(problem);
-    if (!(options.tolerance > 0) || options.max_iterations < 1 || options.shift_blocks < 1)
-      throw_invalid("options", "expected tolerance > 0, max_iterations >= 1, shift_blocks >= 1");
+    if (!(options.tolerance > 0)) throw_invalid("tolerance", "expected a value > 0");
+    if (options.max_iterations < 1) throw_invalid("max_iterations", "expected a value >= 1");
+    if (options.shift_blocks < 1) throw_invalid("shift_blocks", "expected a value >= 1");
   } catch (const InvalidInput& e) {
     r.status = Status::invalid_input;
     r.message = e.what();
@@ -449,6 +469,15 @@ SparseRiccatiResult solve_sparse_care(const SparseRiccatiProblem& problem,
   }
   if (options.verify_residual && r.Z.rows() == d.n) {
     r.verified_residual = low_rank_care_residual(problem, r.Z);
+  }
+  r.closed_loop_margin = std::numeric_limits<double>::quiet_NaN();
+  if (r.K.rows() == d.m && r.K.cols() == d.n && d.n <= options.stability_check_max_n) {
+    r.closed_loop_margin = closed_loop_margin(problem, d, r.K);
+    if (r.ok() && !(r.closed_loop_margin > 0)) {
+      r.status = Status::no_stabilizing_solution;
+      r.message = "the closed loop (A - B K, E) is not stable: max Re lambda = " +
+                  num(-r.closed_loop_margin);
+    }
   }
   if (!options.keep_factor) r.Z.resize(0, 0);
   r.seconds = std::chrono::duration<double>(Clock::now() - start).count();

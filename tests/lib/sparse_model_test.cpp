@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <random>
+#include <tuple>
 
 #include "kestrel/io/matrix_market.hpp"
 #include "kestrel/io/sparse_model.hpp"
@@ -68,6 +70,53 @@ TEST(SparseFrequencyResponse, MatchesTheClosedFormOfADiagonalModel) {
   const FrequencyResponse rt = frequency_response(tall, w);
   for (Index k = 0; k < w.size(); ++k)
     EXPECT_LT(relative_difference(ComplexMatrix(rt.at(k).transpose()), r1.at(k)), 1e-13);
+}
+
+// A random sparse descriptor model: A with about 6 entries per column and a diagonal shift
+// (so jwE - A is far from singular), E = I + a small random sparse part.
+SparseStateSpace random_sparse_model(Index n, Index m, Index p, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> normal;
+  std::uniform_int_distribution<Index> index(0, n - 1);
+  std::vector<Eigen::Triplet<double>> a, e;
+  for (Index j = 0; j < n; ++j) {
+    a.emplace_back(j, j, -8.0 - std::abs(normal(rng)));
+    e.emplace_back(j, j, 1.0);
+    for (int k = 0; k < 5; ++k) a.emplace_back(index(rng), j, normal(rng));
+    e.emplace_back(index(rng), j, 0.05 * normal(rng));
+  }
+  SparseMatrix A(n, n), E(n, n);
+  A.setFromTriplets(a.begin(), a.end());
+  E.setFromTriplets(e.begin(), e.end());
+  return SparseStateSpace(A, E, random_matrix(n, m, seed + 1), random_matrix(p, n, seed + 2),
+                          random_matrix(p, m, seed + 3));
+}
+
+// Two independent dense references: Kestrel's Hessenberg frequency response of (E^-1 A, E^-1 B)
+// and a dense complex LU of jwE - A at every frequency.
+TEST(SparseFrequencyResponse, MatchesDenseReferencesOnRandomSparseModels) {
+  for (const auto& [n, m, p, seed] : {std::tuple<Index, Index, Index, std::uint64_t>{300, 3, 2, 41},
+                                      {250, 1, 4, 42}, {400, 2, 2, 43}}) {
+    const SparseStateSpace sys = random_sparse_model(n, m, p, seed);
+    const Vector w = log_frequency_grid(1e-2, 1e3, 40);
+    const FrequencyResponse sparse = frequency_response(sys, w);
+    const FrequencyResponse hessenberg = frequency_response(sys.to_dense(), w);
+    const ComplexMatrix A = Matrix(sys.A()).cast<Complex>(), E = Matrix(sys.E()).cast<Complex>();
+    for (Index k = 0; k < w.size(); ++k) {
+      const ComplexMatrix M = Complex(0.0, w(k)) * E - A;
+      const ComplexMatrix direct =
+          sys.C().cast<Complex>() * M.partialPivLu().solve(sys.B().cast<Complex>()) +
+          sys.D().cast<Complex>();
+      EXPECT_LT(relative_difference(sparse.at(k), direct), 1e-11) << "n = " << n << ", w = " << w(k);
+      EXPECT_LT(relative_difference(sparse.at(k), hessenberg.at(k)), 1e-9)
+          << "n = " << n << ", w = " << w(k);
+      // The condition estimate is a lower bound-based 1-norm estimate, within a factor 10.
+      const double exact = 1.0 / (M.cwiseAbs().colwise().sum().maxCoeff() *
+                                  M.inverse().cwiseAbs().colwise().sum().maxCoeff());
+      EXPECT_GE(sparse.rcond()(k), exact * (1 - 1e-10));
+      EXPECT_LE(sparse.rcond()(k), 10 * exact);
+    }
+  }
 }
 
 TEST(SparseFrequencyResponse, RejectsAPoleOnTheAxis) {

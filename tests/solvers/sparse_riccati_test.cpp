@@ -69,6 +69,30 @@ SparseRiccatiProblem oscillator_problem(Index n, Index m, Index p, std::uint64_t
   return problem;
 }
 
+// 2-D convection-diffusion on the unit square, N x N interior nodes, centred differences:
+// -Laplacian + (c, c) . grad, Dirichlet boundary; nonsymmetric for c != 0, stable.
+SparseRiccatiProblem convection_diffusion_problem(Index N, double c, Index m, Index p,
+                                                  std::uint64_t seed) {
+  const Index n = N * N;
+  const double h = 1.0 / double(N + 1), d = 1.0 / (h * h), k = c / (2.0 * h);
+  std::vector<Eigen::Triplet<double>> a;
+  for (Index i = 0; i < N; ++i)
+    for (Index j = 0; j < N; ++j) {
+      const Index row = i * N + j;
+      a.emplace_back(row, row, -4.0 * d);
+      if (i > 0) a.emplace_back(row, row - N, d + k);
+      if (i + 1 < N) a.emplace_back(row, row + N, d - k);
+      if (j > 0) a.emplace_back(row, row - 1, d + k);
+      if (j + 1 < N) a.emplace_back(row, row + 1, d - k);
+    }
+  SparseRiccatiProblem problem;
+  problem.A.resize(n, n);
+  problem.A.setFromTriplets(a.begin(), a.end());
+  problem.B = random_matrix(n, m, seed);
+  problem.C = random_matrix(p, n, seed + 1);
+  return problem;
+}
+
 RiccatiResult dense_solution(const SparseRiccatiProblem& p) {
   RiccatiProblem d;
   d.A = Matrix(p.A);
@@ -144,7 +168,51 @@ TEST(SparseRiccati, RadiMatchesDenseCareWithMassMatrix) {
     EXPECT_EQ(Index(r.shifts.size()), Index(r.iterations));
     EXPECT_EQ(r.method, "radi");
     for (const Complex s : r.shifts) EXPECT_LT(s.real(), 0.0);
+    // The closed-loop certificate agrees with the dense solver's.
+    EXPECT_GT(r.closed_loop_margin, 0.0);
+    EXPECT_NEAR(r.closed_loop_margin, dense.closed_loop_margin, 1e-8 * dense.closed_loop_margin);
   }
+}
+
+TEST(SparseRiccati, RadiMatchesDenseCareOnA2dConvectionDiffusionModel) {
+  // n = 324, nonsymmetric A, identity E, three inputs, two outputs.
+  const SparseRiccatiProblem p = convection_diffusion_problem(18, 20.0, 3, 2, 31);
+  const RiccatiResult dense = dense_solution(p);
+  SparseRiccatiOptions options = radi();
+  options.tolerance = 1e-11;
+  const SparseRiccatiResult r = solve_sparse_care(p, options);
+  ASSERT_TRUE(r.ok()) << r.message;
+  EXPECT_LE(r.relative_residual, 1e-11);
+  EXPECT_LE(r.verified_residual, 1e-10);
+  EXPECT_LT(relative_difference(r.K, dense.K), 1e-8);
+  EXPECT_LT(relative_difference(Matrix(r.Z * r.Z.transpose()), dense.X), 1e-8);
+  // Low rank indeed: far fewer columns than states.
+  EXPECT_LT(r.rank, p.A.rows() / 3);
+  EXPECT_EQ(r.residual_history.size(), r.shifts.size());
+  EXPECT_NEAR(r.closed_loop_margin, dense.closed_loop_margin, 1e-8 * dense.closed_loop_margin);
+}
+
+TEST(SparseRiccati, ClosedLoopCheckIsSkippedAboveItsSizeLimit) {
+  const SparseRiccatiProblem p = heat_problem(60, 1, 1, 4);
+  SparseRiccatiOptions options = radi();
+  options.stability_check_max_n = 59;
+  const SparseRiccatiResult r = solve_sparse_care(p, options);
+  ASSERT_TRUE(r.ok()) << r.message;
+  EXPECT_TRUE(std::isnan(r.closed_loop_margin));
+  options.stability_check_max_n = 60;
+  EXPECT_GT(solve_sparse_care(p, options).closed_loop_margin, 0.0);
+}
+
+TEST(SparseRiccati, ReportsNonConvergenceWithinTheStepLimit) {
+  const SparseRiccatiProblem p = heat_problem(80, 2, 2, 6);
+  SparseRiccatiOptions options = radi();
+  options.max_iterations = 2;
+  const SparseRiccatiResult r = solve_sparse_care(p, options);
+  EXPECT_EQ(r.status, Status::not_converged);
+  EXPECT_THAT(r.message, HasSubstr("after 2 steps"));
+  EXPECT_GT(r.relative_residual, options.tolerance);
+  // The residual reported is still the true one of the partial factor.
+  EXPECT_NEAR(r.verified_residual, r.relative_residual, 1e-8 * r.relative_residual);
 }
 
 TEST(SparseRiccati, RadiMatchesDenseCareWithComplexShifts) {
@@ -229,6 +297,12 @@ TEST(SparseRiccati, RejectsBadInputNamingTheArgument) {
   for (Index j = 0; j < 10; ++j) p.E.coeffRef(5, j) = 0.0;  // a zero row: E singular
   p.E.prune(0.0);
   EXPECT_THAT(message(p), HasSubstr("E: singular"));
+  SparseRiccatiOptions bad = radi();
+  bad.tolerance = 0.0;
+  EXPECT_EQ(solve_sparse_care(good, bad).message, "tolerance: expected a value > 0");
+  bad = radi();
+  bad.max_iterations = 0;
+  EXPECT_EQ(solve_sparse_care(good, bad).message, "max_iterations: expected a value >= 1");
 }
 
 }  // namespace

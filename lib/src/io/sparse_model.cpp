@@ -2,11 +2,14 @@
 
 #include <matio.h>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <string>
 
+#include "kestrel/io/atomic_file.hpp"
 #include "kestrel/io/matrix_market.hpp"
+#include "kestrel/io/model_json.hpp"
 
 namespace kestrel::io {
 
@@ -109,10 +112,81 @@ lti::SparseStateSpace read_matrix_market_set(const std::filesystem::path& base) 
   }
 }
 
+// The JSON descriptor model of docs/formats.md: each of A, E, B, C, D either inline ("A": rows)
+// or in a Matrix Market file ("A_mtx": "a.mtx", relative to the JSON file's folder).
+lti::SparseStateSpace read_json_model(const std::filesystem::path& path) {
+  const std::string source = path.string();
+  nlohmann::json document;
+  try {
+    document = parse_json(read_file(path));
+  } catch (const InvalidInput& e) {
+    fail(source, e.what());
+  }
+  if (!document.is_object()) fail(source, "expected a JSON object with A or A_mtx, B, C");
+  static const char* const known[] = {"A", "E", "B", "C", "D", "A_mtx", "E_mtx", "B_mtx",
+                                      "C_mtx", "D_mtx", "Ts", "n", "m", "p", "inputs", "outputs",
+                                      "name", "description"};
+  for (const auto& item : document.items())
+    if (std::find(std::begin(known), std::end(known), item.key()) == std::end(known))
+      fail(source, "unknown field \"" + item.key() + "\"");
+  if (document.contains("Ts") && !(document["Ts"].is_number() && document["Ts"] == 0))
+    fail(source, "Ts: expected 0 (sparse models are continuous time)");
+  const std::filesystem::path folder = path.parent_path();
+  auto matrix = [&](const std::string& name, bool required, bool* found) -> SparseMatrix {
+    const std::string file_key = name + "_mtx";
+    const bool inline_given = document.contains(name), file_given = document.contains(file_key);
+    *found = inline_given || file_given;
+    if (inline_given && file_given)
+      fail(source, name + ": expected either \"" + name + "\" or \"" + file_key + "\", not both");
+    if (!*found) {
+      if (required) fail(source, "missing field \"" + name + "\" (or \"" + file_key + "\")");
+      return SparseMatrix();
+    }
+    try {
+      if (inline_given) return matrix_from_json(document[name], name).sparseView(0.0, 0.0);
+      if (!document[file_key].is_string())
+        throw_invalid(file_key, "expected a file name (string)");
+      return read_matrix_market(folder / document[file_key].get<std::string>());
+    } catch (const InvalidInput& e) {
+      fail(source, e.what());
+    }
+  };
+  bool found = false, has_d = false;
+  SparseMatrix A = matrix("A", true, &found), E = matrix("E", false, &found);
+  SparseMatrix B = matrix("B", true, &found), C = matrix("C", true, &found);
+  SparseMatrix D = matrix("D", false, &has_d);
+  auto names = [&](const char* field) {
+    std::vector<std::string> list;
+    if (!document.contains(field)) return list;
+    const auto& value = document[field];
+    if (!value.is_array()) fail(source, std::string(field) + ": expected an array of strings");
+    for (const auto& entry : value) {
+      if (!entry.is_string())
+        fail(source, std::string(field) + ": expected an array of strings");
+      list.push_back(entry.get<std::string>());
+    }
+    return list;
+  };
+  try {
+    return lti::SparseStateSpace(std::move(A), std::move(E), Matrix(B), Matrix(C),
+                                 has_d ? Matrix(D) : Matrix(), names("inputs"), names("outputs"));
+  } catch (const InvalidInput& e) {
+    fail(source, e.what());
+  }
+}
+
 }  // namespace
 
 bool is_sparse_model_path(const std::filesystem::path& path) {
-  return path.extension() == ".mat" || std::filesystem::exists(with_suffix(path, ".A"));
+  if (path.extension() == ".mat" || std::filesystem::exists(with_suffix(path, ".A"))) return true;
+  if (path.extension() != ".json" || !std::filesystem::exists(path)) return false;
+  // A JSON model is sparse when it points to Matrix Market files.
+  try {
+    const nlohmann::json document = parse_json(read_file(path));
+    return document.is_object() && (document.contains("A_mtx") || document.contains("E_mtx"));
+  } catch (const std::exception&) {
+    return false;
+  }
 }
 
 lti::SparseStateSpace read_sparse_model(const std::filesystem::path& path) {
@@ -120,8 +194,12 @@ lti::SparseStateSpace read_sparse_model(const std::filesystem::path& path) {
     if (!std::filesystem::exists(path)) fail(path.string(), "no such file");
     return read_mat(path);
   }
+  if (path.extension() == ".json") {
+    if (!std::filesystem::exists(path)) fail(path.string(), "no such file");
+    return read_json_model(path);
+  }
   if (std::filesystem::exists(with_suffix(path, ".A"))) return read_matrix_market_set(path);
-  fail(path.string(), "not a sparse model: expected a .mat file or Matrix Market files " +
+  fail(path.string(), "not a sparse model: expected a .mat file, a JSON model or Matrix Market files " +
                           path.string() + ".A, .B, .C [, .E, .D]");
 }
 

@@ -67,6 +67,9 @@ struct SparseRiccatiOptions {
   // independent check on the recurrence; stored in verified_residual.
   bool verify_residual = false;
   bool keep_factor = true;  // store Z (n x rank); K is always returned
+  // Closed-loop check max Re lambda(A - B K, E) < 0 by dense QZ (LAPACK dggev, O(n^3)) up to
+  // this size; above it closed_loop_margin is NaN (not checked).
+  Index stability_check_max_n = 1500;
 };
 
 struct SparseRiccatiResult {
@@ -79,6 +82,9 @@ struct SparseRiccatiResult {
   double relative_residual = 0.0;
   // The same residual recomputed from Z (NaN unless options.verify_residual).
   double verified_residual = 0.0;
+  // -max Re lambda(A - B K, E): positive means stabilizing (as RiccatiResult). NaN when n is
+  // above options.stability_check_max_n; a value <= 0 makes the status no_stabilizing_solution.
+  double closed_loop_margin = 0.0;
   std::vector<double> residual_history;  // after each step
   std::vector<Complex> shifts;           // the shifts used, in order
   Index rank = 0;                        // columns of Z
