@@ -83,7 +83,7 @@ class SparseCli : public ::testing::Test {
 
   const Index n_ = 60;
   fs::path dir_;
-  SparseMatrix A_, E_;
+  io::SparseMatrix A_, E_;
   Matrix B_, C_;
 };
 

@@ -117,8 +117,8 @@ TEST_F(SparseModelFiles, JsonErrorsNameTheFileAndTheField) {
   EXPECT_THAT(error_of([&] { read_sparse_model(dir_ / "model.json"); }),
               HasSubstr(base + ": "));
   write_text(dir_ / "model.json", R"({"A_mtx": "absent.mtx", "B": [[1]], "C": [[1]]})");
-  EXPECT_THAT(error_of([&] { read_sparse_model(dir_ / "model.json"); }),
-              HasSubstr("absent.mtx"));
+  EXPECT_EQ(error_of([&] { read_sparse_model(dir_ / "model.json"); }),
+            base + ": A_mtx: no such file " + (dir_ / "absent.mtx").string());
   EXPECT_EQ(error_of([&] { read_sparse_model(dir_ / "none.json"); }),
             (dir_ / "none.json").string() + ": no such file");
 }

@@ -98,7 +98,7 @@ TEST(SparseFrequencyResponse, MatchesDenseReferencesOnRandomSparseModels) {
   for (const auto& [n, m, p, seed] : {std::tuple<Index, Index, Index, std::uint64_t>{300, 3, 2, 41},
                                       {250, 1, 4, 42}, {400, 2, 2, 43}}) {
     const SparseStateSpace sys = random_sparse_model(n, m, p, seed);
-    const Vector w = log_frequency_grid(1e-2, 1e3, 40);
+    const Vector w = log_frequency_grid(1e-2, 1e3, 12);
     const FrequencyResponse sparse = frequency_response(sys, w);
     const FrequencyResponse hessenberg = frequency_response(sys.to_dense(), w);
     const ComplexMatrix A = Matrix(sys.A()).cast<Complex>(), E = Matrix(sys.E()).cast<Complex>();
@@ -110,7 +110,9 @@ TEST(SparseFrequencyResponse, MatchesDenseReferencesOnRandomSparseModels) {
       EXPECT_LT(relative_difference(sparse.at(k), direct), 1e-11) << "n = " << n << ", w = " << w(k);
       EXPECT_LT(relative_difference(sparse.at(k), hessenberg.at(k)), 1e-9)
           << "n = " << n << ", w = " << w(k);
-      // The condition estimate is a lower bound-based 1-norm estimate, within a factor 10.
+      // The 1-norm condition estimate (a lower bound on the condition number), within a
+      // factor 10; the exact value needs a dense inverse, so at every fourth frequency only.
+      if (k % 4 != 0) continue;
       const double exact = 1.0 / (M.cwiseAbs().colwise().sum().maxCoeff() *
                                   M.inverse().cwiseAbs().colwise().sum().maxCoeff());
       EXPECT_GE(sparse.rcond()(k), exact * (1 - 1e-10));

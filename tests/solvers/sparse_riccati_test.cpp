@@ -188,7 +188,11 @@ TEST(SparseRiccati, RadiMatchesDenseCareOnA2dConvectionDiffusionModel) {
   EXPECT_LT(relative_difference(Matrix(r.Z * r.Z.transpose()), dense.X), 1e-8);
   // Low rank indeed: far fewer columns than states.
   EXPECT_LT(r.rank, p.A.rows() / 3);
-  EXPECT_EQ(r.residual_history.size(), r.shifts.size());
+  // One history entry per real shift or conjugate pair; the last is the reported residual.
+  EXPECT_EQ(Index(r.shifts.size()), Index(r.iterations));
+  ASSERT_FALSE(r.residual_history.empty());
+  EXPECT_LE(r.residual_history.size(), r.shifts.size());
+  EXPECT_EQ(r.residual_history.back(), r.relative_residual);
   EXPECT_NEAR(r.closed_loop_margin, dense.closed_loop_margin, 1e-8 * dense.closed_loop_margin);
 }
 

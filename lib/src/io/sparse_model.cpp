@@ -146,7 +146,10 @@ lti::SparseStateSpace read_json_model(const std::filesystem::path& path) {
       if (inline_given) return matrix_from_json(document[name], name).sparseView(0.0, 0.0);
       if (!document[file_key].is_string())
         throw_invalid(file_key, "expected a file name (string)");
-      return read_matrix_market(folder / document[file_key].get<std::string>());
+      const std::filesystem::path file = folder / document[file_key].get<std::string>();
+      if (!std::filesystem::exists(file))
+        throw_invalid(file_key, "no such file " + file.string());
+      return read_matrix_market(file);
     } catch (const InvalidInput& e) {
       fail(source, e.what());
     }

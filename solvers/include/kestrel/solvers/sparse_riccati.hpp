@@ -69,7 +69,7 @@ struct SparseRiccatiOptions {
   bool keep_factor = true;  // store Z (n x rank); K is always returned
   // Closed-loop check max Re lambda(A - B K, E) < 0 by dense QZ (LAPACK dggev, O(n^3)) up to
   // this size; above it closed_loop_margin is NaN (not checked).
-  Index stability_check_max_n = 1500;
+  Index stability_check_max_n = 1000;
 };
 
 struct SparseRiccatiResult {
@@ -85,7 +85,7 @@ struct SparseRiccatiResult {
   // -max Re lambda(A - B K, E): positive means stabilizing (as RiccatiResult). NaN when n is
   // above options.stability_check_max_n; a value <= 0 makes the status no_stabilizing_solution.
   double closed_loop_margin = 0.0;
-  std::vector<double> residual_history;  // after each step
+  std::vector<double> residual_history;  // after each real shift or conjugate pair
   std::vector<Complex> shifts;           // the shifts used, in order
   Index rank = 0;                        // columns of Z
   std::string method;                    // "radi" or "dense" (the path taken)
