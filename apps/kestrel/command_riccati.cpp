@@ -74,10 +74,11 @@ void register_riccati(CLI::App& app, bool discrete) {
     SparseCareArgs sparse_args;
   };
   auto args = std::make_shared<Args>();
-  command->add_option("--in,-i", args->in,
-                      discrete ? "problem JSON: A, B, Q, R [, S, E] or A, G, Q"
-                               : "problem JSON: A, B, Q, R [, S, E] or A, G, Q; with --sparse a "
-                                 "sparse model (.mat, JSON with A_mtx, Matrix Market base)")
+  command
+      ->add_option("--in,-i", args->in,
+                   discrete ? "problem JSON: A, B, Q, R [, S, E] or A, G, Q"
+                            : "problem JSON: A, B, Q, R [, S, E] or A, G, Q; with --sparse a "
+                              "sparse model (.mat, JSON with A_mtx, Matrix Market base)")
       ->required();
   command->add_option("--method", args->method,
                       discrete ? "schur | gschur | newton | sign | sda | auto"
@@ -182,8 +183,8 @@ void register_bench(CLI::App& app) {
       const bool methods_given = riccati->get_option("--methods")->count() > 0;
       const bool sizes_given = riccati->get_option("--sizes")->count() > 0;
       if (!args->examples.empty()) throw InvalidInput("--examples: not used by the rail suite");
-      run_rail_bench(methods_given ? args->methods : "", sizes_given ? args->sizes : "",
-                     args->data, args->json);
+      run_rail_bench(methods_given ? args->methods : "", sizes_given ? args->sizes : "", args->data,
+                     args->json);
       return;
     }
     std::vector<solvers::RiccatiMethod> methods;

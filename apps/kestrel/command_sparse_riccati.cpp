@@ -86,8 +86,9 @@ void run_rail_bench(const std::string& methods_text, const std::string& sizes_te
       used = 0;
     }
     if (used != item.size() || item.empty() || !rail_sizes.count(static_cast<Index>(v)))
-      throw InvalidInput("--sizes: expected rail sizes among 371, 1357, 5177, 20209, 79841, got \"" +
-                         sizes_text + "\"");
+      throw InvalidInput(
+          "--sizes: expected rail sizes among 371, 1357, 5177, 20209, 79841, got \"" + sizes_text +
+          "\"");
     sizes.push_back(static_cast<Index>(v));
   }
   const std::filesystem::path folder =
@@ -96,8 +97,8 @@ void run_rail_bench(const std::string& methods_text, const std::string& sizes_te
   std::ostringstream table;
   char line[256];
   std::snprintf(line, sizeof line, "%-12s %6s %-16s %-24s %9s %9s %9s %12s %9s %9s %7s\n", "model",
-                "n", "method", "status", "normres", "margin", "K_diff", "||K||_F", "rank",
-                "time_s", "t/base");
+                "n", "method", "status", "normres", "margin", "K_diff", "||K||_F", "rank", "time_s",
+                "t/base");
   table << line;
   nlohmann::json rows = nlohmann::json::array();
   std::vector<std::string> skipped;
@@ -131,12 +132,12 @@ void run_rail_bench(const std::string& methods_text, const std::string& sizes_te
         if (base_seconds > 0) ratio = sci(r.seconds / base_seconds);
       }
       const std::string name = "rail_" + std::to_string(n);
-      std::snprintf(line, sizeof line, "%-12s %6lld %-16s %-24s %9s %9s %9s %12.8e %9lld %9.3f %7s\n",
-                    name.c_str(), static_cast<long long>(n), r.method.substr(0, 16).c_str(),
-                    std::string(solvers::to_string(r.status)).substr(0, 24).c_str(),
-                    sci(r.relative_residual).c_str(), sci(r.closed_loop_margin).c_str(),
-                    sci(k_diff).c_str(), r.K.norm(), static_cast<long long>(r.rank), r.seconds,
-                    ratio.c_str());
+      std::snprintf(
+          line, sizeof line, "%-12s %6lld %-16s %-24s %9s %9s %9s %12.8e %9lld %9.3f %7s\n",
+          name.c_str(), static_cast<long long>(n), r.method.substr(0, 16).c_str(),
+          std::string(solvers::to_string(r.status)).substr(0, 24).c_str(),
+          sci(r.relative_residual).c_str(), sci(r.closed_loop_margin).c_str(), sci(k_diff).c_str(),
+          r.K.norm(), static_cast<long long>(r.rank), r.seconds, ratio.c_str());
       table << line;
       rows.push_back({{"model", name},
                       {"n", n},

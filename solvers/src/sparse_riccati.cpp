@@ -93,8 +93,8 @@ Matrix compress(const Matrix& G, double relative_tolerance) {
   Index keep = 0;
   for (Index i = 0; i < k; ++i)
     if (lambda(i) > relative_tolerance * top) ++keep;
-  Matrix small = eig.eigenvectors().rightCols(keep) *
-                 lambda.tail(keep).cwiseSqrt().asDiagonal();  // k x keep
+  Matrix small =
+      eig.eigenvectors().rightCols(keep) * lambda.tail(keep).cwiseSqrt().asDiagonal();  // k x keep
   Matrix padded = Matrix::Zero(G.rows(), keep);
   padded.topRows(k) = small;
   return qr.householderQ() * padded;
@@ -230,8 +230,7 @@ void validate(const SparseRiccatiProblem& p) {
   }
   if (p.C.cols() != n) {
     std::ostringstream os;
-    os << "expected " << n << " columns (the size of A), got " << p.C.rows() << " x "
-       << p.C.cols();
+    os << "expected " << n << " columns (the size of A), got " << p.C.rows() << " x " << p.C.cols();
     throw_invalid("C", os.str());
   }
   require_finite(p.A, "A");
@@ -259,8 +258,7 @@ void solve_dense(const SparseRiccatiProblem& p, const Data& d, SparseRiccatiResu
   const Matrix E = d.has_e ? Matrix(p.E) : Matrix::Identity(d.n, d.n);
   const Matrix AXE = dense.A.transpose() * x.X * E;
   const Matrix XE = x.X * E;
-  const Matrix res =
-      AXE + AXE.transpose() - XE.transpose() * p.B * p.B.transpose() * XE + dense.Q;
+  const Matrix res = AXE + AXE.transpose() - XE.transpose() * p.B * p.B.transpose() * XE + dense.Q;
   const double cc = (p.C * p.C.transpose()).norm();
   r.relative_residual = cc > 0 ? res.norm() / cc : res.norm();
   // Z with Z Z' = X: eigenvectors of the (positive semidefinite) X.
@@ -458,9 +456,9 @@ SparseRiccatiResult solve_sparse_care(const SparseRiccatiProblem& problem,
       return r;
     }
   }
-  const bool dense = options.method == SparseRiccatiMethod::dense ||
-                     (options.method == SparseRiccatiMethod::automatic &&
-                      d.n < options.dense_crossover);
+  const bool dense =
+      options.method == SparseRiccatiMethod::dense ||
+      (options.method == SparseRiccatiMethod::automatic && d.n < options.dense_crossover);
   if (dense) {
     solve_dense(problem, d, r);
     if (!options.keep_factor && !options.verify_residual) r.Z.resize(0, 0);

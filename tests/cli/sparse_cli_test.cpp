@@ -75,8 +75,8 @@ class SparseCli : public ::testing::Test {
 
   // The sparse model JSON: A, E from Matrix Market, B, C inline; with_e false drops E.
   std::string sparse_model(bool with_e = true) {
-    nlohmann::json m = {{"A_mtx", "a.mtx"}, {"B", io::matrix_to_json(B_)},
-                        {"C", io::matrix_to_json(C_)}};
+    nlohmann::json m = {
+        {"A_mtx", "a.mtx"}, {"B", io::matrix_to_json(B_)}, {"C", io::matrix_to_json(C_)}};
     if (with_e) m["E_mtx"] = "e.mtx";
     return write(with_e ? "model.json" : "standard.json", m.dump());
   }
@@ -116,9 +116,9 @@ TEST_F(SparseCli, CareSparseAgreesWithTheDenseCareOfTheSameEquation) {
                                         {"Q", io::matrix_to_json(C_.transpose() * C_)},
                                         {"R", io::matrix_to_json(Matrix::Identity(2, 2))}};
   const std::string dense_out = (dir_ / "x.json").string();
-  ASSERT_EQ(run("care --in " + write("p.json", dense_problem.dump()) + " --out " + dense_out)
-                .exit_code,
-            0);
+  ASSERT_EQ(
+      run("care --in " + write("p.json", dense_problem.dump()) + " --out " + dense_out).exit_code,
+      0);
   const auto dense = io::parse_json(io::read_file(dense_out));
   const Matrix X = io::matrix_from_json(dense["X"], "X", n_, n_);
   EXPECT_LT(relative_difference(K, io::matrix_from_json(dense["K"], "K", 2, n_)), 1e-8);

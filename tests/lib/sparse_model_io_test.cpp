@@ -114,8 +114,7 @@ TEST_F(SparseModelFiles, JsonErrorsNameTheFileAndTheField) {
             base + ": B: expected 6 rows (the size of A), got 5");
   // C with NaN written as a (non-JSON) literal: a JSON syntax error with its position.
   write_text(dir_ / "model.json", R"({"A_mtx": "a.mtx", "B": [[1]], "C": [[NaN]]})");
-  EXPECT_THAT(error_of([&] { read_sparse_model(dir_ / "model.json"); }),
-              HasSubstr(base + ": "));
+  EXPECT_THAT(error_of([&] { read_sparse_model(dir_ / "model.json"); }), HasSubstr(base + ": "));
   write_text(dir_ / "model.json", R"({"A_mtx": "absent.mtx", "B": [[1]], "C": [[1]]})");
   EXPECT_EQ(error_of([&] { read_sparse_model(dir_ / "model.json"); }),
             base + ": A_mtx: no such file " + (dir_ / "absent.mtx").string());

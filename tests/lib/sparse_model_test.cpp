@@ -1,3 +1,5 @@
+#include "kestrel/io/sparse_model.hpp"
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <matio.h>
@@ -10,7 +12,6 @@
 #include <tuple>
 
 #include "kestrel/io/matrix_market.hpp"
-#include "kestrel/io/sparse_model.hpp"
 #include "kestrel/lti/frequency_response.hpp"
 #include "kestrel/lti/sparse_frequency_response.hpp"
 #include "kestrel/lti/sparse_state_space.hpp"
@@ -57,8 +58,7 @@ TEST(SparseFrequencyResponse, MatchesTheClosedFormOfADiagonalModel) {
   for (Index k = 0; k < w.size(); ++k) {
     ComplexMatrix expected = D.cast<Complex>();
     for (Index i = 0; i < n; ++i)
-      expected += C.col(i).cast<Complex>() * B.row(i).cast<Complex>() /
-                  Complex(a(i), w(k) * e(i));
+      expected += C.col(i).cast<Complex>() * B.row(i).cast<Complex>() / Complex(a(i), w(k) * e(i));
     EXPECT_LT(relative_difference(r1.at(k), expected), 1e-13) << "w = " << w(k);
     // Every frequency has its own factorization: threads change nothing, to the bit.
     EXPECT_EQ(r1.at(k), r3.at(k));
@@ -96,7 +96,8 @@ SparseStateSpace random_sparse_model(Index n, Index m, Index p, std::uint64_t se
 // and a dense complex LU of jwE - A at every frequency.
 TEST(SparseFrequencyResponse, MatchesDenseReferencesOnRandomSparseModels) {
   for (const auto& [n, m, p, seed] : {std::tuple<Index, Index, Index, std::uint64_t>{300, 3, 2, 41},
-                                      {250, 1, 4, 42}, {400, 2, 2, 43}}) {
+                                      {250, 1, 4, 42},
+                                      {400, 2, 2, 43}}) {
     const SparseStateSpace sys = random_sparse_model(n, m, p, seed);
     const Vector w = log_frequency_grid(1e-2, 1e3, 12);
     const FrequencyResponse sparse = frequency_response(sys, w);
@@ -107,7 +108,8 @@ TEST(SparseFrequencyResponse, MatchesDenseReferencesOnRandomSparseModels) {
       const ComplexMatrix direct =
           sys.C().cast<Complex>() * M.partialPivLu().solve(sys.B().cast<Complex>()) +
           sys.D().cast<Complex>();
-      EXPECT_LT(relative_difference(sparse.at(k), direct), 1e-11) << "n = " << n << ", w = " << w(k);
+      EXPECT_LT(relative_difference(sparse.at(k), direct), 1e-11)
+          << "n = " << n << ", w = " << w(k);
       EXPECT_LT(relative_difference(sparse.at(k), hessenberg.at(k)), 1e-9)
           << "n = " << n << ", w = " << w(k);
       // The 1-norm condition estimate (a lower bound on the condition number), within a
@@ -128,8 +130,7 @@ TEST(SparseFrequencyResponse, RejectsAPoleOnTheAxis) {
   const SparseStateSpace sys(A, SparseMatrix(), Matrix::Ones(2, 1), Matrix::Ones(1, 2));
   Vector w(2);
   w << 0.0, 1.0;
-  EXPECT_THAT(error_of([&] { frequency_response(sys, w); }),
-              HasSubstr("w = 0 rad/s is singular"));
+  EXPECT_THAT(error_of([&] { frequency_response(sys, w); }), HasSubstr("w = 0 rad/s is singular"));
 }
 
 TEST(SparseStateSpace, RejectsBadInputNamingTheArgument) {
@@ -211,7 +212,8 @@ TEST(RailModel, ReadsAndMatchesTheDenseFrequencyResponse) {
   EXPECT_EQ(sys.num_inputs(), 7);
   EXPECT_EQ(sys.num_outputs(), 6);
   EXPECT_EQ(sys.A().nonZeros(), 2341);
-  EXPECT_LT(Matrix(sys.E() - SparseMatrix(sys.E().transpose())).norm(), 1e-14 * Matrix(sys.E()).norm());
+  EXPECT_LT(Matrix(sys.E() - SparseMatrix(sys.E().transpose())).norm(),
+            1e-14 * Matrix(sys.E()).norm());
   const Vector w = log_frequency_grid(1e-6, 1e2, 25);
   const FrequencyResponse sparse = frequency_response(sys, w);
   const FrequencyResponse dense = frequency_response(sys.to_dense(), w);

@@ -15,9 +15,9 @@
 namespace kestrel::solvers {
 namespace {
 
-using ::testing::HasSubstr;
 using kestrel::testing::random_matrix;
 using kestrel::testing::relative_difference;
+using ::testing::HasSubstr;
 
 // 1-D heat equation, finite elements on n nodes: stiffness -A = tridiag(-1, 2, -1) * (n+1),
 // mass E = tridiag(1, 4, 1) / (6 (n+1)). Symmetric, A negative definite, E positive definite.

@@ -31,8 +31,8 @@ struct MatVarFree {
 };
 
 // A real double variable, sparse or full, as a sparse matrix.
-SparseMatrix mat_variable(mat_t* file, const char* name, const std::string& source,
-                          bool required, bool* found) {
+SparseMatrix mat_variable(mat_t* file, const char* name, const std::string& source, bool required,
+                          bool* found) {
   std::unique_ptr<matvar_t, MatVarFree> v(Mat_VarRead(file, name));
   *found = v != nullptr;
   const std::string where = source + ": variable '" + name + "'";
@@ -123,9 +123,9 @@ lti::SparseStateSpace read_json_model(const std::filesystem::path& path) {
     fail(source, e.what());
   }
   if (!document.is_object()) fail(source, "expected a JSON object with A or A_mtx, B, C");
-  static const char* const known[] = {"A", "E", "B", "C", "D", "A_mtx", "E_mtx", "B_mtx",
-                                      "C_mtx", "D_mtx", "Ts", "n", "m", "p", "inputs", "outputs",
-                                      "name", "description"};
+  static const char* const known[] = {"A",     "E",     "B",      "C",       "D",    "A_mtx",
+                                      "E_mtx", "B_mtx", "C_mtx",  "D_mtx",   "Ts",   "n",
+                                      "m",     "p",     "inputs", "outputs", "name", "description"};
   for (const auto& item : document.items())
     if (std::find(std::begin(known), std::end(known), item.key()) == std::end(known))
       fail(source, "unknown field \"" + item.key() + "\"");
@@ -144,11 +144,9 @@ lti::SparseStateSpace read_json_model(const std::filesystem::path& path) {
     }
     try {
       if (inline_given) return matrix_from_json(document[name], name).sparseView(0.0, 0.0);
-      if (!document[file_key].is_string())
-        throw_invalid(file_key, "expected a file name (string)");
+      if (!document[file_key].is_string()) throw_invalid(file_key, "expected a file name (string)");
       const std::filesystem::path file = folder / document[file_key].get<std::string>();
-      if (!std::filesystem::exists(file))
-        throw_invalid(file_key, "no such file " + file.string());
+      if (!std::filesystem::exists(file)) throw_invalid(file_key, "no such file " + file.string());
       return read_matrix_market(file);
     } catch (const InvalidInput& e) {
       fail(source, e.what());
@@ -164,8 +162,7 @@ lti::SparseStateSpace read_json_model(const std::filesystem::path& path) {
     const auto& value = document[field];
     if (!value.is_array()) fail(source, std::string(field) + ": expected an array of strings");
     for (const auto& entry : value) {
-      if (!entry.is_string())
-        fail(source, std::string(field) + ": expected an array of strings");
+      if (!entry.is_string()) fail(source, std::string(field) + ": expected an array of strings");
       list.push_back(entry.get<std::string>());
     }
     return list;
@@ -202,8 +199,9 @@ lti::SparseStateSpace read_sparse_model(const std::filesystem::path& path) {
     return read_json_model(path);
   }
   if (std::filesystem::exists(with_suffix(path, ".A"))) return read_matrix_market_set(path);
-  fail(path.string(), "not a sparse model: expected a .mat file, a JSON model or Matrix Market files " +
-                          path.string() + ".A, .B, .C [, .E, .D]");
+  fail(path.string(),
+       "not a sparse model: expected a .mat file, a JSON model or Matrix Market files " +
+           path.string() + ".A, .B, .C [, .E, .D]");
 }
 
 }  // namespace kestrel::io
