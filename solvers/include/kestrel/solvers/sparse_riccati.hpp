@@ -51,9 +51,11 @@ SparseRiccatiMethod sparse_riccati_method_from_string(std::string_view name);
 std::string_view to_string(ShiftStrategy strategy);
 ShiftStrategy shift_strategy_from_string(std::string_view name);
 
-// Measured on the rail models (docs/architecture.md, "Sparse path"): below this size the dense
-// solver is faster.
-inline constexpr Index kDefaultDenseCrossover = 200;
+// Measured (benchmarks/sparse_benchmark.cpp, docs/architecture.md "Sparse path"): RADI was
+// faster than the dense solve_care at every size measured, n >= 100 (heat n = 100: 1.0 ms vs
+// 36 ms; rail_371: 0.4 s vs 2.2 s CPU). Below 100 the dense solver costs under 40 ms and needs
+// no shifts, so auto keeps it there.
+inline constexpr Index kDefaultDenseCrossover = 100;
 
 struct SparseRiccatiOptions {
   SparseRiccatiMethod method = SparseRiccatiMethod::automatic;
