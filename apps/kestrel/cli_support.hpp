@@ -23,6 +23,7 @@ void register_norm(CLI::App& app);
 void register_lsim(CLI::App& app);
 void register_step(CLI::App& app);
 void register_hinfnorm(CLI::App& app);
+void register_hinfsyn(CLI::App& app);
 void register_weights(CLI::App& app);
 void register_care(CLI::App& app);
 void register_dare(CLI::App& app);

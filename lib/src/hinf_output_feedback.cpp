@@ -37,6 +37,8 @@ constexpr double kEps = std::numeric_limits<double>::epsilon();
 constexpr double kAxisTolerance = 1e-8;
 // X >= 0 unless lambda_min(X) < -kPsdTolerance ||X||_2 (or 10x the Riccati error bound).
 constexpr double kPsdTolerance = 1e-8;
+// The most the Riccati error bound may widen kPsdTolerance.
+constexpr double kMaxPsdSlack = 1e-6;
 // rho(XY) < gamma^2 (1 - kRadiusMargin): below it E = I - gamma^-2 YX is numerically singular.
 constexpr double kRadiusMargin = 1e-12;
 // Singular values of E below kDescriptorRcond sigma_max(E) are treated as 0: those controller
@@ -383,8 +385,12 @@ bool psd_check(const Matrix& X, double error_bound, double* logged, double* lamb
   const double norm = std::max(std::abs(d(0)), std::abs(d(d.size() - 1)));
   *lambda_min = d(0);
   *logged = d(0) / std::max(1.0, norm);
+  // The solver's own error estimate widens the tolerance, but only up to kMaxPsdSlack: near a
+  // high-gain optimum X blows up and its error bound exceeds 1, and a clearly negative X must
+  // not pass as ">= 0 within the error" (it would then be clipped to 0 in rho(XY)).
   double tolerance = kPsdTolerance;
-  if (std::isfinite(error_bound)) tolerance = std::max(tolerance, 10.0 * error_bound);
+  if (std::isfinite(error_bound))
+    tolerance = std::max(tolerance, std::min(10.0 * error_bound, kMaxPsdSlack));
   return d(0) >= -tolerance * norm;
 }
 
@@ -397,6 +403,11 @@ double spectral_radius_xy(const Matrix& X, const Matrix& Y) {
   const Matrix M = half * (0.5 * (Y + Y.transpose())) * half;
   const Eigen::SelfAdjointEigenSolver<Matrix> m(0.5 * (M + M.transpose()), Eigen::EigenvaluesOnly);
   return std::max(0.0, m.eigenvalues()(m.eigenvalues().size() - 1));
+}
+
+double max_real_part(const Matrix& M) {
+  if (M.size() == 0) return -kInf;
+  return Eigen::EigenSolver<Matrix>(M, false).eigenvalues().real().maxCoeff();
 }
 
 struct GammaSolution {
@@ -484,6 +495,18 @@ GammaTest test_gamma(const Plant& q, double gamma, double parrott,
   if (!riccati_side(y_problem(q, gamma), "y", options, t, &ry, &t.y_min_eigenvalue,
                     &t.y_residual))
     return t;
+  // Implied by X, Y >= 0 stabilizing (Zhou-Doyle-Glover Lemma 16.?), checked because a
+  // breakdown of the solver near the optimum shows here first: A + B2 F2 and A + L2 C2 stable.
+  const Matrix F2 = -rx.K.bottomRows(q.nu()), L2 = -ry.K.bottomRows(q.ny()).transpose();
+  const double x_margin = -max_real_part(q.A + q.B2 * F2);
+  const double y_margin = -max_real_part(q.A + L2 * q.C2);
+  t.closed_loop_margin = std::min(x_margin, y_margin);
+  if (!(t.closed_loop_margin > 0.0)) {
+    t.failed_test = "closed_loop";
+    t.detail = x_margin > 0.0 ? "A + L2 C2 has an eigenvalue with Re = " + fmt(-y_margin)
+                              : "A + B2 F2 has an eigenvalue with Re = " + fmt(-x_margin);
+    return t;
+  }
   const double rho = spectral_radius_xy(rx.X, ry.X);
   t.spectral_radius = rho / (gamma * gamma);
   if (!(t.spectral_radius < 1.0 - kRadiusMargin)) {
@@ -563,12 +586,14 @@ StateSpace central_controller(const Plant& q, double gamma, const GammaSolution&
 
 std::string validate(const StateSpace& plant, Index nmeas, Index ncon,
                      const HinfSynthesisOptions& o) {
-  if (ncon < 1 || ncon > plant.num_inputs())
-    return "ncon: expected 1.." + std::to_string(plant.num_inputs()) + " controls, got " +
-           std::to_string(ncon);
-  if (nmeas < 1 || nmeas > plant.num_outputs())
-    return "nmeas: expected 1.." + std::to_string(plant.num_outputs()) + " measurements, got " +
-           std::to_string(nmeas);
+  // At least one disturbance and one performance output must remain.
+  if (ncon < 1 || ncon >= plant.num_inputs())
+    return "ncon: expected 1.." + std::to_string(plant.num_inputs() - 1) + " controls (the plant has " +
+           std::to_string(plant.num_inputs()) + " inputs), got " + std::to_string(ncon);
+  if (nmeas < 1 || nmeas >= plant.num_outputs())
+    return "nmeas: expected 1.." + std::to_string(plant.num_outputs() - 1) +
+           " measurements (the plant has " + std::to_string(plant.num_outputs()) +
+           " outputs), got " + std::to_string(nmeas);
   if (!(o.relative_tolerance >= 1e-14 && o.relative_tolerance <= 0.5))
     return "relative_tolerance: expected a value in [1e-14, 0.5], got " +
            format_double(o.relative_tolerance);

@@ -1,0 +1,186 @@
+// kestrel hinfsyn: H-inf synthesis by gamma-iteration (output feedback, DGKF; or state feedback
+// with --state-feedback), the result JSON of docs/formats.md ("H-inf results").
+//
+// Exit status: 1 with one line and no file on bad input; 2 with the result JSON written (its
+// status, assumptions and log say why) when there is no verified controller.
+#include <iostream>
+#include <sstream>
+
+#include "cli_support.hpp"
+#include "kestrel/lti/hinf_synthesis.hpp"
+
+namespace kestrel::cli {
+
+namespace {
+
+struct Args {
+  std::string in, out, regularize;
+  Index ncon = 0, nmeas = 0;
+  bool state_feedback = false, verbose = false;
+  double gamma_max = 0.0, rel_tol = 1e-6, suboptimal = 0.0;
+};
+
+nlohmann::json assumptions_to_json(const std::vector<lti::AssumptionCheck>& checks) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const auto& c : checks) out.push_back({{"name", c.name}, {"holds", c.holds}, {"detail", c.detail}});
+  return out;
+}
+
+nlohmann::json log_to_json(const std::vector<lti::GammaTest>& log) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const auto& t : log) {
+    out.push_back({{"gamma", t.gamma},
+                   {"feasible", t.feasible},
+                   {"failed_test", t.failed_test},
+                   {"detail", t.detail},
+                   {"x_min_eigenvalue", number_to_json(t.x_min_eigenvalue)},
+                   {"y_min_eigenvalue", number_to_json(t.y_min_eigenvalue)},
+                   {"spectral_radius", number_to_json(t.spectral_radius)},
+                   {"x_residual", number_to_json(t.x_residual)},
+                   {"y_residual", number_to_json(t.y_residual)},
+                   {"closed_loop_margin", number_to_json(t.closed_loop_margin)}});
+  }
+  return out;
+}
+
+// One line per gamma on stderr (stdout may carry the JSON).
+void print_log(const std::vector<lti::GammaTest>& log) {
+  for (const auto& t : log) {
+    std::ostringstream line;
+    line.precision(10);
+    line << "gamma " << t.gamma << ": " << (t.feasible ? "feasible" : "infeasible");
+    if (!t.failed_test.empty()) line << " [" << t.failed_test << "] " << t.detail;
+    line.precision(3);
+    if (!std::isnan(t.x_min_eigenvalue)) line << "; min eig X " << t.x_min_eigenvalue;
+    if (!std::isnan(t.y_min_eigenvalue)) line << ", Y " << t.y_min_eigenvalue;
+    if (!std::isnan(t.spectral_radius)) line << "; rho(XY)/gamma^2 " << t.spectral_radius;
+    if (!std::isnan(t.x_residual)) line << "; residual X " << t.x_residual;
+    if (!std::isnan(t.y_residual)) line << ", Y " << t.y_residual;
+    std::cerr << line.str() << '\n';
+  }
+}
+
+double parse_regularization(const std::string& text) {
+  if (text.empty()) return 0.0;
+  if (text == "auto") return -1.0;
+  std::size_t used = 0;
+  double eps = 0.0;
+  try {
+    eps = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != text.size() || !(eps > 0.0) || !std::isfinite(eps))
+    throw InvalidInput("--regularize: expected \"auto\" or an eps > 0, got \"" + text + "\"");
+  return eps;
+}
+
+lti::StateFeedbackPlant state_feedback_plant(const lti::StateSpace& P, Index nmeas, Index ncon) {
+  if (P.is_discrete()) throw InvalidInput("--state-feedback: continuous-time plants only");
+  const Index nw = P.num_inputs() - ncon, nz = P.num_outputs() - nmeas;
+  lti::StateFeedbackPlant plant;
+  plant.A = P.A();
+  plant.B1 = P.B().leftCols(nw);
+  plant.B2 = P.B().rightCols(ncon);
+  plant.C1 = P.C().topRows(nz);
+  plant.D11 = P.D().topLeftCorner(nz, nw);
+  plant.D12 = P.D().topRightCorner(nz, ncon);
+  return plant;
+}
+
+void run(const Args& args) {
+  const io::ModelFile file = load_model(args.in);
+  Index ncon = args.ncon, nmeas = args.nmeas;
+  if ((ncon == 0) != (nmeas == 0)) throw InvalidInput("--ncon, --nmeas: give both or neither");
+  if (ncon == 0) {
+    if (!file.partition)
+      throw InvalidInput("--ncon, --nmeas: the model has no ncon/nmeas partition; give both");
+    ncon = file.partition->ncon;
+    nmeas = file.partition->nmeas;
+  }
+  lti::HinfSynthesisOptions options;
+  options.relative_tolerance = args.rel_tol;
+  options.suboptimality = args.suboptimal;
+  options.gamma_max = args.gamma_max;
+  options.regularization = parse_regularization(args.regularize);
+
+  nlohmann::json document;
+  std::string status, message;
+  std::vector<lti::GammaTest> log;
+  if (args.state_feedback) {
+    if (ncon >= file.model.num_inputs() || nmeas >= file.model.num_outputs())
+      throw InvalidInput("--ncon, --nmeas: expected fewer than the plant's " +
+                         std::to_string(file.model.num_inputs()) + " inputs and " +
+                         std::to_string(file.model.num_outputs()) + " outputs");
+    const lti::StateFeedbackResult r =
+        lti::hinf_state_feedback(state_feedback_plant(file.model, nmeas, ncon), options);
+    if (r.status == lti::HinfSynthesisStatus::invalid_input) throw InvalidInput(r.message);
+    lti::StateSpace K = lti::StateSpace::gain(r.K.size() ? r.K : Matrix::Zero(ncon, file.model.num_states()));
+    K.set_input_names(lti::default_names("x", file.model.num_states()));
+    K.set_output_names(std::vector<std::string>(file.model.input_names().end() - ncon,
+                                                file.model.input_names().end()));
+    status = lti::to_string(r.status);
+    message = r.message;
+    log = r.log;
+    document = {{"gamma_opt", number_to_json(r.gamma_opt)},
+                {"gamma", number_to_json(r.gamma)},
+                {"controller", r.ok() ? io::model_to_json(K) : nlohmann::json(nullptr)},
+                {"closed_loop_hinf", number_to_json(r.closed_loop_hinf)},
+                {"closed_loop_max_real_pole", number_to_json(r.closed_loop_max_real_pole)},
+                {"assumptions", assumptions_to_json(r.assumptions)}};
+  } else {
+    const lti::OutputFeedbackResult r = lti::hinf_output_feedback(file.model, nmeas, ncon, options);
+    if (r.status == lti::HinfSynthesisStatus::invalid_input) throw InvalidInput(r.message);
+    status = lti::to_string(r.status);
+    message = r.message;
+    log = r.log;
+    document = {{"gamma_opt", number_to_json(r.gamma_opt)},
+                {"gamma", number_to_json(r.gamma)},
+                {"controller", r.ok() ? io::model_to_json(r.controller) : nlohmann::json(nullptr)},
+                {"closed_loop_hinf", number_to_json(r.closed_loop_hinf)},
+                {"closed_loop_max_real_pole", number_to_json(r.closed_loop_max_real_pole)},
+                {"regularization", r.regularization},
+                {"assumptions", assumptions_to_json(r.assumptions)}};
+  }
+  document["status"] = status;
+  document["message"] = message;
+  document["mode"] = args.state_feedback ? "state_feedback" : "output_feedback";
+  document["log"] = log_to_json(log);
+  if (args.verbose) {
+    print_log(log);
+    std::cerr << message << '\n';
+  }
+  emit_json(args.out, document);
+  if (status != "ok") throw NoSolution(status + ": " + message);
+}
+
+}  // namespace
+
+void register_hinfsyn(CLI::App& app) {
+  auto* command = app.add_subcommand(
+      "hinfsyn", "H-inf synthesis by gamma-iteration (DGKF output feedback or state feedback)");
+  auto args = std::make_shared<Args>();
+  command->add_option("--in,-i,--model,-m", args->in,
+                      "generalized plant JSON (Kestrel with ncon/nmeas, or COMPleib)")
+      ->required();
+  command->add_option("--ncon", args->ncon, "number of controls (the last inputs)")
+      ->check(CLI::PositiveNumber);
+  command->add_option("--nmeas", args->nmeas, "number of measurements (the last outputs)")
+      ->check(CLI::PositiveNumber);
+  command->add_flag("--state-feedback", args->state_feedback,
+                    "design u = K x (full state), ignoring the measurements");
+  command->add_option("--gamma-max", args->gamma_max, "upper end of the search (default: automatic)")
+      ->check(CLI::PositiveNumber);
+  command->add_option("--rel-tol", args->rel_tol, "relative tolerance of the bisection on gamma")
+      ->check(CLI::Range(1e-14, 0.5));
+  command->add_option("--suboptimal", args->suboptimal,
+                      "delta: design the controller at (1 + delta) gamma_opt")
+      ->check(CLI::NonNegativeNumber);
+  command->add_option("--regularize", args->regularize,
+                      "singular D12 / D21: eps > 0, or auto (gamma is then an upper bound)");
+  command->add_option("--out,-o", args->out, "result JSON file (default: stdout)");
+  command->add_flag("--verbose,-v", args->verbose, "print the per-gamma log on stderr");
+  command->callback([args] { run(*args); });
+}
+
+}  // namespace kestrel::cli
