@@ -28,6 +28,8 @@ void register_weights(CLI::App& app);
 void register_care(CLI::App& app);
 void register_dare(CLI::App& app);
 void register_bench(CLI::App& app);
+// Adds "hinfsyn" under "bench" (command_hinfsyn.cpp; called by register_bench).
+void register_bench_hinfsyn(CLI::App& bench);
 
 // Thrown after a result whose status is not ok has been written: main prints the message
 // (one line) and exits with status 2.

@@ -3,7 +3,12 @@
 //
 // Exit status: 1 with one line and no file on bad input; 2 with the result JSON written (its
 // status, assumptions and log say why) when there is no verified controller.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
 #include <iostream>
+#include <map>
 #include <sstream>
 
 #include "cli_support.hpp"
@@ -154,7 +159,102 @@ void run(const Args& args) {
   if (status != "ok") throw NoSolution(status + ": " + message);
 }
 
+// Verified full-order optima of the DGKF-regular dev plants (shared/docs/algorithms.md, sec. 5).
+const std::map<std::string, double>& compleib_references() {
+  static const std::map<std::string, double> references = {
+      {"AC4", 0.557291}, {"AC8", 1.616481},  {"HE5", 1.765037},
+      {"NN13", 10.18426}, {"NN14", 9.431387}, {"CDP", 0.4779007}};
+  return references;
+}
+
+struct BenchArgs {
+  std::string suite = "compleib", data = "../shared/compleib/json", plants, json;
+  double rel_tol = 1e-6;
+};
+
+// Every COMPleib plant (or the chosen ones) through hinf_output_feedback: the regular ones are
+// iterated, the others answered with the failed assumption; one table row per plant.
+void run_bench(const BenchArgs& args) {
+  if (args.suite != "compleib")
+    throw InvalidInput("--suite: expected compleib, got \"" + args.suite + "\"");
+  const std::filesystem::path dir(args.data);
+  if (!std::filesystem::is_directory(dir))
+    throw InvalidInput("--data: no folder " + dir.string() + " (the COMPleib json folder)");
+  std::vector<std::string> names;
+  if (args.plants.empty()) {
+    for (const auto& entry : std::filesystem::directory_iterator(dir))
+      if (entry.path().extension() == ".json") names.push_back(entry.path().stem().string());
+    std::sort(names.begin(), names.end());
+  } else {
+    std::stringstream in(args.plants);
+    std::string item;
+    while (std::getline(in, item, ',')) {
+      if (!std::filesystem::exists(dir / (item + ".json")))
+        throw InvalidInput("--plants: no plant " + item + " in " + dir.string());
+      names.push_back(item);
+    }
+  }
+  nlohmann::json rows = nlohmann::json::array();
+  std::ostringstream table;
+  char line[512];
+  std::snprintf(line, sizeof line, "%-6s %4s  %-19s %14s %12s %10s %14s %6s %9s\n", "plant", "n",
+                "status", "gamma_opt", "reference", "rel.diff", "||T_zw||inf", "tests",
+                "seconds");
+  table << line;
+  for (const std::string& name : names) {
+    const io::ModelFile file = io::read_model(dir / (name + ".json"));
+    lti::HinfSynthesisOptions options;
+    options.relative_tolerance = args.rel_tol;
+    options.suboptimality = 1e-3;
+    const auto start = std::chrono::steady_clock::now();
+    const lti::OutputFeedbackResult r = lti::hinf_output_feedback(
+        file.model, file.partition->nmeas, file.partition->ncon, options);
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const auto ref = compleib_references().find(name);
+    const double reference = ref == compleib_references().end() ? lti::kNotComputed : ref->second;
+    const double diff = r.gamma_opt / reference - 1.0;
+    std::string status = lti::to_string(r.status);
+    if (r.status == lti::HinfSynthesisStatus::assumption_failed)
+      for (const auto& c : r.assumptions)
+        if (!c.holds) {
+          status += ": " + c.name.substr(0, c.name.find(' ', 4));
+          break;
+        }
+    std::snprintf(line, sizeof line, "%-6s %4ld  %-19s %14.8g %12.8g %10.2e %14.8g %6zu %9.3f\n",
+                  name.c_str(), static_cast<long>(file.model.num_states()),
+                  status.substr(0, 19).c_str(), r.gamma_opt, reference, diff, r.closed_loop_hinf,
+                  r.log.size(), seconds);
+    table << line;
+    rows.push_back({{"plant", name},
+                    {"n", file.model.num_states()},
+                    {"status", lti::to_string(r.status)},
+                    {"message", r.message},
+                    {"gamma_opt", number_to_json(r.gamma_opt)},
+                    {"reference", number_to_json(reference)},
+                    {"closed_loop_hinf", number_to_json(r.closed_loop_hinf)},
+                    {"gamma_tests", r.log.size()},
+                    {"seconds", seconds}});
+  }
+  emit("", table.str());
+  if (!args.json.empty())
+    emit_json(args.json, {{"suite", args.suite}, {"relative_tolerance", args.rel_tol}, {"rows", rows}});
+}
+
 }  // namespace
+
+void register_bench_hinfsyn(CLI::App& bench) {
+  auto* command = bench.add_subcommand(
+      "hinfsyn", "H-inf output feedback over the COMPleib plants: gamma_opt vs references, time");
+  auto args = std::make_shared<BenchArgs>();
+  command->add_option("--suite", args->suite, "compleib");
+  command->add_option("--data", args->data, "folder with the COMPleib NAME.json files");
+  command->add_option("--plants", args->plants, "comma-separated plant names (default: all)");
+  command->add_option("--rel-tol", args->rel_tol, "relative tolerance of the bisection")
+      ->check(CLI::Range(1e-14, 0.5));
+  command->add_option("--json", args->json, "also write the rows as JSON");
+  command->callback([args] { run_bench(*args); });
+}
 
 void register_hinfsyn(CLI::App& app) {
   auto* command = app.add_subcommand(

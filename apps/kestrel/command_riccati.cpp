@@ -133,6 +133,7 @@ void register_dare(CLI::App& app) { register_riccati(app, true); }
 void register_bench(CLI::App& app) {
   auto* bench = app.add_subcommand("bench", "benchmark harnesses");
   bench->require_subcommand(1);
+  register_bench_hinfsyn(*bench);
   auto* riccati =
       bench->add_subcommand("riccati", "CAREX / DAREX / random Riccati suites: table and ratios");
   struct Args {

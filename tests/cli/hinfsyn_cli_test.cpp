@@ -96,7 +96,7 @@ TEST_F(HinfsynCli, FirstOrderPlantReachesTheClosedFormOptimum) {
   ASSERT_GT(result["log"].size(), 5u);
   for (const auto& t : result["log"]) {
     EXPECT_TRUE(t.contains("gamma") && t.contains("feasible") && t.contains("failed_test"));
-    if (!t["feasible"].get<bool>()) EXPECT_FALSE(t["failed_test"].get<std::string>().empty());
+    EXPECT_EQ(t["feasible"].get<bool>(), t["failed_test"].get<std::string>().empty());
   }
   expect_verified(result, io::model_from_json(io::parse_json(kFirstOrderPlant)).model, 1, 1);
 }
