@@ -1,0 +1,143 @@
+// H-inf output-feedback synthesis on the COMPleib DGKF-regular dev plants: Kestrel's
+// hinf_output_feedback (relative tolerance 1e-6) side by side with SLICOT SB10AD (JOB = 1,
+// bisection, GTOL = 1e-6 x the Kestrel optimum, started at 10x it), when SLICOT is found. Each
+// gamma is checked independently: the closed loop (SB10AD's AC..DC, Kestrel's lft_lower) must
+// be stable, and its ||T_zw||inf (hinf_norm) is printed next to the gamma claimed.
+//
+//   build/release/bin/kestrel_hinfsyn_benchmark [COMPleib json folder] [PLANT ...]
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "kestrel/io/model_json.hpp"
+#include "kestrel/lti/analysis.hpp"
+#include "kestrel/lti/hinf_norm.hpp"
+#include "kestrel/lti/hinf_synthesis.hpp"
+#include "kestrel/lti/interconnect.hpp"
+
+#ifdef KESTREL_HAVE_SLICOT
+extern "C" void sb10ad_(const int* job, const int* n, const int* m, const int* np,
+                        const int* ncon, const int* nmeas, double* gamma, const double* a,
+                        const int* lda, const double* b, const int* ldb, const double* c,
+                        const int* ldc, const double* d, const int* ldd, double* ak,
+                        const int* ldak, double* bk, const int* ldbk, double* ck,
+                        const int* ldck, double* dk, const int* lddk, double* ac,
+                        const int* ldac, double* bc, const int* ldbc, double* cc,
+                        const int* ldcc, double* dc, const int* lddc, double* rcond,
+                        const double* gtol, const double* actol, int* iwork, const int* liwork,
+                        double* dwork, const int* ldwork, int* bwork, const int* lbwork,
+                        int* info);
+#endif
+
+namespace {
+
+using kestrel::Index;
+using kestrel::Matrix;
+using kestrel::lti::StateSpace;
+
+template <typename F>
+double seconds_per_call(F&& call) {
+  int calls = 0;
+  const auto start = std::chrono::steady_clock::now();
+  double elapsed = 0.0;
+  do {
+    call();
+    ++calls;
+    elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  } while (elapsed < 0.3 && calls < 50);
+  return elapsed / calls;
+}
+
+double verified_norm(const StateSpace& loop) {
+  if (!kestrel::lti::is_stable(loop)) return std::numeric_limits<double>::infinity();
+  return kestrel::lti::hinf_norm(loop).norm;
+}
+
+#ifdef KESTREL_HAVE_SLICOT
+struct Sb10adRun {
+  int info = 0;
+  double gamma = 0.0, closed_loop = 0.0;
+};
+
+Sb10adRun run_sb10ad(const StateSpace& P, int ncon, int nmeas, double gamma0, double gtol) {
+  const int n = static_cast<int>(P.num_states()), m = static_cast<int>(P.num_inputs()),
+            np = static_cast<int>(P.num_outputs());
+  const int one = 1, job = 1, ld = std::max(1, std::max(n, std::max(m, np)));
+  auto padded = [&](const Matrix& M, int rows_ld) {
+    Matrix out = Matrix::Zero(rows_ld, std::max<Index>(1, M.cols()));
+    out.topLeftCorner(M.rows(), M.cols()) = M;
+    return out;
+  };
+  const Matrix A = padded(P.A(), ld), B = padded(P.B(), ld), C = padded(P.C(), ld),
+               D = padded(P.D(), ld);
+  Matrix AK(ld, ld), BK(ld, ld), CK(ld, ld), DK(ld, ld), AC(2 * ld, 2 * ld), BC(2 * ld, ld),
+      CC(ld, 2 * ld), DC(ld, ld);
+  const int ldk = ld, ldc2 = 2 * ld;
+  double rcond[4];
+  const double actol = 0.0;
+  const int liwork = std::max(2 * std::max({n, m - ncon, np - nmeas, ncon, nmeas}), n * n) + 8;
+  const int s = n + m + np;
+  const int ldwork = 20 * s * s + 1000;
+  std::vector<int> iwork(liwork), bwork(2 * n + 8);
+  std::vector<double> dwork(ldwork);
+  const int lbwork = static_cast<int>(bwork.size());
+  Sb10adRun run;
+  run.gamma = gamma0;
+  sb10ad_(&job, &n, &m, &np, &ncon, &nmeas, &run.gamma, A.data(), &ld, B.data(), &ld, C.data(),
+          &ld, D.data(), &ld, AK.data(), &ldk, BK.data(), &ldk, CK.data(), &ldk, DK.data(), &ldk,
+          AC.data(), &ldc2, BC.data(), &ldc2, CC.data(), &ld, DC.data(), &ld, rcond, &gtol,
+          &actol, iwork.data(), &liwork, dwork.data(), &ldwork, bwork.data(), &lbwork,
+          &run.info);
+  (void)one;
+  if (run.info == 0) {
+    const int nw = m - ncon, nz = np - nmeas;
+    const StateSpace loop(AC.topLeftCorner(2 * n, 2 * n), BC.topLeftCorner(2 * n, nw),
+                          CC.topLeftCorner(nz, 2 * n), DC.topLeftCorner(nz, nw));
+    run.closed_loop = verified_norm(loop);
+  }
+  return run;
+}
+#endif
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::filesystem::path dir = argc > 1 ? argv[1] : "../shared/compleib/json";
+  std::vector<std::string> plants;
+  for (int i = 2; i < argc; ++i) plants.emplace_back(argv[i]);
+  if (plants.empty()) plants = {"AC4", "AC8", "HE5", "NN13", "NN14", "CDP"};
+  std::printf("%-6s %4s | %13s %13s %9s | %13s %13s %9s %5s | %7s\n", "plant", "n",
+              "kestrel gamma", "||T_zw||inf", "seconds", "SB10AD gamma", "||T_zw||inf",
+              "seconds", "info", "ratio");
+  for (const std::string& name : plants) {
+    const kestrel::io::ModelFile file = kestrel::io::read_model(dir / (name + ".json"));
+    const StateSpace& P = file.model;
+    const Index ncon = file.partition->ncon, nmeas = file.partition->nmeas;
+    kestrel::lti::HinfSynthesisOptions options;
+    options.relative_tolerance = 1e-6;
+    kestrel::lti::OutputFeedbackResult result;
+    const double t_kestrel = seconds_per_call(
+        [&] { result = kestrel::lti::hinf_output_feedback(P, nmeas, ncon, options); });
+    double loop_norm = std::numeric_limits<double>::quiet_NaN();
+    if (result.ok()) loop_norm = verified_norm(kestrel::lti::lft_lower(P, result.controller, nmeas, ncon));
+    std::printf("%-6s %4ld | %13.8g %13.8g %9.4f |", name.c_str(),
+                static_cast<long>(P.num_states()), result.gamma_opt, loop_norm, t_kestrel);
+#ifdef KESTREL_HAVE_SLICOT
+    Sb10adRun sb;
+    const double gamma0 = 10.0 * (result.ok() ? result.gamma_opt : 1.0);
+    const double gtol = 1e-6 * (result.ok() ? result.gamma_opt : 1.0);
+    const double t_slicot = seconds_per_call([&] {
+      sb = run_sb10ad(P, static_cast<int>(ncon), static_cast<int>(nmeas), gamma0, gtol);
+    });
+    std::printf(" %13.8g %13.8g %9.4f %5d | %7.2f\n", sb.gamma, sb.closed_loop, t_slicot, sb.info,
+                t_kestrel / t_slicot);
+#else
+    std::printf(" %13s %13s %9s %5s | %7s\n", "-", "-", "-", "-", "-");
+#endif
+  }
+  std::printf("ratio = time(Kestrel) / time(SB10AD); Kestrel's time includes the assumption "
+              "checks, the controller and its closed-loop verification.\n");
+  return 0;
+}
