@@ -18,17 +18,15 @@
 #include "kestrel/lti/interconnect.hpp"
 
 #ifdef KESTREL_HAVE_SLICOT
-extern "C" void sb10ad_(const int* job, const int* n, const int* m, const int* np,
-                        const int* ncon, const int* nmeas, double* gamma, const double* a,
-                        const int* lda, const double* b, const int* ldb, const double* c,
-                        const int* ldc, const double* d, const int* ldd, double* ak,
-                        const int* ldak, double* bk, const int* ldbk, double* ck,
-                        const int* ldck, double* dk, const int* lddk, double* ac,
-                        const int* ldac, double* bc, const int* ldbc, double* cc,
+extern "C" void sb10ad_(const int* job, const int* n, const int* m, const int* np, const int* ncon,
+                        const int* nmeas, double* gamma, const double* a, const int* lda,
+                        const double* b, const int* ldb, const double* c, const int* ldc,
+                        const double* d, const int* ldd, double* ak, const int* ldak, double* bk,
+                        const int* ldbk, double* ck, const int* ldck, double* dk, const int* lddk,
+                        double* ac, const int* ldac, double* bc, const int* ldbc, double* cc,
                         const int* ldcc, double* dc, const int* lddc, double* rcond,
                         const double* gtol, const double* actol, int* iwork, const int* liwork,
-                        double* dwork, const int* ldwork, int* bwork, const int* lbwork,
-                        int* info);
+                        double* dwork, const int* ldwork, int* bwork, const int* lbwork, int* info);
 #endif
 
 namespace {
@@ -85,11 +83,10 @@ Sb10adRun run_sb10ad(const StateSpace& P, int ncon, int nmeas, double gamma0, do
   const int lbwork = static_cast<int>(bwork.size());
   Sb10adRun run;
   run.gamma = gamma0;
-  sb10ad_(&job, &n, &m, &np, &ncon, &nmeas, &run.gamma, A.data(), &ld, B.data(), &ld, C.data(),
-          &ld, D.data(), &ld, AK.data(), &ldk, BK.data(), &ldk, CK.data(), &ldk, DK.data(), &ldk,
-          AC.data(), &ldc2, BC.data(), &ldc2, CC.data(), &ld, DC.data(), &ld, rcond, &gtol,
-          &actol, iwork.data(), &liwork, dwork.data(), &ldwork, bwork.data(), &lbwork,
-          &run.info);
+  sb10ad_(&job, &n, &m, &np, &ncon, &nmeas, &run.gamma, A.data(), &ld, B.data(), &ld, C.data(), &ld,
+          D.data(), &ld, AK.data(), &ldk, BK.data(), &ldk, CK.data(), &ldk, DK.data(), &ldk,
+          AC.data(), &ldc2, BC.data(), &ldc2, CC.data(), &ld, DC.data(), &ld, rcond, &gtol, &actol,
+          iwork.data(), &liwork, dwork.data(), &ldwork, bwork.data(), &lbwork, &run.info);
   (void)one;
   if (run.info == 0) {
     const int nw = m - ncon, nz = np - nmeas;
@@ -108,9 +105,8 @@ int main(int argc, char** argv) {
   std::vector<std::string> plants;
   for (int i = 2; i < argc; ++i) plants.emplace_back(argv[i]);
   if (plants.empty()) plants = {"AC4", "AC8", "HE5", "NN13", "NN14", "CDP"};
-  std::printf("%-6s %4s | %13s %13s %9s | %13s %13s %9s %5s | %7s\n", "plant", "n",
-              "kestrel gamma", "||T_zw||inf", "seconds", "SB10AD gamma", "||T_zw||inf",
-              "seconds", "info", "ratio");
+  std::printf("%-6s %4s | %13s %13s %9s | %13s %13s %9s %5s | %7s\n", "plant", "n", "kestrel gamma",
+              "||T_zw||inf", "seconds", "SB10AD gamma", "||T_zw||inf", "seconds", "info", "ratio");
   for (const std::string& name : plants) {
     const kestrel::io::ModelFile file = kestrel::io::read_model(dir / (name + ".json"));
     const StateSpace& P = file.model;
@@ -121,23 +117,24 @@ int main(int argc, char** argv) {
     const double t_kestrel = seconds_per_call(
         [&] { result = kestrel::lti::hinf_output_feedback(P, nmeas, ncon, options); });
     double loop_norm = std::numeric_limits<double>::quiet_NaN();
-    if (result.ok()) loop_norm = verified_norm(kestrel::lti::lft_lower(P, result.controller, nmeas, ncon));
+    if (result.ok())
+      loop_norm = verified_norm(kestrel::lti::lft_lower(P, result.controller, nmeas, ncon));
     std::printf("%-6s %4ld | %13.8g %13.8g %9.4f |", name.c_str(),
                 static_cast<long>(P.num_states()), result.gamma_opt, loop_norm, t_kestrel);
 #ifdef KESTREL_HAVE_SLICOT
     Sb10adRun sb;
     const double gamma0 = 10.0 * (result.ok() ? result.gamma_opt : 1.0);
     const double gtol = 1e-6 * (result.ok() ? result.gamma_opt : 1.0);
-    const double t_slicot = seconds_per_call([&] {
-      sb = run_sb10ad(P, static_cast<int>(ncon), static_cast<int>(nmeas), gamma0, gtol);
-    });
+    const double t_slicot = seconds_per_call(
+        [&] { sb = run_sb10ad(P, static_cast<int>(ncon), static_cast<int>(nmeas), gamma0, gtol); });
     std::printf(" %13.8g %13.8g %9.4f %5d | %7.2f\n", sb.gamma, sb.closed_loop, t_slicot, sb.info,
                 t_kestrel / t_slicot);
 #else
     std::printf(" %13s %13s %9s %5s | %7s\n", "-", "-", "-", "-", "-");
 #endif
   }
-  std::printf("ratio = time(Kestrel) / time(SB10AD); Kestrel's time includes the assumption "
-              "checks, the controller and its closed-loop verification.\n");
+  std::printf(
+      "ratio = time(Kestrel) / time(SB10AD); Kestrel's time includes the assumption "
+      "checks, the controller and its closed-loop verification.\n");
   return 0;
 }

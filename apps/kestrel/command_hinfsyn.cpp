@@ -27,7 +27,8 @@ struct Args {
 
 nlohmann::json assumptions_to_json(const std::vector<lti::AssumptionCheck>& checks) {
   nlohmann::json out = nlohmann::json::array();
-  for (const auto& c : checks) out.push_back({{"name", c.name}, {"holds", c.holds}, {"detail", c.detail}});
+  for (const auto& c : checks)
+    out.push_back({{"name", c.name}, {"holds", c.holds}, {"detail", c.detail}});
   return out;
 }
 
@@ -120,7 +121,8 @@ void run(const Args& args) {
     const lti::StateFeedbackResult r =
         lti::hinf_state_feedback(state_feedback_plant(file.model, nmeas, ncon), options);
     if (r.status == lti::HinfSynthesisStatus::invalid_input) throw InvalidInput(r.message);
-    lti::StateSpace K = lti::StateSpace::gain(r.K.size() ? r.K : Matrix::Zero(ncon, file.model.num_states()));
+    lti::StateSpace K =
+        lti::StateSpace::gain(r.K.size() ? r.K : Matrix::Zero(ncon, file.model.num_states()));
     K.set_input_names(lti::default_names("x", file.model.num_states()));
     K.set_output_names(std::vector<std::string>(file.model.input_names().end() - ncon,
                                                 file.model.input_names().end()));
@@ -161,9 +163,9 @@ void run(const Args& args) {
 
 // Verified full-order optima of the DGKF-regular dev plants (shared/docs/algorithms.md, sec. 5).
 const std::map<std::string, double>& compleib_references() {
-  static const std::map<std::string, double> references = {
-      {"AC4", 0.557291}, {"AC8", 1.616481},  {"HE5", 1.765037},
-      {"NN13", 10.18426}, {"NN14", 9.431387}, {"CDP", 0.4779007}};
+  static const std::map<std::string, double> references = {{"AC4", 0.557291},  {"AC8", 1.616481},
+                                                           {"HE5", 1.765037},  {"NN13", 10.18426},
+                                                           {"NN14", 9.431387}, {"CDP", 0.4779007}};
   return references;
 }
 
@@ -198,8 +200,7 @@ void run_bench(const BenchArgs& args) {
   std::ostringstream table;
   char line[512];
   std::snprintf(line, sizeof line, "%-6s %4s  %-19s %14s %12s %10s %14s %6s %9s\n", "plant", "n",
-                "status", "gamma_opt", "reference", "rel.diff", "||T_zw||inf", "tests",
-                "seconds");
+                "status", "gamma_opt", "reference", "rel.diff", "||T_zw||inf", "tests", "seconds");
   table << line;
   for (const std::string& name : names) {
     const io::ModelFile file = io::read_model(dir / (name + ".json"));
@@ -207,8 +208,8 @@ void run_bench(const BenchArgs& args) {
     options.relative_tolerance = args.rel_tol;
     options.suboptimality = 1e-3;
     const auto start = std::chrono::steady_clock::now();
-    const lti::OutputFeedbackResult r = lti::hinf_output_feedback(
-        file.model, file.partition->nmeas, file.partition->ncon, options);
+    const lti::OutputFeedbackResult r =
+        lti::hinf_output_feedback(file.model, file.partition->nmeas, file.partition->ncon, options);
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     const auto ref = compleib_references().find(name);
@@ -238,7 +239,8 @@ void run_bench(const BenchArgs& args) {
   }
   emit("", table.str());
   if (!args.json.empty())
-    emit_json(args.json, {{"suite", args.suite}, {"relative_tolerance", args.rel_tol}, {"rows", rows}});
+    emit_json(args.json,
+              {{"suite", args.suite}, {"relative_tolerance", args.rel_tol}, {"rows", rows}});
 }
 
 }  // namespace
@@ -260,8 +262,9 @@ void register_hinfsyn(CLI::App& app) {
   auto* command = app.add_subcommand(
       "hinfsyn", "H-inf synthesis by gamma-iteration (DGKF output feedback or state feedback)");
   auto args = std::make_shared<Args>();
-  command->add_option("--in,-i,--model,-m", args->in,
-                      "generalized plant JSON (Kestrel with ncon/nmeas, or COMPleib)")
+  command
+      ->add_option("--in,-i,--model,-m", args->in,
+                   "generalized plant JSON (Kestrel with ncon/nmeas, or COMPleib)")
       ->required();
   command->add_option("--ncon", args->ncon, "number of controls (the last inputs)")
       ->check(CLI::PositiveNumber);
@@ -269,12 +272,14 @@ void register_hinfsyn(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   command->add_flag("--state-feedback", args->state_feedback,
                     "design u = K x (full state), ignoring the measurements");
-  command->add_option("--gamma-max", args->gamma_max, "upper end of the search (default: automatic)")
+  command
+      ->add_option("--gamma-max", args->gamma_max, "upper end of the search (default: automatic)")
       ->check(CLI::PositiveNumber);
   command->add_option("--rel-tol", args->rel_tol, "relative tolerance of the bisection on gamma")
       ->check(CLI::Range(1e-14, 0.5));
-  command->add_option("--suboptimal", args->suboptimal,
-                      "delta: design the controller at (1 + delta) gamma_opt")
+  command
+      ->add_option("--suboptimal", args->suboptimal,
+                   "delta: design the controller at (1 + delta) gamma_opt")
       ->check(CLI::NonNegativeNumber);
   command->add_option("--regularize", args->regularize,
                       "singular D12 / D21: eps > 0, or auto (gamma is then an upper bound)");

@@ -161,8 +161,7 @@ StateSpace unstable_part(const Matrix& A, const Matrix& B) {
 }
 
 // Hidden unstable modes of (A, B) by the staircase on its unstable part.
-std::string uncontrollable_unstable_modes(const Matrix& A, const Matrix& B,
-                                          const Domain& domain) {
+std::string uncontrollable_unstable_modes(const Matrix& A, const Matrix& B, const Domain& domain) {
   const StructureForm form = controllability(unstable_part(A, B));
   std::string modes;
   for (Index k = 0; k < form.hidden_modes.size(); ++k) {
@@ -248,12 +247,10 @@ std::vector<AssumptionCheck> check_assumptions(const Plant& p, const Domain& dom
   checks.push_back(check_detectable(p, domain));
   checks.push_back(check_rank("D12 full column rank", p.D12, p.C1, p.nu()));
   checks.push_back(check_rank("D21 full row rank", p.D21, p.B1.transpose(), p.ny()));
-  checks.push_back(
-      check_axis_zeros("[A - jwI, B2; C1, D12] no zeros on the imaginary axis", p.A, p.B2, p.C1,
-                       p.D12, domain));
-  checks.push_back(
-      check_axis_zeros("[A - jwI, B1; C2, D21] no zeros on the imaginary axis", p.A, p.B1, p.C2,
-                       p.D21, domain));
+  checks.push_back(check_axis_zeros("[A - jwI, B2; C1, D12] no zeros on the imaginary axis", p.A,
+                                    p.B2, p.C1, p.D12, domain));
+  checks.push_back(check_axis_zeros("[A - jwI, B1; C2, D21] no zeros on the imaginary axis", p.A,
+                                    p.B1, p.C2, p.D21, domain));
   if (!where.empty())
     for (AssumptionCheck& c : checks)
       if (c.name.find("D12") != std::string::npos || c.name.find("D21") != std::string::npos)
@@ -489,11 +486,9 @@ GammaTest test_gamma(const Plant& q, double gamma, double parrott,
     return t;
   }
   solvers::RiccatiResult rx, ry;
-  if (!riccati_side(x_problem(q, gamma), "x", options, t, &rx, &t.x_min_eigenvalue,
-                    &t.x_residual))
+  if (!riccati_side(x_problem(q, gamma), "x", options, t, &rx, &t.x_min_eigenvalue, &t.x_residual))
     return t;
-  if (!riccati_side(y_problem(q, gamma), "y", options, t, &ry, &t.y_min_eigenvalue,
-                    &t.y_residual))
+  if (!riccati_side(y_problem(q, gamma), "y", options, t, &ry, &t.y_min_eigenvalue, &t.y_residual))
     return t;
   // Implied by X, Y >= 0 stabilizing (Zhou-Doyle-Glover Lemma 16.?), checked because a
   // breakdown of the solver near the optimum shows here first: A + B2 F2 and A + L2 C2 stable.
@@ -588,8 +583,9 @@ std::string validate(const StateSpace& plant, Index nmeas, Index ncon,
                      const HinfSynthesisOptions& o) {
   // At least one disturbance and one performance output must remain.
   if (ncon < 1 || ncon >= plant.num_inputs())
-    return "ncon: expected 1.." + std::to_string(plant.num_inputs() - 1) + " controls (the plant has " +
-           std::to_string(plant.num_inputs()) + " inputs), got " + std::to_string(ncon);
+    return "ncon: expected 1.." + std::to_string(plant.num_inputs() - 1) +
+           " controls (the plant has " + std::to_string(plant.num_inputs()) + " inputs), got " +
+           std::to_string(ncon);
   if (nmeas < 1 || nmeas >= plant.num_outputs())
     return "nmeas: expected 1.." + std::to_string(plant.num_outputs() - 1) +
            " measurements (the plant has " + std::to_string(plant.num_outputs()) +
@@ -672,8 +668,7 @@ OutputFeedbackResult hinf_output_feedback(const StateSpace& plant, Index nmeas, 
         return result;
       }
     }
-    const double eps =
-        options.regularization > 0.0 ? options.regularization : kAutoRegularization;
+    const double eps = options.regularization > 0.0 ? options.regularization : kAutoRegularization;
     design = regularize(original, eps, z_singular, w_singular);
     result.regularization = eps;
     warning = "singular problem (" +
@@ -707,8 +702,8 @@ OutputFeedbackResult hinf_output_feedback(const StateSpace& plant, Index nmeas, 
   auto infeasible = [&](const std::string& what) {
     const GammaTest& t = result.log.back();
     result.status = HinfSynthesisStatus::infeasible;
-    result.message = what + fmt(t.gamma) + " is not achievable: " + t.failed_test + " (" +
-                     t.detail + ")";
+    result.message =
+        what + fmt(t.gamma) + " is not achievable: " + t.failed_test + " (" + t.detail + ")";
     if (!warning.empty()) result.message += "; " + warning;
   };
 
@@ -844,8 +839,8 @@ OutputFeedbackResult hinf_output_feedback(const StateSpace& plant, Index nmeas, 
         << options.relative_tolerance << ", " << tests - 1 << " gamma tests)";
   msg << "; controller (" << result.controller.num_states() << " states";
   if (residualized > 0) msg << ", " << residualized << " residualized";
-  msg << ") at gamma = " << result.gamma << ": ||T_zw||_inf = " << result.closed_loop_hinf
-      << ", " << (domain.discrete() ? "max |pole| - 1 = " : "max Re pole = ")
+  msg << ") at gamma = " << result.gamma << ": ||T_zw||_inf = " << result.closed_loop_hinf << ", "
+      << (domain.discrete() ? "max |pole| - 1 = " : "max Re pole = ")
       << result.closed_loop_max_real_pole;
   if (!warning.empty()) msg << "; " << warning;
   result.message = msg.str();

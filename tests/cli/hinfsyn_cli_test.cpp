@@ -147,7 +147,8 @@ TEST_F(HinfsynCli, FailedAssumptionExitsTwoWithTheResultWritten) {
     "C": [[1], [0], [1]], "D": [[0, 0, 0], [0, 0, 0], [0, 1, 0]], "ncon": 1, "nmeas": 1})");
   const std::string out = (dir_ / "result.json").string();
   const CliRun r = run("hinfsyn --in " + in + " --out " + out);
-  expect_one_line(r, 2, "kestrel hinfsyn: assumption_failed: assumption failed: D12 full column rank");
+  expect_one_line(r, 2,
+                  "kestrel hinfsyn: assumption_failed: assumption failed: D12 full column rank");
   ASSERT_TRUE(fs::exists(out));
   const nlohmann::json result = io::parse_json(io::read_file(out));
   EXPECT_EQ(result["status"], "assumption_failed");
@@ -170,8 +171,7 @@ TEST_F(HinfsynCli, BadInputExitsOneWithOneLineAndNoFile) {
   const std::string in = write("plant.json", kFirstOrderPlant);
   expect_one_line(run("hinfsyn --in " + in + " --ncon 3 --nmeas 1 --out " + out), 1,
                   "ncon: expected 1..2 controls (the plant has 3 inputs), got 3");
-  expect_one_line(run("hinfsyn --in " + in + " --ncon 1 --out " + out), 1,
-                  "give both or neither");
+  expect_one_line(run("hinfsyn --in " + in + " --ncon 1 --out " + out), 1, "give both or neither");
   expect_one_line(run("hinfsyn --in " + in + " --regularize tiny --out " + out), 1,
                   "--regularize: expected \"auto\" or an eps > 0, got \"tiny\"");
   const CliRun tol = run("hinfsyn --in " + in + " --rel-tol 0 --out " + out);

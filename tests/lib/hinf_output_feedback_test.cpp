@@ -99,11 +99,12 @@ TEST(HinfOutputFeedback, DisturbanceFeedforwardEqualsStateFeedback) {
   // e' = (a - b1 c2) e is driven by nothing, Y = 0 solves the Y equation and stabilizes, so
   // gamma_opt(output) = gamma_opt(full information) = gamma_opt(state feedback). For the stable
   // scalar plant with z = [c x; d u] the optimal static gain gives
-  //   gamma_opt^2 = min_k b1^2 (c^2 + d^2 k^2) / (a + b2 k)^2 = b1^2 c^2 d^2 / (a^2 d^2 + b2^2 c^2).
+  //   gamma_opt^2 = min_k b1^2 (c^2 + d^2 k^2) / (a + b2 k)^2 = b1^2 c^2 d^2 / (a^2 d^2 + b2^2
+  //   c^2).
   const double a = -2.0, b1 = 1.5, b2 = 0.7, c = 3.0, d = 0.4, c2 = 1.0;
-  const StateSpace plant = four_block(scalar(a), scalar(b1), scalar(b2), col({c, 0.0}),
-                                      scalar(c2), Matrix::Zero(2, 1), col({0.0, d}), scalar(1.0),
-                                      Matrix::Zero(1, 1));
+  const StateSpace plant =
+      four_block(scalar(a), scalar(b1), scalar(b2), col({c, 0.0}), scalar(c2), Matrix::Zero(2, 1),
+                 col({0.0, d}), scalar(1.0), Matrix::Zero(1, 1));
   HinfSynthesisOptions options;
   options.suboptimality = 0.01;
   const OutputFeedbackResult result = hinf_output_feedback(plant, 1, 1, options);
@@ -181,9 +182,8 @@ TEST(HinfOutputFeedback, FeedthroughAndLoopShiftsKeepTheOptimum) {
   const StateSpace shifted = four_block(A, B1w, B2, C1z, C2, D11, D12, D21, scalar(0.7));
   Matrix Qz = Matrix::Identity(2, 2);
   Qz << std::cos(0.4), -std::sin(0.4), std::sin(0.4), std::cos(0.4);
-  const StateSpace scaled =
-      four_block(A, B1w, 1e-3 * B2, Qz * C1z, 50.0 * C2, Qz * D11, 1e-3 * Qz * D12,
-                 50.0 * D21, Matrix::Zero(1, 1));
+  const StateSpace scaled = four_block(A, B1w, 1e-3 * B2, Qz * C1z, 50.0 * C2, Qz * D11,
+                                       1e-3 * Qz * D12, 50.0 * D21, Matrix::Zero(1, 1));
   HinfSynthesisOptions options;
   options.suboptimality = 0.05;
   const OutputFeedbackResult r0 = hinf_output_feedback(base, 1, 1, options);
@@ -194,8 +194,11 @@ TEST(HinfOutputFeedback, FeedthroughAndLoopShiftsKeepTheOptimum) {
   expect_verified(scaled, r2, 1, 1);
   EXPECT_NEAR(r1.gamma_opt / r0.gamma_opt, 1.0, 3e-6);
   EXPECT_NEAR(r2.gamma_opt / r0.gamma_opt, 1.0, 3e-6);
-  // D11 != 0: the Parrott bound is a hard floor (the top-left corner here is D11(0, 0..1)).
-  EXPECT_GT(r0.gamma_opt, Eigen::JacobiSVD<Matrix>(D11.topLeftCorner(1, 2)).singularValues()(0));
+  // D11 != 0: the Parrott bound is a hard floor. Here D12 = [0; 1] and D21 = [0 0 1] are
+  // already normalized, so it is max(sigma_max(first row of D11), sigma_max(first 2 columns)).
+  const auto smax = [](const Matrix& M) { return Eigen::JacobiSVD<Matrix>(M).singularValues()(0); };
+  const double parrott = std::max(smax(D11.topRows(1)), smax(D11.leftCols(2)));
+  EXPECT_GT(r0.gamma_opt, parrott);
 }
 
 TEST(HinfOutputFeedback, DiscretePlantMatchesItsBilinearTransform) {
@@ -220,9 +223,9 @@ TEST(HinfOutputFeedback, DiscretePlantMatchesItsBilinearTransform) {
   B1 << random_matrix(3, 1, 93), Matrix::Zero(3, 1);
   C1 << random_matrix(1, 3, 92), Matrix::Zero(1, 3);
   D12 << 0.0, 1.0;
-  const StateSpace plant = four_block(A, B1, random_matrix(3, 1, 94), C1, random_matrix(1, 3, 95),
-                                      Matrix::Zero(2, 2), D12, row({0.0, 1.0}),
-                                      Matrix::Zero(1, 1), 0.5);
+  const StateSpace plant =
+      four_block(A, B1, random_matrix(3, 1, 94), C1, random_matrix(1, 3, 95), Matrix::Zero(2, 2),
+                 D12, row({0.0, 1.0}), Matrix::Zero(1, 1), 0.5);
   const OutputFeedbackResult rd = hinf_output_feedback(plant, 1, 1, options);
   expect_verified(plant, rd, 1, 1);
   const OutputFeedbackResult rc =
@@ -236,9 +239,9 @@ TEST(HinfOutputFeedback, DiscretePlantMatchesItsBilinearTransform) {
 // tolerance 1e-7; printed to 7 digits, hence the 2e-6).
 TEST(HinfOutputFeedback, CompleibRegularPlantsReachTheVerifiedOptimum) {
   KESTREL_REQUIRE_SHARED(dir, "compleib/json");
-  const std::map<std::string, double> reference = {
-      {"AC4", 0.557291}, {"AC8", 1.616481},  {"HE5", 1.765037},
-      {"NN13", 10.18426}, {"NN14", 9.431387}, {"CDP", 0.4779007}};
+  const std::map<std::string, double> reference = {{"AC4", 0.557291},  {"AC8", 1.616481},
+                                                   {"HE5", 1.765037},  {"NN13", 10.18426},
+                                                   {"NN14", 9.431387}, {"CDP", 0.4779007}};
   for (const auto& [name, gamma] : reference) {
     const io::ModelFile file = io::read_model(dir / (name + ".json"));
     ASSERT_TRUE(file.partition.has_value()) << name;
@@ -281,11 +284,11 @@ TEST(HinfOutputFeedback, NamesEachFailedAssumption) {
                  "(C2, A) detectable", "0.5");
   // D12 = 0: the control is not penalized; D21 = 0: the measurement is noise free.
   const StateSpace regular = first_order(1.0, 1.0, 1.0, 1.0, 1.0);
-  expect_failure(four_block(scalar(1.0), row({1.0, 0.0}), scalar(1.0), col({1.0, 0.0}),
-                            scalar(1.0), Z2, col({0.0, 0.0}), row({0.0, 1.0}), scalar(0.0)),
+  expect_failure(four_block(scalar(1.0), row({1.0, 0.0}), scalar(1.0), col({1.0, 0.0}), scalar(1.0),
+                            Z2, col({0.0, 0.0}), row({0.0, 1.0}), scalar(0.0)),
                  "D12 full column rank", "rank 0 of 1");
-  expect_failure(four_block(scalar(1.0), row({1.0, 0.0}), scalar(1.0), col({1.0, 0.0}),
-                            scalar(1.0), Z2, col({0.0, 1.0}), row({0.0, 0.0}), scalar(0.0)),
+  expect_failure(four_block(scalar(1.0), row({1.0, 0.0}), scalar(1.0), col({1.0, 0.0}), scalar(1.0),
+                            Z2, col({0.0, 1.0}), row({0.0, 0.0}), scalar(0.0)),
                  "D21 full row rank", "rank 0 of 1");
   // An undamped oscillator at 2 rad/s that z does not see (the zero is at w = 2, not 0)...
   Matrix Ao(2, 2);
