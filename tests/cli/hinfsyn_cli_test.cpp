@@ -182,5 +182,25 @@ TEST_F(HinfsynCli, BadInputExitsOneWithOneLineAndNoFile) {
   EXPECT_FALSE(fs::exists(out));
 }
 
+TEST_F(HinfsynCli, BenchRunsTheChosenCompleibPlants) {
+  KESTREL_REQUIRE_SHARED(data, "compleib/json");
+  const std::string json = (dir_ / "rows.json").string();
+  const CliRun r = run("bench hinfsyn --suite compleib --data " + data.string() +
+                       " --plants AC4,REA4 --json " + json);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("AC4"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("assumption_failed"), std::string::npos) << r.out;
+  const nlohmann::json rows = io::parse_json(io::read_file(json))["rows"];
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[0]["plant"], "AC4");
+  EXPECT_EQ(rows[0]["status"], "ok");
+  EXPECT_NEAR(rows[0]["gamma_opt"].get<double>() / 0.557291, 1.0, 2e-6);
+  EXPECT_EQ(rows[1]["status"], "assumption_failed");
+  EXPECT_NE(rows[1]["message"].get<std::string>().find("(A, B2) stabilizable"), std::string::npos);
+  expect_one_line(run("bench hinfsyn --suite nosuch --data " + data.string()), 1, "--suite");
+  expect_one_line(run("bench hinfsyn --data " + data.string() + " --plants XX9"), 1,
+                  "--plants: no plant XX9");
+}
+
 }  // namespace
 }  // namespace kestrel
