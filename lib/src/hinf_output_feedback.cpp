@@ -7,9 +7,10 @@
 //  3. the structural assumptions, each named; optional eps-regularization of D12 / D21;
 //  4. normalization D12 -> [0; I], D21 -> [0 I] by SVD (orthogonal on z and w, so norms keep);
 //  5. bracketing from the Parrott bound on D11, bisection on log gamma, each gamma tested in
-//     the order Hamiltonian spectrum, X >= 0, Y >= 0, rho(XY) < gamma^2;
+//     the order Hamiltonian spectrum, X >= 0, Y >= 0, A + B2 F2 and A + L2 C2 stable, rho(XY) <
+//     gamma^2;
 //  6. the central controller of the general (D11 != 0) formulas of Glover-Doyle (1988) /
-//     Zhou-Doyle-Glover (1996, Thm 17.?, "general H-inf solutions") in descriptor form
+//     Zhou-Doyle-Glover (1996, ch. 17, the general case with D11 != 0) in descriptor form
 //     E xk' = Ae xk + Be y with E = I - gamma^-2 Y X, never inverting an ill-conditioned E;
 //  7. an independent check of the closed loop with the original plant by hinf_norm.
 #include <lapacke.h>
@@ -490,7 +491,7 @@ GammaTest test_gamma(const Plant& q, double gamma, double parrott,
     return t;
   if (!riccati_side(y_problem(q, gamma), "y", options, t, &ry, &t.y_min_eigenvalue, &t.y_residual))
     return t;
-  // Implied by X, Y >= 0 stabilizing (Zhou-Doyle-Glover Lemma 16.?), checked because a
+  // Implied by X, Y >= 0 stabilizing (Zhou-Doyle-Glover 1996, ch. 16), checked because a
   // breakdown of the solver near the optimum shows here first: A + B2 F2 and A + L2 C2 stable.
   const Matrix F2 = -rx.K.bottomRows(q.nu()), L2 = -ry.K.bottomRows(q.ny()).transpose();
   const double x_margin = -max_real_part(q.A + q.B2 * F2);
