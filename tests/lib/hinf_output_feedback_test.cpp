@@ -256,6 +256,30 @@ TEST(HinfOutputFeedback, CompleibRegularPlantsReachTheVerifiedOptimum) {
   }
 }
 
+// Singular COMPleib plants (D21 rank deficient), regularized with eps = 1e-4, against the
+// eps-regularized upper bounds of algorithms.md (printed to 6 digits; HE1's is 2e-5 below ours,
+// hence 3e-5). The controller must still pass the check on the original, singular plant.
+TEST(HinfOutputFeedback, CompleibSingularPlantsRegularizedMatchTheReferenceBounds) {
+  KESTREL_REQUIRE_SHARED(dir, "compleib/json");
+  const std::map<std::string, double> reference = {
+      {"HE1", 0.073668}, {"REA1", 0.861719}, {"REA2", 1.13409}, {"DIS2", 0.947480},
+      {"DIS3", 1.04243}, {"NN2", 1.76439},   {"NN4", 1.28623}};
+  for (const auto& [name, gamma] : reference) {
+    const io::ModelFile file = io::read_model(dir / (name + ".json"));
+    const Index nmeas = file.partition->nmeas, ncon = file.partition->ncon;
+    const OutputFeedbackResult plain = hinf_output_feedback(file.model, nmeas, ncon);
+    EXPECT_EQ(plain.status, HinfSynthesisStatus::assumption_failed) << name;
+    EXPECT_NE(plain.message.find("D21 full row rank"), std::string::npos) << plain.message;
+    HinfSynthesisOptions options;
+    options.regularization = 1e-4;
+    options.suboptimality = 1e-3;
+    const OutputFeedbackResult result = hinf_output_feedback(file.model, nmeas, ncon, options);
+    ASSERT_TRUE(result.ok()) << name << ": " << result.message;
+    EXPECT_NEAR(result.gamma_opt / gamma, 1.0, 3e-5) << name << ": " << result.gamma_opt;
+    expect_verified(file.model, result, nmeas, ncon);
+  }
+}
+
 TEST(HinfOutputFeedback, NamesEachFailedAssumption) {
   const auto expect_failure = [](const StateSpace& plant, const std::string& name,
                                  const std::string& detail) {
