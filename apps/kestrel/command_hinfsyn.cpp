@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "cli_support.hpp"
+#include "kestrel/io/synthesis_json.hpp"
 #include "kestrel/lti/hinf_synthesis.hpp"
 
 namespace kestrel::cli {
@@ -24,30 +25,6 @@ struct Args {
   bool state_feedback = false, verbose = false;
   double gamma_max = 0.0, rel_tol = 1e-6, suboptimal = 0.0;
 };
-
-nlohmann::json assumptions_to_json(const std::vector<lti::AssumptionCheck>& checks) {
-  nlohmann::json out = nlohmann::json::array();
-  for (const auto& c : checks)
-    out.push_back({{"name", c.name}, {"holds", c.holds}, {"detail", c.detail}});
-  return out;
-}
-
-nlohmann::json log_to_json(const std::vector<lti::GammaTest>& log) {
-  nlohmann::json out = nlohmann::json::array();
-  for (const auto& t : log) {
-    out.push_back({{"gamma", t.gamma},
-                   {"feasible", t.feasible},
-                   {"failed_test", t.failed_test},
-                   {"detail", t.detail},
-                   {"x_min_eigenvalue", number_to_json(t.x_min_eigenvalue)},
-                   {"y_min_eigenvalue", number_to_json(t.y_min_eigenvalue)},
-                   {"spectral_radius", number_to_json(t.spectral_radius)},
-                   {"x_residual", number_to_json(t.x_residual)},
-                   {"y_residual", number_to_json(t.y_residual)},
-                   {"closed_loop_margin", number_to_json(t.closed_loop_margin)}});
-  }
-  return out;
-}
 
 // One line per gamma on stderr (stdout may carry the JSON).
 void print_log(const std::vector<lti::GammaTest>& log) {
@@ -134,7 +111,7 @@ void run(const Args& args) {
                 {"controller", r.ok() ? io::model_to_json(K) : nlohmann::json(nullptr)},
                 {"closed_loop_hinf", number_to_json(r.closed_loop_hinf)},
                 {"closed_loop_max_real_pole", number_to_json(r.closed_loop_max_real_pole)},
-                {"assumptions", assumptions_to_json(r.assumptions)}};
+                {"assumptions", io::assumptions_to_json(r.assumptions)}};
   } else {
     const lti::OutputFeedbackResult r = lti::hinf_output_feedback(file.model, nmeas, ncon, options);
     if (r.status == lti::HinfSynthesisStatus::invalid_input) throw InvalidInput(r.message);
@@ -147,12 +124,12 @@ void run(const Args& args) {
                 {"closed_loop_hinf", number_to_json(r.closed_loop_hinf)},
                 {"closed_loop_max_real_pole", number_to_json(r.closed_loop_max_real_pole)},
                 {"regularization", r.regularization},
-                {"assumptions", assumptions_to_json(r.assumptions)}};
+                {"assumptions", io::assumptions_to_json(r.assumptions)}};
   }
   document["status"] = status;
   document["message"] = message;
   document["mode"] = args.state_feedback ? "state_feedback" : "output_feedback";
-  document["log"] = log_to_json(log);
+  document["log"] = io::gamma_log_to_json(log);
   if (args.verbose) {
     print_log(log);
     std::cerr << message << '\n';
