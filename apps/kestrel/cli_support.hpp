@@ -23,10 +23,13 @@ void register_norm(CLI::App& app);
 void register_lsim(CLI::App& app);
 void register_step(CLI::App& app);
 void register_hinfnorm(CLI::App& app);
+void register_hinfsyn(CLI::App& app);
 void register_weights(CLI::App& app);
 void register_care(CLI::App& app);
 void register_dare(CLI::App& app);
 void register_bench(CLI::App& app);
+// Adds "hinfsyn" under "bench" (command_hinfsyn.cpp; called by register_bench).
+void register_bench_hinfsyn(CLI::App& bench);
 void register_dualstage(CLI::App& app);
 void register_codegen(CLI::App& app);
 // The `dualstage simulate` and `dualstage montecarlo` subcommands (command_dualstage_simulate.cpp).
