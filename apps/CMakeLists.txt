@@ -1,3 +1,4 @@
 # Floor 4: the applications.
 add_subdirectory(dualstage)
 add_subdirectory(kestrel)
+add_subdirectory(generated)

@@ -89,7 +89,8 @@ codegen::GeneratedModule generate_controller_module(const ControllerModel& m,
     h << "static_assert(sizeof(float) == 4, \"" << N << ": float must be IEEE single\");\n\n";
   h << "using " << N << "_real = " << T << ";\n"
     << "constexpr double " << N
-    << "_sample_time = " << codegen::format_constant(m.Ts, codegen::Precision::float64) << ";\n\n"
+    << "_sample_time = " << codegen::format_constant(m.Ts, codegen::Precision::float64) << ";\n"
+    << "constexpr long " << N << "_multiply_adds = " << module.multiply_adds << ";  // per step\n\n"
     << "enum class " << N
     << "_status : int { ok = 0, non_finite_input = 1, non_finite_result = 2 };\n\n"
     << "// theta order: theta_yu, theta_y1, theta_y2, theta_y3, theta_fu, theta_f1, theta_f2, "

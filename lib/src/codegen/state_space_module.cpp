@@ -165,7 +165,8 @@ GeneratedModule generate_state_space_module(const lti::StateSpace& sys,
     << "constexpr int " << N << "_num_inputs = " << m << ";\n"
     << "constexpr int " << N << "_num_outputs = " << p << ";\n"
     << "constexpr double " << N
-    << "_sample_time = " << format_constant(sys.sample_time(), Precision::float64) << ";\n\n"
+    << "_sample_time = " << format_constant(sys.sample_time(), Precision::float64) << ";\n"
+    << "constexpr long " << N << "_multiply_adds = " << module.multiply_adds << ";  // per step\n\n"
     << "enum class " << N
     << "_status : int { ok = 0, non_finite_input = 1, non_finite_result = 2 };\n\n"
     << "// Row-major matrices of x+ = A x + B u, y = "
