@@ -63,7 +63,8 @@ class GeneratedController : public ::testing::Test {
 
   // Compiles the module with the target flags and a driver that replays inputs.bin (doubles,
   // converted to the module's real type) and writes status + umy + uf as doubles.
-  void build(const codegen::GeneratedModule& module, const std::string& real) {
+  void build(const codegen::GeneratedModule& module, const std::string& real,
+             const std::string& extra = "") {
     io::write_file_atomically(dir_ / module.header_name, module.header);
     io::write_file_atomically(dir_ / module.source_name, module.source);
     const std::string n = module.header_name.substr(0, module.header_name.size() - 4);
@@ -98,14 +99,16 @@ class GeneratedController : public ::testing::Test {
     const std::string command =
         "cd " + dir_.string() + " && " + cxx +
         " -std=c++17 -O2 -ffp-contract=off -Wall -Wextra -Wpedantic -Werror -Wconversion "
-        "-Wdouble-promotion -Wshadow -c " +
-        module.source_name + " -o module.o 2> build.log && " + cxx +
+        "-Wdouble-promotion -Wshadow " +
+        extra + " -c " + module.source_name + " -o module.o 2> build.log && " + cxx +
         " -std=c++17 -O2 driver.cpp module.o -o driver 2>> build.log && nm -uC module.o > "
         "symbols.txt";
     ASSERT_EQ(std::system(command.c_str()), 0) << io::read_file(dir_ / "build.log");
     const std::string symbols = io::read_file(dir_ / "symbols.txt");
+    // (sanitizer instrumentation brings its own __asan_stack_malloc)
     for (const char* forbidden : {"malloc", "operator new", "printf", "__cxa_throw"})
-      EXPECT_EQ(symbols.find(forbidden), std::string::npos) << forbidden << "\n" << symbols;
+      if (extra.empty())
+        EXPECT_EQ(symbols.find(forbidden), std::string::npos) << forbidden << "\n" << symbols;
   }
 
   std::vector<double> replay(const std::vector<double>& inputs) {
@@ -197,6 +200,23 @@ TEST_F(GeneratedController, FloatStaysCloseToTheDoubleController) {
   EXPECT_LT(worst_uf, 0.01 * model.uf_limit) << worst_uf;
   std::cout << "float vs double: max |d umy| = " << worst_umy << " V, max |d uf| = " << worst_uf
             << " V\n";
+}
+
+TEST_F(GeneratedController, CleanUnderAddressAndUndefinedBehaviourSanitizers) {
+  const ControllerModel model = make_controller(testing::dualstage_design());
+  build(generate_controller_module(model, options("ds_asan", codegen::Precision::float64)),
+        "double", "-fsanitize=address,undefined -fno-sanitize-recover=all");
+  const std::vector<double> inputs = record_closed_loop(model, CaseId::case2, 500);
+  const std::vector<double> rows = replay(inputs);  // a sanitizer report fails the driver
+  ASSERT_EQ(rows.size(), inputs.size() / 8 * 3);
+  ControllerData data = make_controller_data(model);
+  for (std::size_t k = 0; k < inputs.size() / 8; ++k) {
+    const double* v = &inputs[8 * k];
+    const ControlOutput u =
+        controller_step(model, data, {v[0], v[1], v[2], v[3], v[4]}, {v[5], v[6], v[7]});
+    ASSERT_EQ(rows[3 * k + 1], u.umy) << k;
+    ASSERT_EQ(rows[3 * k + 2], u.uf) << k;
+  }
 }
 
 TEST(ControllerCodegen, DeterministicAndNamed) {
