@@ -101,8 +101,8 @@ class GeneratedController : public ::testing::Test {
         " -std=c++17 -O2 -ffp-contract=off -Wall -Wextra -Wpedantic -Werror -Wconversion "
         "-Wdouble-promotion -Wshadow " +
         extra + " -c " + module.source_name + " -o module.o 2> build.log && " + cxx +
-        " -std=c++17 -O2 driver.cpp module.o -o driver 2>> build.log && nm -uC module.o > "
-        "symbols.txt";
+        " -std=c++17 -O2 " + extra +
+        " driver.cpp module.o -o driver 2>> build.log && nm -uC module.o > symbols.txt";
     ASSERT_EQ(std::system(command.c_str()), 0) << io::read_file(dir_ / "build.log");
     const std::string symbols = io::read_file(dir_ / "symbols.txt");
     // (sanitizer instrumentation brings its own __asan_stack_malloc)
