@@ -29,6 +29,7 @@ void register_dare(CLI::App& app);
 void register_bench(CLI::App& app);
 void register_dualstage(CLI::App& app);
 void register_codegen(CLI::App& app);
+void register_design_pipeline(CLI::App& app);  // kestrel design (command_design.cpp)
 // The `dualstage simulate` and `dualstage montecarlo` subcommands (command_dualstage_simulate.cpp).
 void register_dualstage_simulate(CLI::App& dualstage_group);
 void register_dualstage_montecarlo(CLI::App& dualstage_group);

@@ -39,14 +39,7 @@ void register_design(CLI::App& group) {
 
     // Everything is computed before the first file is written; each file is atomic.
     const std::filesystem::path out = args->out;
-    std::filesystem::create_directories(out);
-    dualstage::write_design(out / "design.json", report.design, summary);
-    io::write_model(out / "W1.json", report.design.W1);
-    io::write_model(out / "W2.json", report.design.W2);
-    io::write_model(out / "augmented.json", report.design.augmented, io::PlantPartition{2, 0});
-    io::write_file_atomically(out / "closed_loop.csv",
-                              dualstage::closed_loop_csv(report.closed_loop));
-    io::write_file_atomically(out / "summary.json", summary.dump(2) + "\n");
+    dualstage::write_design_directory(out, report, summary);
     if (!args->write_config.empty())
       io::write_file_atomically(args->write_config,
                                 dualstage::config_to_json(config).dump(2) + "\n");

@@ -41,6 +41,7 @@ int main(int argc, char** argv) {
   kestrel::cli::register_bench(app);
   kestrel::cli::register_dualstage(app);
   kestrel::cli::register_codegen(app);
+  kestrel::cli::register_design_pipeline(app);
 
   std::string command = "kestrel";
   try {

@@ -202,4 +202,15 @@ std::string closed_loop_csv(const ClosedLoopAnalysis& analysis) {
   return out.str();
 }
 
+void write_design_directory(const std::filesystem::path& dir, const DesignReport& report,
+                            const nlohmann::json& summary) {
+  std::filesystem::create_directories(dir);
+  write_design(dir / "design.json", report.design, summary);
+  io::write_model(dir / "W1.json", report.design.W1);
+  io::write_model(dir / "W2.json", report.design.W2);
+  io::write_model(dir / "augmented.json", report.design.augmented, io::PlantPartition{2, 0});
+  io::write_file_atomically(dir / "closed_loop.csv", closed_loop_csv(report.closed_loop));
+  io::write_file_atomically(dir / "summary.json", summary.dump(2) + "\n");
+}
+
 }  // namespace kestrel::dualstage

@@ -38,4 +38,9 @@ nlohmann::json design_summary(const DesignReport& report);
 // sensitivity (plots of the report).
 std::string closed_loop_csv(const ClosedLoopAnalysis& analysis);
 
+// The files of `kestrel dualstage design` in dir (created): design.json (with summary),
+// W1.json, W2.json, augmented.json, closed_loop.csv, summary.json; each atomic.
+void write_design_directory(const std::filesystem::path& dir, const DesignReport& report,
+                            const nlohmann::json& summary);
+
 }  // namespace kestrel::dualstage

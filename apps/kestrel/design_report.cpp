@@ -1,0 +1,298 @@
+#include "design_report.hpp"
+
+#include <unistd.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+#include <stdexcept>
+#include <vector>
+
+#include "kestrel/io/atomic_file.hpp"
+
+namespace kestrel::cli {
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+double number(const json& value) {
+  if (value.is_number()) return value.get<double>();
+  if (value.is_string()) return std::strtod(value.get<std::string>().c_str(), nullptr);
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+std::string format(const json& value, int digits = 4) {
+  if (value.is_null()) return "-";
+  if (value.is_string()) return value.get<std::string>();
+  std::ostringstream out;
+  out << std::setprecision(digits) << number(value);
+  return out.str();
+}
+
+std::string escape(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    if (c == '<')
+      out += "&lt;";
+    else if (c == '>')
+      out += "&gt;";
+    else if (c == '&')
+      out += "&amp;";
+    else
+      out += c;
+  }
+  return out;
+}
+
+// Columns of equal length as a whitespace-separated data file for gnuplot.
+void write_columns(const fs::path& path, const std::vector<const json*>& columns) {
+  std::ostringstream out;
+  out << std::setprecision(17);
+  const std::size_t rows = columns.front()->size();
+  for (std::size_t k = 0; k < rows; ++k) {
+    for (std::size_t j = 0; j < columns.size(); ++j)
+      out << (j ? " " : "") << number((*columns[j])[k]);
+    out << "\n";
+  }
+  io::write_file_atomically(path, out.str());
+}
+
+// Renders one gnuplot script to SVG and returns it ready to inline: no XML prolog, ids
+// prefixed with the plot's name so that several SVGs can share the page.
+std::string render(const std::string& gnuplot, const fs::path& scratch, const std::string& name,
+                   const std::string& body) {
+  const fs::path script = scratch / (name + ".gp"), svg = scratch / (name + ".svg");
+  io::write_file_atomically(
+      script, "set terminal svg size 720,420 dynamic enhanced font 'Arial,12'\nset output '" +
+                  svg.string() + "'\nset grid\nset key outside right top\n" + body + "\n");
+  const std::string command = "'" + gnuplot + "' '" + script.string() + "' 2> '" +
+                              (scratch / (name + ".log")).string() + "'";
+  if (std::system(command.c_str()) != 0 || !fs::exists(svg)) {
+    std::string log = io::read_file(scratch / (name + ".log"));
+    for (char& c : log)
+      if (c == '\n') c = ' ';
+    throw std::runtime_error("gnuplot failed on the " + name + " plot: " + log.substr(0, 300));
+  }
+  std::string text = io::read_file(svg);
+  const std::size_t start = text.find("<svg");
+  if (start == std::string::npos) throw std::runtime_error("gnuplot wrote no SVG for " + name);
+  text = text.substr(start);
+  for (const std::string from : {"gnuplot_", "gpPt"}) {
+    std::string replaced;
+    std::size_t at = 0;
+    for (std::size_t hit; (hit = text.find(from, at)) != std::string::npos; at = hit + from.size())
+      replaced += text.substr(at, hit - at) + name + "_" + from;
+    text = replaced + text.substr(at);
+  }
+  return text;
+}
+
+struct Page {
+  std::ostringstream html;
+  std::string gnuplot;
+  fs::path scratch;
+
+  void figure(const std::string& name, const std::string& caption, const std::string& body) {
+    html << "<figure id=\"plot-" << name << "\">\n"
+         << render(gnuplot, scratch, name, body) << "\n<figcaption>" << escape(caption)
+         << "</figcaption></figure>\n";
+  }
+};
+
+std::string dat(const fs::path& scratch, const std::string& name) {
+  std::string quoted = "'";
+  quoted += (scratch / (name + ".dat")).string();
+  quoted += '\'';
+  return quoted;
+}
+
+void frequency_plots(Page& page, const json& frequency, const json& design) {
+  for (const char* stage : {"gimbal", "lens"}) {
+    const json& data = frequency[stage];
+    if (data.is_null()) continue;
+    const std::string s = stage;
+    std::vector<const json*> columns = {&data["freq_hz"], &data["nominal"], &data["radius"],
+                                        &data["W1_over_rho"]};
+    for (const json& run : data["runs"]) columns.push_back(&run);
+    write_columns(page.scratch / ("frf_" + s + ".dat"), columns);
+    std::ostringstream plot;
+    plot << "set logscale xy\nset format y '10^{%T}'\nset xlabel 'frequency [Hz]'\n"
+         << "set ylabel '|G| [rad/V]'\nplot ";
+    for (std::size_t r = 0; r < data["runs"].size(); ++r)
+      plot << dat(page.scratch, "frf_" + s) << " using 1:" << 5 + r
+           << " with lines lw 1 title 'run " << r + 1 << "', ";
+    plot << dat(page.scratch, "frf_" + s)
+         << " using 1:2 with lines lw 3 lc 'black' title 'nominal'";
+    page.figure("frf_" + s, "Measured FRFs (" + s + ") against the nominal model", plot.str());
+
+    std::ostringstream radius;
+    radius << "set logscale xy\nset format y '10^{%T}'\nset xlabel 'frequency [Hz]'\n"
+           << "set ylabel 'magnitude [v units]'\n";
+    const json& weight = design["weights"][stage];
+    if (weight.contains("tightest_frequency_hz"))
+      radius << "set arrow from " << number(weight["tightest_frequency_hz"]) << ", graph 0 to "
+             << number(weight["tightest_frequency_hz"])
+             << ", graph 1 nohead dt 2 lc 'red'\nset label 'tightest point' at "
+             << number(weight["tightest_frequency_hz"]) << ", graph 0.95 tc 'red'\n";
+    radius << "plot " << dat(page.scratch, "frf_" + s)
+           << " using 1:3 with lines lw 2 title '|Delta| radius', " << dat(page.scratch, "frf_" + s)
+           << " using 1:4 with lines lw 2 title '|W1| / rho'";
+    page.figure("radius_" + s,
+                "Additive uncertainty radius of the measured runs and the weight (" + s + ")",
+                radius.str());
+  }
+}
+
+void loop_plots(Page& page, const json& loop, const json& closed) {
+  write_columns(page.scratch / "loop.dat", {&loop["freq_hz"], &loop["coarse"], &loop["overall"],
+                                            &loop["sensitivity"], &loop["inverse_W2"]});
+  page.figure("sensitivity", "1/|W2| against |S| = |e/yd| and |T| = |yT/yd|",
+              "set logscale xy\nset format y '10^{%T}'\nset xlabel 'frequency [Hz]'\n"
+              "set ylabel 'magnitude'\nplot " +
+                  dat(page.scratch, "loop") + " using 1:4 with lines lw 2 title '|S|', " +
+                  dat(page.scratch, "loop") + " using 1:3 with lines lw 2 title '|T|', " +
+                  dat(page.scratch, "loop") + " using 1:5 with lines lw 2 dt 2 title '1/|W2|'");
+  std::ostringstream plot;
+  const double coarse = number(closed["coarse_bandwidth_hz"]);
+  const double overall = number(closed["overall_bandwidth_hz"]);
+  plot << "set logscale x\nset xlabel 'frequency [Hz]'\nset ylabel 'magnitude [dB]'\n"
+       << "set arrow from graph 0, first -3 to graph 1, first -3 nohead dt 3 lc 'black'\n"
+       << "set label '-3 dB' at graph 0.02, first -2.2\n"
+       << "set arrow from " << coarse << ", graph 0 to " << coarse
+       << ", graph 1 nohead dt 2 lc 'blue'\n"
+       << "set label sprintf('coarse %.1f Hz', " << coarse << ") at " << coarse
+       << ", graph 0.1 tc 'blue' offset 0.5,0\n"
+       << "set arrow from " << overall << ", graph 0 to " << overall
+       << ", graph 1 nohead dt 2 lc 'red'\n"
+       << "set label sprintf('overall %.1f Hz', " << overall << ") at " << overall
+       << ", graph 0.2 tc 'red' offset 0.5,0\n"
+       << "plot " << dat(page.scratch, "loop")
+       << " using 1:(20*log10($2)) with lines lw 2 lc 'blue' title '|theta/yd| (coarse)', "
+       << dat(page.scratch, "loop")
+       << " using 1:(20*log10($3)) with lines lw 2 lc 'red' title '|yT/yd| (overall)'";
+  page.figure("closed_loop", "Closed-loop magnitudes of both stages with the bandwidths",
+              plot.str());
+}
+
+void time_plots(Page& page, const json& simulation) {
+  for (const char* id : {"case1", "case2", "case3", "experiment"}) {
+    const json& ah = simulation[id]["adaptive"]["time_series"];
+    const json& lin = simulation[id]["nominal_linear"]["time_series"];
+    const std::string c = id;
+    write_columns(page.scratch / ("track_" + c + "_ah.dat"), {&ah["t"], &ah["e_deg"]});
+    write_columns(page.scratch / ("track_" + c + "_lin.dat"), {&lin["t"], &lin["e_deg"]});
+    page.figure(
+        "tracking_" + c, "Tracking error e = yd - yT, " + c + ": AH vs conventional (H-lin)",
+        "set xlabel 't [s]'\nset ylabel 'e [deg]'\nplot " +
+            dat(page.scratch, "track_" + c + "_lin") +
+            " using 1:2 with lines lw 1 title 'H-lin', " + dat(page.scratch, "track_" + c + "_ah") +
+            " using 1:2 with lines lw 2 title 'AH'");
+  }
+  const json& case3 = simulation["case3"]["adaptive"];
+  write_columns(page.scratch / "coulomb.dat",
+                {&case3["time_series"]["t"], &case3["time_series"]["theta_y2"]});
+  page.figure("coulomb", "Case 3: the Coulomb coefficient estimate theta_y2 against the truth",
+              "set xlabel 't [s]'\nset ylabel 'theta_y2 [1/s^2]'\nplot " +
+                  dat(page.scratch, "coulomb") + " using 1:2 with lines lw 2 title 'estimate', " +
+                  format(case3["coulomb_truth"], 17) + " with lines dt 2 lw 2 title 'truth'");
+}
+
+void monte_carlo_plot(Page& page, const json& mc) {
+  write_columns(page.scratch / "montecarlo.dat", {&mc["draw_max_error_deg"]});
+  const double lo = number(mc["max_error_deg"]["min"]), hi = number(mc["max_error_deg"]["max"]);
+  const double width = hi > lo ? (hi - lo) / 15.0 : std::max(std::abs(hi), 1e-9) * 0.01;
+  std::ostringstream plot;
+  plot << std::setprecision(17) << "width = " << width
+       << "\nbin(x) = width * floor(x / width) + width / 2\n"
+       << "set boxwidth width * 0.9\nset style fill solid 0.6\nset xlabel 'max |e| [deg]'\n"
+       << "set ylabel 'draws'\nset yrange [0:*]\nplot " << dat(page.scratch, "montecarlo")
+       << " using (bin($1)):(1.0) smooth frequency with boxes title 'draws'";
+  page.figure("montecarlo",
+              "Monte-Carlo: max |e| of " + format(mc["runs"]) + " random truth plants (" +
+                  format(mc["case"]) + ", AH)",
+              plot.str());
+}
+
+void tables(std::ostringstream& html, const json& summary) {
+  html << "<h2>Kestrel against the paper</h2>\n<table><tr><th>quantity</th><th>paper</th>"
+          "<th>Kestrel</th><th>unit</th></tr>\n";
+  for (const json& row : summary["paper"])
+    html << "<tr><td>" << escape(row["quantity"].get<std::string>()) << "</td><td>"
+         << format(row["paper"]) << "</td><td>" << format(row["kestrel"]) << "</td><td>"
+         << escape(row["unit"].get<std::string>()) << "</td></tr>\n";
+  html << "</table>\n<p>Conventional: the same H-inf gain with the nominal linear compensation "
+          "(H-lin); the paper's conventional controller is its plain H-inf design.</p>\n";
+  const json& design = summary["design"];
+  const json& verification = summary["controller"]["verification"];
+  const json& mc = summary["monte_carlo"];
+  html << "<h2>Design</h2>\n<table>\n"
+       << "<tr><td>gamma_opt / gamma</td><td>" << format(design["gamma_opt"]) << " / "
+       << format(design["gamma"]) << "</td></tr>\n"
+       << "<tr><td>rho (gimbal, lens)</td><td>" << format(design["weights"]["gimbal"]["rho"])
+       << ", " << format(design["weights"]["lens"]["rho"]) << "</td></tr>\n"
+       << "<tr><td>peak |S|, peak |T|</td><td>" << format(design["closed_loop"]["peak_sensitivity"])
+       << ", " << format(design["closed_loop"]["peak_complementary"]) << "</td></tr>\n"
+       << "<tr><td>robustness</td><td>" << escape(format(design["robustness"]["message"]))
+       << "</td></tr>\n"
+       << "<tr><td>Monte-Carlo</td><td>" << format(mc["runs"]) << " draws, "
+       << format(mc["failures"]) << " failed (limit " << format(mc["limit_deg"])
+       << " deg); max |e| p50 " << format(mc["max_error_deg"]["p50"]) << ", p95 "
+       << format(mc["max_error_deg"]["p95"]) << ", worst " << format(mc["max_error_deg"]["max"])
+       << " deg</td></tr>\n"
+       << "<tr><td>generated controller</td><td>" << escape(format(summary["controller"]["source"]))
+       << ": " << escape(format(verification["status"]));
+  if (verification.contains("steps"))
+    html << ", " << format(verification["steps"]) << " golden steps ("
+         << format(verification["golden_case"]) << "), " << format(verification["mismatches"])
+         << " differ in any bit";
+  if (verification.contains("reason"))
+    html << " (" << escape(format(verification["reason"])) << ")";
+  html << "</td></tr>\n</table>\n<h2>Time-domain cases (max / RMS |e| in deg)</h2>\n<table>"
+          "<tr><th>case</th><th>AH</th><th>H-lin</th></tr>\n";
+  for (const char* id : {"case1", "case2", "case3", "experiment"}) {
+    const json& c = summary["simulation"][id];
+    html << "<tr><td>" << id << "</td><td>" << format(c["adaptive"]["max_error_deg"]) << " / "
+         << format(c["adaptive"]["rms_error_deg"]) << "</td><td>"
+         << format(c["nominal_linear"]["max_error_deg"]) << " / "
+         << format(c["nominal_linear"]["rms_error_deg"]) << "</td></tr>\n";
+  }
+  html << "</table>\n";
+}
+
+}  // namespace
+
+std::string find_gnuplot() {
+  const char* path = std::getenv("PATH");
+  std::stringstream directories(path ? path : "");
+  for (std::string directory; std::getline(directories, directory, ':');) {
+    const fs::path candidate = fs::path(directory) / "gnuplot";
+    if (!directory.empty() && ::access(candidate.c_str(), X_OK) == 0) return candidate.string();
+  }
+  return "";
+}
+
+void write_design_report(const json& summary, const fs::path& dir, const std::string& gnuplot) {
+  Page page;
+  page.gnuplot = gnuplot;
+  page.scratch = fs::absolute(dir / "report");
+  fs::create_directories(page.scratch);
+  page.html << "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>Kestrel design "
+               "report</title>\n<style>body{font-family:sans-serif;max-width:1000px;margin:auto}"
+               "table{border-collapse:collapse}td,th{border:1px solid #aaa;padding:2px 8px}"
+               "figure{margin:1em 0}svg{max-width:100%;height:auto}</style></head><body>\n"
+            << "<h1>Kestrel design report</h1>\n<p>Configuration: "
+            << escape(format(summary["config"])) << "</p>\n";
+  tables(page.html, summary);
+  page.html << "<h2>Plots</h2>\n";
+  frequency_plots(page, summary["frequency"], summary["design"]);
+  loop_plots(page, summary["frequency"]["closed_loop"], summary["design"]["closed_loop"]);
+  time_plots(page, summary["simulation"]);
+  monte_carlo_plot(page, summary["monte_carlo"]);
+  page.html << "</body></html>\n";
+  io::write_file_atomically(dir / "report.html", page.html.str());
+}
+
+}  // namespace kestrel::cli

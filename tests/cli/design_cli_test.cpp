@@ -1,0 +1,252 @@
+// kestrel design, run as a user would: the whole pipeline on the bundled default (short
+// simulations, a few Monte-Carlo draws), byte-identical summary.json across runs, every plot of
+// report.html with data, and failing stages that name themselves and keep earlier stages' files.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <set>
+
+#include "cli_fixture.hpp"
+#include "kestrel/io/model_json.hpp"
+
+namespace kestrel {
+namespace {
+
+const std::string kQuick = " --runs 3 --duration 1.5";
+
+// The last line of a text (the failure line after the progress lines).
+std::string last_line(const std::string& text) {
+  std::string trimmed = text;
+  while (!trimmed.empty() && trimmed.back() == '\n') trimmed.pop_back();
+  const std::size_t at = trimmed.rfind('\n');
+  return at == std::string::npos ? trimmed : trimmed.substr(at + 1);
+}
+
+// The default configuration with its FRF paths made absolute, so that it can live in dir_.
+nlohmann::json default_config() {
+  const fs::path dir = fs::path(KESTREL_SOURCE_DIR) / "data" / "dualstage";
+  nlohmann::json config = io::parse_json(io::read_file(dir / "default.json"));
+  for (const char* list : {"gimbal_frf", "lens_frf"})
+    for (auto& path : config["weights"][list])
+      path = (dir / path.get<std::string>()).lexically_normal().string();
+  return config;
+}
+
+// What a gnuplot plot element (a curve, the histogram's boxes) draws: its <path> elements and
+// their coordinate pairs ("M x,y L x,y ..."), the key sample included.
+struct Element {
+  int paths = 0;
+  int points = 0;
+};
+
+struct Plot {
+  std::string name;
+  std::vector<Element> elements;
+};
+
+// The <g ...> element starting at `at`, up to its matching </g>.
+std::string group_at(const std::string& text, std::size_t at) {
+  int depth = 0;
+  for (std::size_t k = at; k < text.size(); ++k) {
+    if (text.compare(k, 3, "<g ") == 0 || text.compare(k, 3, "<g>") == 0) ++depth;
+    if (text.compare(k, 4, "</g>") == 0 && --depth == 0) return text.substr(at, k + 4 - at);
+  }
+  return text.substr(at);
+}
+
+Element element_of(const std::string& group) {
+  Element e;
+  for (std::size_t at = group.find("<path"); at != std::string::npos;
+       at = group.find("<path", at + 1)) {
+    const std::size_t d = group.find(" d='", at);
+    const std::size_t end = group.find('\'', d + 4);
+    if (d == std::string::npos || end == std::string::npos) break;
+    ++e.paths;
+    e.points += static_cast<int>(std::count(group.begin() + static_cast<std::ptrdiff_t>(d),
+                                            group.begin() + static_cast<std::ptrdiff_t>(end), ','));
+  }
+  return e;
+}
+
+// Every <figure id="plot-NAME"> of the page with its gnuplot plot elements.
+std::vector<Plot> plots(const std::string& html) {
+  std::vector<Plot> out;
+  const std::string open = "<figure id=\"plot-";
+  for (std::size_t at = html.find(open); at != std::string::npos; at = html.find(open, at + 1)) {
+    const std::size_t name_end = html.find('"', at + open.size());
+    const std::size_t figure_end = html.find("</figure>", at);
+    Plot plot{html.substr(at + open.size(), name_end - at - open.size()), {}};
+    const std::string body = html.substr(at, figure_end - at);
+    const std::string marker = "<g id=\"" + plot.name + "_gnuplot_plot_";
+    for (std::size_t g = body.find(marker); g != std::string::npos; g = body.find(marker, g + 1))
+      plot.elements.push_back(element_of(group_at(body, g)));
+    out.push_back(plot);
+  }
+  return out;
+}
+
+class DesignCli : public Cli {};
+
+TEST_F(DesignCli, RunsThePipelineOnTheBundledDefault) {
+  const fs::path out = dir_ / "design";
+  const RunResult r = run("design --out " + out.string() + kQuick);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* progress :
+       {"[1/6] design ...", "[2/6] simulate case2_adaptive ...",
+        "[2/6] simulate experiment_nominal_linear ...", "[3/6] monte-carlo (3 runs) ...",
+        "[4/6] controller", "[5/6] summary.json ...", "[6/6] report.html ..."})
+    EXPECT_NE(r.err.find(progress), std::string::npos) << progress << "\n" << r.err;
+  for (const char* file :
+       {"design/design.json", "design/W1.json", "design/W2.json", "design/augmented.json",
+        "design/closed_loop.csv", "design/summary.json", "design/config.json",
+        "simulation/metrics.json", "simulation/case1_adaptive.csv",
+        "simulation/case3_nominal_linear.csv", "simulation/experiment_adaptive.csv",
+        "montecarlo/montecarlo.json", "controller/kestrel_controller.hpp",
+        "controller/kestrel_controller.cpp", "summary.json", "report.html"})
+    EXPECT_TRUE(fs::is_regular_file(out / file)) << file;
+
+  // The design files are those of `kestrel dualstage design` (one writer for both commands).
+  const RunResult single =
+      run("dualstage design --config " +
+          (fs::path(KESTREL_SOURCE_DIR) / "data/dualstage/default.json").string() + " --out " +
+          (dir_ / "single").string());
+  ASSERT_EQ(single.exit_code, 0) << single.err;
+  for (const char* file : {"design.json", "W1.json", "augmented.json", "closed_loop.csv"})
+    EXPECT_EQ(io::read_file(out / "design" / file), io::read_file(dir_ / "single" / file)) << file;
+
+  const auto summary = io::parse_json(io::read_file(out / "summary.json"));
+  const auto& verification = summary["controller"]["verification"];
+  EXPECT_EQ(verification["status"], "passed");
+  EXPECT_EQ(verification["steps"], 3000);
+  EXPECT_EQ(verification["mismatches"], 0);
+  EXPECT_EQ(verification["max_abs_difference"], 0.0);
+  EXPECT_EQ(summary["monte_carlo"]["runs"], 3);
+  EXPECT_EQ(summary["monte_carlo"]["draw_max_error_deg"].size(), 3u);
+  // The paper table is filled from the computed figures, beside the paper's.
+  const auto& paper = summary["paper"];
+  ASSERT_EQ(paper.size(), 6u);
+  EXPECT_EQ(paper[0]["paper"], 27.0);
+  EXPECT_EQ(paper[1]["paper"], 104.0);
+  EXPECT_EQ(paper[0]["kestrel"], summary["design"]["closed_loop"]["coarse_bandwidth_hz"]);
+  EXPECT_EQ(paper[4]["kestrel"], summary["simulation"]["case2"]["adaptive"]["max_error_deg"]);
+  // The simulated metrics are those of metrics.json, and AH beats H-lin in every case.
+  const auto metrics = io::parse_json(io::read_file(out / "simulation" / "metrics.json"));
+  for (const char* id : {"case1", "case2", "case3", "experiment"}) {
+    const auto& ah = summary["simulation"][id]["adaptive"];
+    EXPECT_EQ(ah["max_error_deg"], metrics["cases"][id]["adaptive"]["max_error_deg"]) << id;
+    EXPECT_LT(ah["max_error_deg"].get<double>(),
+              summary["simulation"][id]["nominal_linear"]["max_error_deg"].get<double>())
+        << id;
+  }
+  // The bandwidths in the report text come from summary.json.
+  const std::string html = io::read_file(out / "report.html");
+  EXPECT_EQ(html.find("http://www.w3.org/1999/xlink\" href"), std::string::npos);
+  EXPECT_EQ(html.find("<script"), std::string::npos);
+  EXPECT_EQ(html.find("src="), std::string::npos);  // no external assets
+
+  // Every plot is there and every curve in it has data.
+  const std::set<std::string> expected = {"frf_gimbal",          "frf_lens",       "radius_gimbal",
+                                          "radius_lens",         "sensitivity",    "closed_loop",
+                                          "tracking_case1",      "tracking_case2", "tracking_case3",
+                                          "tracking_experiment", "coulomb",        "montecarlo"};
+  std::set<std::string> found;
+  for (const Plot& plot : plots(html)) {
+    found.insert(plot.name);
+    EXPECT_FALSE(plot.elements.empty()) << plot.name;
+    for (std::size_t k = 0; k < plot.elements.size(); ++k) {
+      // A curve: far more points than its key sample (2); the histogram: boxes beside the key.
+      if (plot.name == "montecarlo")
+        EXPECT_GE(plot.elements[k].paths, 3) << plot.name;
+      else
+        EXPECT_GE(plot.elements[k].points, 20) << plot.name << " element " << k;
+    }
+  }
+  EXPECT_EQ(found, expected);
+}
+
+TEST_F(DesignCli, SummaryIsIdenticalAcrossRuns) {
+  const RunResult a = run("design --out " + (dir_ / "a").string() + kQuick);
+  const RunResult b = run("design --out " + (dir_ / "b").string() + kQuick);
+  ASSERT_EQ(a.exit_code, 0) << a.err;
+  ASSERT_EQ(b.exit_code, 0) << b.err;
+  const std::string first = io::read_file(dir_ / "a" / "summary.json");
+  EXPECT_GT(first.size(), 1000u);
+  EXPECT_EQ(first, io::read_file(dir_ / "b" / "summary.json"));
+}
+
+TEST_F(DesignCli, SkipCompileMarksTheVerificationSkipped) {
+  const RunResult r = run("design --skip-compile --out " + (dir_ / "out").string() + kQuick);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto summary = io::parse_json(io::read_file(dir_ / "out" / "summary.json"));
+  EXPECT_EQ(summary["controller"]["verification"]["status"], "skipped");
+  EXPECT_EQ(summary["controller"]["verification"]["reason"], "--skip-compile");
+  EXPECT_TRUE(fs::is_regular_file(dir_ / "out" / "controller" / "kestrel_controller.cpp"));
+  EXPECT_NE(io::read_file(dir_ / "out" / "report.html").find("skipped"), std::string::npos);
+}
+
+TEST_F(DesignCli, ImpossibleSampleTimeStopsTheDesignStage) {
+  nlohmann::json config = default_config();
+  config["controller"]["sample_time"] = 0.002;
+  const fs::path path = write("slow.json", config.dump(2));
+  const RunResult r =
+      run("design --config " + path.string() + " --out " + (dir_ / "out").string() + kQuick);
+  EXPECT_EQ(r.exit_code, 1);
+  const std::string line = last_line(r.err);
+  EXPECT_EQ(line.rfind("kestrel design: stage 1/6 (design) failed: controller.sample_time: Ts = "
+                       "0.002 s is too slow",
+                       0),
+            0u)
+      << r.err;
+  EXPECT_FALSE(fs::exists(dir_ / "out" / "design"));
+  EXPECT_FALSE(fs::exists(dir_ / "out" / "summary.json"));
+}
+
+TEST_F(DesignCli, ABrokenCompilerStopsTheControllerStageAndKeepsEarlierFiles) {
+  const fs::path out = dir_ / "out";
+  ::setenv("CXX", "false", 1);
+  const RunResult r = run("design --out " + out.string() + kQuick);
+  ::unsetenv("CXX");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(last_line(r.err).rfind("kestrel design: stage 4/6 (controller (generate, compile, "
+                                   "replay)) failed: compiling the generated module with false "
+                                   "failed",
+                                   0),
+            0u)
+      << r.err;
+  EXPECT_TRUE(fs::is_regular_file(out / "design" / "design.json"));
+  EXPECT_TRUE(fs::is_regular_file(out / "simulation" / "metrics.json"));
+  EXPECT_TRUE(fs::is_regular_file(out / "montecarlo" / "montecarlo.json"));
+  EXPECT_TRUE(fs::is_regular_file(out / "controller" / "kestrel_controller.cpp"));
+  EXPECT_FALSE(fs::exists(out / "summary.json"));
+  EXPECT_FALSE(fs::exists(out / "report.html"));
+}
+
+TEST_F(DesignCli, BadArgumentsAreOneLine) {
+  expect_one_line_error(run("design --runs 0 --out " + (dir_ / "out").string()),
+                        "kestrel design: --runs: expected >= 1, got 0");
+  expect_one_line_error(run("design --duration -1 --out " + (dir_ / "out").string()),
+                        "kestrel design: --duration: expected > 0, got -1");
+  EXPECT_FALSE(fs::exists(dir_ / "out"));
+}
+
+// How a person sees the report: headless Chromium renders it to a screenshot (when installed).
+TEST_F(DesignCli, ChromiumRendersTheReport) {
+  const char* chromium = "/usr/bin/chromium";
+  if (!fs::exists(chromium)) GTEST_SKIP() << "no " << chromium;
+  const fs::path out = dir_ / "out";
+  ASSERT_EQ(run("design --out " + out.string() + kQuick).exit_code, 0);
+  const fs::path png = dir_ / "report.png";
+  const std::string command = std::string(chromium) +
+                              " --headless --no-sandbox --disable-gpu --window-size=1100,6000 "
+                              "--screenshot=" +
+                              png.string() + " file://" + (out / "report.html").string() +
+                              " > /dev/null 2>&1";
+  ASSERT_EQ(std::system(command.c_str()), 0);
+  ASSERT_TRUE(fs::is_regular_file(png));
+  const std::string image = io::read_file(png);
+  EXPECT_EQ(image.substr(1, 3), "PNG");
+  EXPECT_GT(image.size(), 50000u);  // a blank page compresses to a few kB
+}
+
+}  // namespace
+}  // namespace kestrel
