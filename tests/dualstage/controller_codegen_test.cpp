@@ -13,6 +13,7 @@
 #include <limits>
 
 #include "dualstage_fixture.hpp"
+#include "kestrel/dualstage/controller_verification.hpp"
 #include "kestrel/dualstage/plant.hpp"
 #include "kestrel/dualstage/simulation.hpp"
 #include "kestrel/io/atomic_file.hpp"
@@ -22,32 +23,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// 8 values per step: theta, omega, relative_rate, eta, eta_rate, yd, yd_rate, yd_accel.
-std::vector<double> record_closed_loop(const ControllerModel& model, CaseId id, int steps) {
-  const Scenario scenario = make_scenario(id, testing::dualstage_design().nominal);
-  const TruthPlant plant(scenario.truth);
-  ControllerData data = make_controller_data(model);
-  PlantState x = plant.initial_state(scenario.reference.at(0.0).yd_rate);
-  std::vector<double> record;
-  const int substeps = 10;
-  for (int k = 0; k < steps; ++k) {
-    const double t = k * model.Ts;
-    const Reference r = scenario.reference.at(t);
-    Measurements y;
-    y.theta = x[kTheta];
-    y.omega = x[kOmega];
-    y.relative_rate = x[kOmega] - scenario.base.rate(t);
-    y.eta = x[kEta];
-    y.eta_rate = x[kEtaRate];
-    for (double v :
-         {y.theta, y.omega, y.relative_rate, y.eta, y.eta_rate, r.yd, r.yd_rate, r.yd_accel})
-      record.push_back(v);
-    const ControlOutput u = controller_step(model, data, y, r);
-    for (int s = 0; s < substeps; ++s)
-      plant.rk4_step(t + s * model.Ts / substeps, model.Ts / substeps, x, {u.umy, u.uf},
-                     scenario.base);
-  }
-  return record;
+// Golden vectors of the library's closed loop (record_closed_loop) in a scenario of the fixture.
+std::vector<double> record(const ControllerModel& model, CaseId id, int steps) {
+  return record_closed_loop(model, make_scenario(id, testing::dualstage_design().nominal), steps);
 }
 
 class GeneratedController : public ::testing::Test {
@@ -61,62 +39,16 @@ class GeneratedController : public ::testing::Test {
   }
   void TearDown() override { fs::remove_all(dir_); }
 
-  // Compiles the module with the target flags and a driver that replays inputs.bin (doubles,
-  // converted to the module's real type) and writes status + umy + uf as doubles.
-  void build(const codegen::GeneratedModule& module, const std::string& real) {
-    io::write_file_atomically(dir_ / module.header_name, module.header);
-    io::write_file_atomically(dir_ / module.source_name, module.source);
-    const std::string n = module.header_name.substr(0, module.header_name.size() - 4);
-    const std::string driver =
-        "#include \"" + module.header_name +
-        "\"\n#include <cstdio>\nusing namespace gen;\n"
-        "int main() {\n  std::FILE* in = std::fopen(\"inputs.bin\", \"rb\");\n"
-        "  std::FILE* out = std::fopen(\"outputs.bin\", \"wb\");\n  if (!in || !out) return 3;\n"
-        "  " +
-        n + "_state s{};\n  " + n + "_init(" + n +
-        "_default_params, s);\n"
-        "  double v[8];\n  while (std::fread(v, sizeof(double), 8, in) == 8) {\n"
-        "    using R = " +
-        real +
-        ";\n"
-        "    const " +
-        n +
-        "_measurements y{R(v[0]), R(v[1]), R(v[2]), R(v[3]), R(v[4])};\n"
-        "    const " +
-        n +
-        "_reference r{R(v[5]), R(v[6]), R(v[7])};\n"
-        "    " +
-        n +
-        "_outputs o{};\n"
-        "    const double row[3] = {double(int(" +
-        n + "_step(" + n +
-        "_default_params, s, y, r, o))), double(o.umy), double(o.uf)};\n"
-        "    std::fwrite(row, sizeof(double), 3, out);\n  }\n"
-        "  std::fclose(in);\n  std::fclose(out);\n  return 0;\n}\n";
-    io::write_file_atomically(dir_ / "driver.cpp", driver);
-    const std::string cxx = KESTREL_CXX_COMPILER;
-    const std::string command =
-        "cd " + dir_.string() + " && " + cxx +
-        " -std=c++17 -O2 -ffp-contract=off -Wall -Wextra -Wpedantic -Werror -Wconversion "
-        "-Wdouble-promotion -Wshadow -c " +
-        module.source_name + " -o module.o 2> build.log && " + cxx +
-        " -std=c++17 -O2 driver.cpp module.o -o driver 2>> build.log && nm -uC module.o > "
-        "symbols.txt";
-    ASSERT_EQ(std::system(command.c_str()), 0) << io::read_file(dir_ / "build.log");
-    const std::string symbols = io::read_file(dir_ / "symbols.txt");
+  // Compiles the module with the target flags and a replay driver (compile_and_replay), and
+  // checks that it references no allocation, stdio or exception symbols.
+  std::vector<double> replay(const codegen::GeneratedModule& module, const std::string& real,
+                             const std::vector<double>& inputs) {
+    const ReplayResult result =
+        compile_and_replay(module, real, "gen", inputs, dir_, KESTREL_CXX_COMPILER);
     for (const char* forbidden : {"malloc", "operator new", "printf", "__cxa_throw"})
-      EXPECT_EQ(symbols.find(forbidden), std::string::npos) << forbidden << "\n" << symbols;
-  }
-
-  std::vector<double> replay(const std::vector<double>& inputs) {
-    io::write_file_atomically(
-        dir_ / "inputs.bin",
-        std::string(reinterpret_cast<const char*>(inputs.data()), inputs.size() * sizeof(double)));
-    EXPECT_EQ(std::system(("cd " + dir_.string() + " && ./driver").c_str()), 0);
-    const std::string raw = io::read_file(dir_ / "outputs.bin");
-    std::vector<double> rows(raw.size() / sizeof(double));
-    std::memcpy(rows.data(), raw.data(), raw.size());
-    return rows;
+      EXPECT_EQ(result.symbols.find(forbidden), std::string::npos) << forbidden << "\n"
+                                                                   << result.symbols;
+    return result.rows;
   }
 
   fs::path dir_;
@@ -136,36 +68,44 @@ TEST_F(GeneratedController, DoubleIsBitExactWithControllerStepForEveryCompensati
     ControllerOptions controller_options;
     controller_options.compensation = compensation;
     const ControllerModel model = make_controller(testing::dualstage_design(), controller_options);
-    build(generate_controller_module(model, options("ds", codegen::Precision::float64)), "double");
+    const auto module =
+        generate_controller_module(model, options("ds", codegen::Precision::float64));
     for (CaseId id : {CaseId::case2, CaseId::case1}) {
-      std::vector<double> inputs = record_closed_loop(model, id, 3000);
-      const std::vector<double> rows = replay(inputs);
-      ASSERT_EQ(rows.size(), inputs.size() / 8 * 3);
-      ControllerData data = make_controller_data(model);
-      for (std::size_t k = 0; k < inputs.size() / 8; ++k) {
-        const double* v = &inputs[8 * k];
-        const ControlOutput u =
-            controller_step(model, data, {v[0], v[1], v[2], v[3], v[4]}, {v[5], v[6], v[7]});
-        ASSERT_EQ(rows[3 * k], 0.0) << "status at step " << k;
-        ASSERT_EQ(std::memcmp(&rows[3 * k + 1], &u.umy, sizeof(double)), 0)
-            << to_string(compensation) << " step " << k << ": " << rows[3 * k + 1] << " vs "
-            << u.umy;
-        ASSERT_EQ(std::memcmp(&rows[3 * k + 2], &u.uf, sizeof(double)), 0)
-            << to_string(compensation) << " step " << k << ": " << rows[3 * k + 2] << " vs "
-            << u.uf;
-      }
+      const VerificationResult result =
+          verify_generated_controller(model, module, "gen", record(model, id, 3000),
+                                      dir_ / to_string(id), KESTREL_CXX_COMPILER);
+      EXPECT_EQ(result.steps, 3000);
+      EXPECT_TRUE(result.passed())
+          << to_string(compensation) << ", " << to_string(id) << ": " << result.message;
+      EXPECT_EQ(result.max_abs_difference, 0.0);
     }
   }
 }
 
+// The verifier itself can fail: a module generated from another controller (the other
+// compensation) differs from controller_step from the first step on.
+TEST_F(GeneratedController, VerificationCatchesAModuleOfAnotherController) {
+  const ControllerModel adaptive = make_controller(testing::dualstage_design());
+  ControllerOptions raw;
+  raw.compensation = Compensation::none;
+  const auto module = generate_controller_module(make_controller(testing::dualstage_design(), raw),
+                                                 options("ds", codegen::Precision::float64));
+  const VerificationResult result = verify_generated_controller(
+      adaptive, module, "gen", record(adaptive, CaseId::case2, 200), dir_, KESTREL_CXX_COMPILER);
+  EXPECT_FALSE(result.passed());
+  EXPECT_EQ(result.first_mismatch, 0);
+  EXPECT_GT(result.mismatches, 100);
+  EXPECT_GT(result.max_abs_difference, 0.0);
+}
+
 TEST_F(GeneratedController, NonFiniteInputHoldsTheLastOutput) {
   const ControllerModel model = make_controller(testing::dualstage_design());
-  build(generate_controller_module(model, options("guarded", codegen::Precision::float64)),
-        "double");
-  std::vector<double> inputs = record_closed_loop(model, CaseId::case2, 200);
+  std::vector<double> inputs = record(model, CaseId::case2, 200);
   inputs[8 * 100 + 2] = std::numeric_limits<double>::quiet_NaN();  // relative_rate
   inputs[8 * 150 + 5] = std::numeric_limits<double>::infinity();   // yd
-  const std::vector<double> rows = replay(inputs);
+  const std::vector<double> rows =
+      replay(generate_controller_module(model, options("guarded", codegen::Precision::float64)),
+             "double", inputs);
   EXPECT_EQ(rows[3 * 100], 1.0);
   EXPECT_EQ(rows[3 * 100 + 1], rows[3 * 99 + 1]);
   EXPECT_EQ(rows[3 * 100 + 2], rows[3 * 99 + 2]);
@@ -181,9 +121,8 @@ TEST_F(GeneratedController, FloatStaysCloseToTheDoubleController) {
   const codegen::GeneratedModule module =
       generate_controller_module(model, options("ds_float", codegen::Precision::float32));
   EXPECT_NE(module.header.find("static_assert(sizeof(float) == 4"), std::string::npos);
-  build(module, "float");
-  const std::vector<double> inputs = record_closed_loop(model, CaseId::case2, 3000);
-  const std::vector<double> rows = replay(inputs);
+  const std::vector<double> inputs = record(model, CaseId::case2, 3000);
+  const std::vector<double> rows = replay(module, "float", inputs);
   ControllerData data = make_controller_data(model);
   double worst_umy = 0.0, worst_uf = 0.0;
   for (std::size_t k = 0; k < inputs.size() / 8; ++k) {
