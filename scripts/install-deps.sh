@@ -13,6 +13,7 @@ packages=(
   libmatio-dev                       # MATLAB .mat files
   nlohmann-json3-dev                 # JSON
   libcli11-dev                       # command-line parsing
+  gnuplot-nox                        # the plots of kestrel design's report (SVG)
   libgtest-dev libgmock-dev          # unit tests
   libbenchmark-dev                   # benchmarks
   libslicot-dev                      # reference only: tests and benchmarks (GPL-2+ in Debian)

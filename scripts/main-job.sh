@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
-# Builds Kestrel and runs its main job on the bundled default data, writing out/: the
-# dual-stage H-inf design of the seed paper (kestrel dualstage design on
-# data/dualstage/default.json, checked against the bundled measured FRFs), plus the analysis of
-# the bundled stage models (data/models/) and the certified W1 weights fitted to data/frf/.
+# Builds Kestrel and runs its main job on the bundled default data, writing out/: `kestrel design`
+# on data/dualstage/default.json (the seed paper's dual-stage H-inf design checked against the
+# bundled measured FRFs, the time-domain cases AH vs conventional, a Monte-Carlo run, the generated
+# controller compiled and replayed bit for bit, out/design/summary.json and out/design/report.html),
+# plus the analysis of the bundled stage models (data/models/) and the certified W1 weights fitted
+# to data/frf/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cmake --preset release
@@ -33,7 +35,6 @@ done
 "$kestrel" hinfnorm --model "$models/msl_nominal.json" --out "$out/msl_nominal.hinf.json"
 "$kestrel" step --model "$models/msl_nominal.json" --tfinal 0.02 --out "$out/msl_nominal.step.csv"
 "$kestrel" norm --model "$models/msl_nominal.json" --h2 --out "$out/msl_nominal.h2.json"
-echo "== dual-stage design (data/dualstage/default.json)" >&2
-"$kestrel" dualstage design --config data/dualstage/default.json --out "$out/dualstage" \
-  --write-config "$out/dualstage/config.json"
+echo "== kestrel design (data/dualstage/default.json)" >&2
+"$kestrel" design --config data/dualstage/default.json --out "$out/design" --runs 100
 echo "main job: wrote $(find "$out" -type f | wc -l) files to $out/" >&2
