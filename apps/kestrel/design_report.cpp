@@ -2,9 +2,11 @@
 
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <iomanip>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 #include <vector>
@@ -200,19 +202,33 @@ void time_plots(Page& page, const json& simulation) {
                   format(case3["coulomb_truth"], 17) + " with lines dt 2 lw 2 title 'truth'");
 }
 
+// A histogram of log10(max |e|): a diverged or failed draw can sit decades above the others.
 void monte_carlo_plot(Page& page, const json& mc) {
-  write_columns(page.scratch / "montecarlo.dat", {&mc["draw_max_error_deg"]});
-  const double lo = number(mc["max_error_deg"]["min"]), hi = number(mc["max_error_deg"]["max"]);
-  const double width = hi > lo ? (hi - lo) / 15.0 : std::max(std::abs(hi), 1e-9) * 0.01;
+  const json& draws = mc["draw_max_error_deg"];
+  write_columns(page.scratch / "montecarlo.dat", {&draws});
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (const json& value : draws)
+    if (number(value) > 0.0) {
+      lo = std::min(lo, std::log10(number(value)));
+      hi = std::max(hi, std::log10(number(value)));
+    }
+  if (!(hi >= lo)) throw std::runtime_error("the Monte-Carlo draws have no positive max |e|");
+  const double limit = std::log10(number(mc["limit_deg"]));
+  lo = std::min(lo, limit);
+  hi = std::max(hi, limit);
+  const double width = hi > lo ? (hi - lo) / 20.0 : 0.05;
   std::ostringstream plot;
-  plot << std::setprecision(17) << "width = " << width
-       << "\nbin(x) = width * floor(x / width) + width / 2\n"
-       << "set boxwidth width * 0.9\nset style fill solid 0.6\nset xlabel 'max |e| [deg]'\n"
-       << "set ylabel 'draws'\nset yrange [0:*]\nplot " << dat(page.scratch, "montecarlo")
-       << " using (bin($1)):(1.0) smooth frequency with boxes title 'draws'";
+  plot << std::setprecision(17) << "width = " << width << "\nlo = " << lo
+       << "\nbin(x) = lo + width * floor((x - lo) / width) + width / 2\n"
+       << "set boxwidth width * 0.9\nset style fill solid 0.6\n"
+       << "set xlabel 'log_{10} max |e| [deg]'\nset ylabel 'draws'\nset yrange [0:*]\n"
+       << "set arrow from " << limit << ", graph 0 to " << limit
+       << ", graph 1 nohead dt 2 lc 'red'\nset label 'limit' at " << limit
+       << ", graph 0.95 tc 'red' offset 0.5,0\nplot " << dat(page.scratch, "montecarlo")
+       << " using (bin(log10($1))):(1.0) smooth frequency with boxes title 'draws'";
   page.figure("montecarlo",
               "Monte-Carlo: max |e| of " + format(mc["runs"]) + " random truth plants (" +
-                  format(mc["case"]) + ", AH)",
+                  format(mc["case"]) + ", AH), " + format(mc["failures"]) + " failed",
               plot.str());
 }
 
