@@ -201,7 +201,9 @@ void run_design(const DesignArgs& args) {
         io::write_file_atomically(out / "simulation" / (name + ".csv"), ds::series_csv(result));
       });
     }
-  io::write_file_atomically(out / "simulation" / "metrics.json", metrics.dump(2) + "\n");
+  stage(2, "simulation/metrics.json", [&] {
+    io::write_file_atomically(out / "simulation" / "metrics.json", metrics.dump(2) + "\n");
+  });
 
   stage(3, "monte-carlo (" + std::to_string(args.runs) + " runs)", [&] {
     ds::MonteCarloOptions options;
@@ -271,8 +273,16 @@ void run_design(const DesignArgs& args) {
     // The report sees only what summary.json holds.
     write_design_report(io::parse_json(io::read_file(out / "summary.json")), out, gnuplot);
   });
-  std::cout << "wrote " << (out / "report.html").string() << " and "
-            << (out / "summary.json").string() << "\n";
+  const json& loop = summary["design"]["closed_loop"];
+  const json& case2 = summary["simulation"]["case2"];
+  std::cout << "bandwidths " << loop["coarse_bandwidth_hz"].get<double>() << " Hz coarse, "
+            << loop["overall_bandwidth_hz"].get<double>() << " Hz overall; case 2 max |e| "
+            << case2["adaptive"]["max_error_deg"].get<double>() << " deg AH, "
+            << case2["nominal_linear"]["max_error_deg"].get<double>() << " deg H-lin; "
+            << "Monte-Carlo " << summary["monte_carlo"]["failures"].get<int>() << "/" << args.runs
+            << " failed; controller "
+            << summary["controller"]["verification"]["status"].get<std::string>() << "\nwrote "
+            << (out / "report.html").string() << " and " << (out / "summary.json").string() << "\n";
 }
 
 }  // namespace
