@@ -4,7 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <iomanip>
 #include <set>
+#include <sstream>
 
 #include "cli_fixture.hpp"
 #include "kestrel/io/model_json.hpp"
@@ -143,6 +145,13 @@ TEST_F(DesignCli, RunsThePipelineOnTheBundledDefault) {
   EXPECT_EQ(html.find("http://www.w3.org/1999/xlink\" href"), std::string::npos);
   EXPECT_EQ(html.find("<script"), std::string::npos);
   EXPECT_EQ(html.find("src="), std::string::npos);  // no external assets
+  // The paper table shows summary.json's figures (4 significant digits) beside the paper's.
+  for (const auto& row : paper) {
+    std::ostringstream cells;
+    cells << std::setprecision(4) << "<td>" << row["quantity"].get<std::string>() << "</td><td>"
+          << row["paper"].get<double>() << "</td><td>" << row["kestrel"].get<double>() << "</td>";
+    EXPECT_NE(html.find(cells.str()), std::string::npos) << cells.str();
+  }
 
   // Every plot is there and every curve in it has data.
   const std::set<std::string> expected = {"frf_gimbal",          "frf_lens",       "radius_gimbal",
