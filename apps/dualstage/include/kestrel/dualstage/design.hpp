@@ -34,7 +34,7 @@ struct AdaptationSettings {
   ParameterVector lower{};    // projection bounds
   ParameterVector upper{};
   ParameterVector gains{};            // diagonal of Gamma (0 = not adapted)
-  double sign_regularization = 1e-3;  // sgn(v) ~ tanh(v / eps) in phi_y [rad/s]
+  double sign_regularization = 1e-4;  // sgn(v) ~ tanh(v / eps) in phi_y [rad/s] (the truth's)
 };
 
 // Defaults of docs/dualstage-model.md section 6 for the given nominal plant.
