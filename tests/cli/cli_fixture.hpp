@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cstdlib>
@@ -25,9 +26,11 @@ struct RunResult {
 class Cli : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("kestrel_cli_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    // Suite, test and process in the name: parallel ctest runs and copies of the suite in
+    // other checkouts never share a directory.
+    const auto* test = ::testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = fs::temp_directory_path() / ("kestrel_cli_" + std::string(test->test_suite_name()) +
+                                        "_" + test->name() + "_" + std::to_string(::getpid()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
@@ -58,11 +61,16 @@ class Cli : public ::testing::Test {
   fs::path dir_;
 };
 
-// Exactly one line on stderr, containing `fragment`, and exit status 1.
-inline void expect_one_line_error(const RunResult& r, const std::string& fragment) {
-  EXPECT_EQ(r.exit_code, 1) << r.err;
+// Exactly one line on stderr, containing `fragment`, and exit status `code`.
+inline void expect_one_line(const RunResult& r, int code, const std::string& fragment) {
+  EXPECT_EQ(r.exit_code, code) << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
   EXPECT_NE(r.err.find(fragment), std::string::npos) << r.err;
+}
+
+// The same with exit status 1 (invalid input).
+inline void expect_one_line_error(const RunResult& r, const std::string& fragment) {
+  expect_one_line(r, 1, fragment);
 }
 
 }  // namespace kestrel

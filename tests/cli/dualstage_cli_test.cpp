@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "cli_fixture.hpp"
 #include "kestrel/io/atomic_file.hpp"
 #include "kestrel/io/csv_table.hpp"
 #include "kestrel/io/model_json.hpp"
@@ -16,34 +17,10 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct CliRun {
-  int exit_code = -1;
-  std::string out, err;
-};
+using CliRun = RunResult;
 
-class DualstageCli : public ::testing::Test {
+class DualstageCli : public Cli {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("kestrel_dualstage_cli_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
-  CliRun run(const std::string& arguments) {
-    const fs::path out = dir_ / "stdout.txt", err = dir_ / "stderr.txt";
-    const std::string command = std::string(KESTREL_CLI_PATH) + " " + arguments + " >" +
-                                out.string() + " 2>" + err.string();
-    const int status = std::system(command.c_str());
-    CliRun result;
-    result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    result.out = io::read_file(out);
-    result.err = io::read_file(err);
-    return result;
-  }
-
   // The section 7 design, written by `kestrel dualstage design`.
   std::string design() {
     const fs::path config = dir_ / "section7.json";
@@ -54,15 +31,7 @@ class DualstageCli : public ::testing::Test {
     EXPECT_EQ(r.exit_code, 0) << r.err;
     return (dir_ / "design" / "design.json").string();
   }
-
-  fs::path dir_;
 };
-
-void expect_one_line_error(const CliRun& r, const std::string& fragment) {
-  EXPECT_EQ(r.exit_code, 1) << r.err;
-  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-  EXPECT_NE(r.err.find(fragment), std::string::npos) << r.err;
-}
 
 TEST_F(DualstageCli, SimulateWritesSeriesAndMetrics) {
   const std::string design_path = design();
@@ -116,9 +85,9 @@ TEST_F(DualstageCli, BadArgumentsGiveOneLineAndNoOutput) {
       run("dualstage montecarlo --runs 3 --design " + missing + " --out " + out.string()), missing);
   const fs::path empty = dir_ / "empty_design.json";
   std::ofstream(empty) << "{}";
-  expect_one_line_error(run("dualstage simulate --case 2 --design " + empty.string() + " --out " +
-                            out.string()),
-                        empty.string());
+  expect_one_line_error(
+      run("dualstage simulate --case 2 --design " + empty.string() + " --out " + out.string()),
+      empty.string());
   EXPECT_FALSE(fs::exists(out));
 }
 

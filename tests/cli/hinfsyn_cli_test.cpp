@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "cli_fixture.hpp"
 #include "kestrel/io/atomic_file.hpp"
 #include "kestrel/io/model_json.hpp"
 #include "kestrel/lti/analysis.hpp"
@@ -20,48 +21,14 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct CliRun {
-  int exit_code = -1;
-  std::string out, err;
-};
+using CliRun = RunResult;
 
-class HinfsynCli : public ::testing::Test {
+class HinfsynCli : public Cli {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("kestrel_hinfsyn_cli_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
-  CliRun run(const std::string& arguments) {
-    const fs::path out = dir_ / "stdout.txt", err = dir_ / "stderr.txt";
-    const std::string command = std::string(KESTREL_CLI_PATH) + " " + arguments + " >" +
-                                out.string() + " 2>" + err.string();
-    const int status = std::system(command.c_str());
-    CliRun r;
-    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = io::read_file(out);
-    r.err = io::read_file(err);
-    return r;
-  }
-
   std::string write(const std::string& name, const std::string& text) {
-    const fs::path path = dir_ / name;
-    std::ofstream(path) << text;
-    return path.string();
+    return Cli::write(name, text).string();
   }
-
-  fs::path dir_;
 };
-
-void expect_one_line(const CliRun& r, int code, const std::string& fragment) {
-  EXPECT_EQ(r.exit_code, code) << r.err;
-  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-  EXPECT_NE(r.err.find(fragment), std::string::npos) << r.err;
-}
 
 // x' = a x + w1 + u, z = [x; u], y = x + w2 (inputs [w1 w2 u], outputs [z1 z2 y]): both AREs
 // are 2 a P - (1 - gamma^-2) P^2 + 1 = 0 and gamma_opt = a + sqrt(a^2 + 2) (derivation in

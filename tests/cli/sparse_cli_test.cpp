@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "cli_fixture.hpp"
 #include "kestrel/io/atomic_file.hpp"
 #include "kestrel/io/csv_table.hpp"
 #include "kestrel/io/matrix_market.hpp"
@@ -21,19 +22,12 @@ namespace fs = std::filesystem;
 using testing::random_matrix;
 using testing::relative_difference;
 
-struct CliRun {
-  int exit_code = -1;
-  std::string out, err;
-};
+using CliRun = RunResult;
 
-class SparseCli : public ::testing::Test {
+class SparseCli : public Cli {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("kestrel_sparse_cli_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    Cli::SetUp();
     // 1-D heat equation, linear finite elements on n nodes (A = -stiffness, E = mass).
     const double h = 1.0 / double(n_ + 1);
     A_.resize(n_, n_);
@@ -53,24 +47,8 @@ class SparseCli : public ::testing::Test {
     io::write_matrix_market(dir_ / "a.mtx", A_);
     io::write_matrix_market(dir_ / "e.mtx", E_);
   }
-  void TearDown() override { fs::remove_all(dir_); }
-
-  CliRun run(const std::string& arguments) {
-    const fs::path out = dir_ / "stdout.txt", err = dir_ / "stderr.txt";
-    const std::string command = std::string(KESTREL_CLI_PATH) + " " + arguments + " >" +
-                                out.string() + " 2>" + err.string();
-    const int status = std::system(command.c_str());
-    CliRun r;
-    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = io::read_file(out);
-    r.err = io::read_file(err);
-    return r;
-  }
-
   std::string write(const std::string& name, const std::string& text) {
-    const fs::path path = dir_ / name;
-    std::ofstream(path) << text;
-    return path.string();
+    return Cli::write(name, text).string();
   }
 
   // The sparse model JSON: A, E from Matrix Market, B, C inline; with_e false drops E.
@@ -82,16 +60,9 @@ class SparseCli : public ::testing::Test {
   }
 
   const Index n_ = 60;
-  fs::path dir_;
   io::SparseMatrix A_, E_;
   Matrix B_, C_;
 };
-
-void expect_one_line(const CliRun& r, int code, const std::string& fragment) {
-  EXPECT_EQ(r.exit_code, code) << r.err;
-  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-  EXPECT_NE(r.err.find(fragment), std::string::npos) << r.err;
-}
 
 TEST_F(SparseCli, CareSparseAgreesWithTheDenseCareOfTheSameEquation) {
   const std::string model = sparse_model();
