@@ -3,6 +3,7 @@
 # flags a target build would use. Tests close the loop through it; benchmarks time its step.
 set(gen_dir ${CMAKE_CURRENT_BINARY_DIR})
 set(gen_config ${PROJECT_SOURCE_DIR}/data/dualstage/default.json)
+file(GLOB gen_frf ${PROJECT_SOURCE_DIR}/data/frf/*.csv)  # W1 is fitted to these
 add_custom_command(
   OUTPUT ${gen_dir}/isp_double.hpp ${gen_dir}/isp_double.cpp ${gen_dir}/isp_float.hpp
          ${gen_dir}/isp_float.cpp
@@ -11,7 +12,7 @@ add_custom_command(
           --namespace kestrel_generated --out ${gen_dir}
   COMMAND kestrel codegen --design ${gen_dir}/design/design.json --name isp_float
           --precision float --namespace kestrel_generated --out ${gen_dir}
-  DEPENDS kestrel ${gen_config}
+  DEPENDS kestrel ${gen_config} ${gen_frf}
   COMMENT "Generating the bundled dual-stage controller (kestrel codegen --design)"
   VERBATIM)
 add_library(kestrel_generated_isp STATIC ${gen_dir}/isp_double.cpp ${gen_dir}/isp_float.cpp)

@@ -69,7 +69,8 @@ Vector magnitude(const lti::StateSpace& sys, const Vector& w) {
 // The measured runs against the nominal angle channel, the additive radius in v units (as the
 // weights floor computes it) and |W1| (rho included) on the measured grid.
 json stage_frequency_data(const std::vector<fs::path>& files, const lti::StateSpace& nominal,
-                          double input_gain, const lti::StateSpace& W1, double rho) {
+                          double input_gain, const lti::StateSpace& W1, double rho,
+                          const ds::StageWeight& stage) {
   if (files.empty()) return nullptr;
   std::vector<lti::FrequencyResponse> runs;
   for (const auto& path : files) runs.push_back(weights::read_frf_csv(path));
@@ -86,6 +87,9 @@ json stage_frequency_data(const std::vector<fs::path>& files, const lti::StateSp
     for (Index k = 0; k < w.size(); ++k) m(k) = std::abs(run.at(k)(0, 0));
     out["runs"].push_back(vector_json(m));
   }
+  // The curve the fit was certified against (held flat outside the fit band).
+  if (stage.fit && stage.fit_target.size() == w.size())
+    out["fit_target"] = vector_json(stage.fit_target);
   return out;
 }
 
@@ -97,17 +101,18 @@ json frequency_data(const ds::DesignConfig& config, const ds::DesignReport& repo
   const double lens_gain = config.nominal.lens.los_gain * config.nominal.lens.theta_fu();
   const ds::ClosedLoopAnalysis& loop = report.closed_loop;
   const Vector w = loop.frequencies_hz * kTwoPi;
-  return {
-      {"gimbal", stage_frequency_data(config.weights.gimbal_frf, gimbal, gimbal_gain,
-                                      lti::select(report.design.W1, {0}, {0}), report.rho_gimbal)},
-      {"lens", stage_frequency_data(config.weights.lens_frf, lens, lens_gain,
-                                    lti::select(report.design.W1, {1}, {1}), report.rho_lens)},
-      {"closed_loop",
-       {{"freq_hz", vector_json(loop.frequencies_hz)},
-        {"coarse", vector_json(loop.coarse)},
-        {"overall", vector_json(loop.overall)},
-        {"sensitivity", vector_json(loop.sensitivity)},
-        {"inverse_W2", vector_json(magnitude(report.design.W2, w).cwiseInverse())}}}};
+  return {{"gimbal", stage_frequency_data(config.weights.gimbal_frf, gimbal, gimbal_gain,
+                                          lti::select(report.design.W1, {0}, {0}),
+                                          report.rho_gimbal, report.gimbal_weight)},
+          {"lens", stage_frequency_data(config.weights.lens_frf, lens, lens_gain,
+                                        lti::select(report.design.W1, {1}, {1}), report.rho_lens,
+                                        report.lens_weight)},
+          {"closed_loop",
+           {{"freq_hz", vector_json(loop.frequencies_hz)},
+            {"coarse", vector_json(loop.coarse)},
+            {"overall", vector_json(loop.overall)},
+            {"sensitivity", vector_json(loop.sensitivity)},
+            {"inverse_W2", vector_json(magnitude(report.design.W2, w).cwiseInverse())}}}};
 }
 
 // Every n-th row of columns t, e (deg) and th_y2 of a series, at most kMaxSeriesPoints rows.

@@ -119,6 +119,8 @@ void frequency_plots(Page& page, const json& frequency, const json& design) {
     std::vector<const json*> columns = {&data["freq_hz"], &data["nominal"], &data["radius"],
                                         &data["W1_over_rho"]};
     for (const json& run : data["runs"]) columns.push_back(&run);
+    const bool has_target = data.contains("fit_target");
+    if (has_target) columns.push_back(&data["fit_target"]);
     write_columns(page.scratch / ("frf_" + s + ".dat"), columns);
     std::ostringstream plot;
     plot << "set logscale xy\nset format y '10^{%T}'\nset xlabel 'frequency [Hz]'\n"
@@ -142,6 +144,9 @@ void frequency_plots(Page& page, const json& frequency, const json& design) {
     radius << "plot " << dat(page.scratch, "frf_" + s)
            << " using 1:3 with lines lw 2 title '|Delta| radius', " << dat(page.scratch, "frf_" + s)
            << " using 1:4 with lines lw 2 title '|W1| / rho'";
+    if (has_target)
+      radius << ", " << dat(page.scratch, "frf_" + s) << " using 1:" << 5 + data["runs"].size()
+             << " with lines lw 1 dt 2 title 'fit target (certified)'";
     page.figure("radius_" + s,
                 "Additive uncertainty radius of the measured runs and the weight (" + s + ")",
                 radius.str());

@@ -290,7 +290,7 @@ TEST_F(Cli, WeightsFitCertifiesW1OnTheBundledGimbalData) {
 TEST_F(Cli, DualstageDesignWritesADesignThatReadsBack) {
   const RunResult r = run("dualstage design --out " + (dir_ / "design").string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.out.find("gamma_opt 0.00040966"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("gamma_opt 0.000379477"), std::string::npos) << r.out;
   for (const char* name :
        {"design.json", "W1.json", "W2.json", "augmented.json", "summary.json", "closed_loop.csv"})
     EXPECT_TRUE(fs::exists(dir_ / "design" / name)) << name;

@@ -195,14 +195,14 @@ TEST_F(DesignCli, SkipCompileMarksTheVerificationSkipped) {
 
 TEST_F(DesignCli, ImpossibleSampleTimeStopsTheDesignStage) {
   nlohmann::json config = default_config();
-  config["controller"]["sample_time"] = 0.002;
+  config["controller"]["sample_time"] = 0.02;  // Ts |lambda| = 6 with the fastest pole, 307 rad/s
   const fs::path path = write("slow.json", config.dump(2));
   const RunResult r =
       run("design --config " + path.string() + " --out " + (dir_ / "out").string() + kQuick);
   EXPECT_EQ(r.exit_code, 1);
   const std::string line = last_line(r.err);
   EXPECT_EQ(line.rfind("kestrel design: stage 1/6 (design) failed: controller.sample_time: Ts = "
-                       "0.002 s is too slow",
+                       "0.02 s is too slow",
                        0),
             0u)
       << r.err;

@@ -187,45 +187,100 @@ TEST(DualStageDesign, SlowSampleTimeIsNamed) {
   }
 }
 
-TEST(DualStageDesign, MeasuredFrfWeightsAreCertifiedAndStableOnTheMeasuredPlant) {
-  // data/dualstage/measured-frf.json: W1 fitted to the bundled FRFs. The fits are certified
-  // overbounds of the radius, the zeros above max_zero_hz are capped (so the fastest loop pole
-  // stays near 2 pi 1350 rad/s), and the continuous loop is stable on the measured model and
-  // passes the winding check. (Its sampled loop on the measured model is not stable at 10 kHz:
-  // docs/dualstage.md; the check reports it.)
-  DesignConfig config =
-      read_config(std::string(KESTREL_SOURCE_DIR) + "/data/dualstage/measured-frf.json");
-  config.relative_tolerance = 1e-3;
-  const DesignReport report = design_dualstage(config);
-  for (const StageWeight* stage : {&report.gimbal_weight, &report.lens_weight}) {
-    ASSERT_TRUE(stage->fit.has_value());
-    EXPECT_TRUE(stage->fit->certified) << stage->fit->message;
-    const weights::WeightCertificate certificate =
-        weights::certify_weight(stage->weight, stage->frequencies, stage->radius);
-    EXPECT_TRUE(certificate.certified) << certificate.message;
-  }
-  EXPECT_LT(report.closed_loop.fastest_pole, 1.05 * kTwoPi * config.weights.max_zero_hz);
-  EXPECT_TRUE(report.robustness.stable_on_measured) << report.robustness.message;
-  EXPECT_TRUE(report.robustness.frf_check_passed) << report.robustness.message;
-  EXPECT_LT(report.robustness.nominal_discrete_radius, 1.0);
+// The bundled default: W1 fitted to the bundled FRFs (fit target = running maximum of the
+// radius), rho = (4, 37). One shared run.
+const DesignReport& bundled_report() {
+  static const DesignReport report = design_dualstage(
+      read_config(std::string(KESTREL_SOURCE_DIR) + "/data/dualstage/default.json"));
+  return report;
 }
 
-TEST(DualStageConfig, BundledDefaultIsTheReferenceDesign) {
-  const DesignConfig config =
+TEST(DualStageDesign, BundledMeasuredFrfWeightsAreCertifiedOverbounds) {
+  // Each stage's fit target is the running maximum of its measured radius (so >= the radius and
+  // nondecreasing), and the returned weight is certified against it between grid points.
+  for (const StageWeight* stage :
+       {&bundled_report().gimbal_weight, &bundled_report().lens_weight}) {
+    ASSERT_TRUE(stage->fit.has_value());
+    EXPECT_TRUE(stage->fit->certified) << stage->fit->message;
+    ASSERT_EQ(stage->fit_target.size(), stage->radius.size());
+    for (Index k = 0; k < stage->radius.size(); ++k) {
+      EXPECT_GE(stage->fit_target(k), stage->radius(k)) << k;
+      if (k > 0) {
+        EXPECT_GE(stage->fit_target(k), stage->fit_target(k - 1)) << k;
+      }
+    }
+    const weights::WeightCertificate certificate =
+        weights::certify_weight(stage->weight, stage->frequencies, stage->fit_target);
+    EXPECT_TRUE(certificate.certified) << certificate.message;
+    const weights::WeightCertificate on_radius =
+        weights::certify_weight(stage->weight, stage->frequencies, stage->radius);
+    EXPECT_TRUE(on_radius.certified) << on_radius.message;
+    EXPECT_GE(on_radius.min_margin_db, certificate.min_margin_db - 1e-9);
+    EXPECT_NEAR(stage->fit_min_hz, 3.0, 0.05);
+    EXPECT_NEAR(stage->fit_max_hz, 5000.0, 1.0);
+  }
+}
+
+TEST(DualStageDesign, BundledDesignMeetsThePaperTargets) {
+  // Issue targets: coarse bandwidth in [20, 30] Hz, overall in [90, 120] Hz (the paper: below
+  // 27 Hz and 104 Hz), the loop stable on the measured model in continuous time and at the
+  // 10 kHz control rate, and the winding-number check on every measured run.
+  const DesignReport& report = bundled_report();
+  EXPECT_GT(report.closed_loop.coarse_bandwidth_hz, 20.0);
+  EXPECT_LT(report.closed_loop.coarse_bandwidth_hz, 30.0);
+  EXPECT_GT(report.closed_loop.overall_bandwidth_hz, 90.0);
+  EXPECT_LT(report.closed_loop.overall_bandwidth_hz, 120.0);
+  const RobustnessCheck& check = report.robustness;
+  EXPECT_TRUE(check.stable_on_measured) << check.message;
+  EXPECT_LT(check.measured_discrete_radius, 1.0) << check.message;
+  EXPECT_LT(check.nominal_discrete_radius, 1.0) << check.message;
+  EXPECT_TRUE(check.frf_check_passed) << check.message;
+  for (int winding : check.frf_winding) EXPECT_EQ(winding, 0);
+  // gamma is pinned by the low-frequency level of rho_G W_G: at DC v_y must cancel w_y, so
+  // ||T_zw|| >= |rho_G W_G(0)| whatever the gain.
+  const double pinned =
+      report.rho_gimbal * std::abs(siso_response(report.gimbal_weight.weight, 0.0));
+  EXPECT_GE(report.design.gamma_opt, pinned * (1 - 1e-6));
+}
+
+TEST(DualStageDesign, FittingTheRadiusItselfLeavesTheCoarseLoopUnpenalized) {
+  // The reason for the running-maximum target: fitted to the radius itself, W_G falls by more
+  // than 20 dB between its low-frequency peak and the crossover band, so at the same rho the
+  // coarse loop is much faster than the paper's.
+  DesignConfig config =
       read_config(std::string(KESTREL_SOURCE_DIR) + "/data/dualstage/default.json");
-  EXPECT_EQ(config.weights.source, WeightSource::biquad);
-  EXPECT_FALSE(config.weights.auto_rho);
-  EXPECT_EQ(config.weights.gimbal_frf.size(), 4u);
-  EXPECT_EQ(config_to_json(config), config_to_json([] {
-              DesignConfig reference = biquad_config();
-              return reference;
-            }()));
+  config.weights.fit_target = FitTarget::radius;
+  config.relative_tolerance = 1e-3;
+  const DesignReport tight = design_dualstage(config);
+  EXPECT_GT(tight.closed_loop.coarse_bandwidth_hz,
+            1.5 * bundled_report().closed_loop.coarse_bandwidth_hz);
+  const StageWeight& gimbal = tight.gimbal_weight;
+  const double at_30_hz = std::abs(siso_response(gimbal.weight, kTwoPi * 30.0));
+  EXPECT_GT(gimbal.fit_target.maxCoeff() / at_30_hz, 10.0);
+}
+
+TEST(DualStageConfig, BundledConfigurations) {
+  // reconstruction.json is exactly the section 7 design (the code defaults with the biquads);
+  // default.json the code defaults with fixed rho = (4, 37) and the measured-FRF fit.
+  const std::string dir = std::string(KESTREL_SOURCE_DIR) + "/data/dualstage/";
+  EXPECT_EQ(config_to_json(read_config(dir + "reconstruction.json")),
+            config_to_json(biquad_config()));
+  const DesignConfig bundled = read_config(dir + "default.json");
+  DesignConfig expected = default_config(KESTREL_SOURCE_DIR);
+  expected.weights.auto_rho = false;
+  expected.weights.rho_gimbal = 4.0;
+  expected.weights.rho_lens = 37.0;
+  EXPECT_EQ(config_to_json(bundled), config_to_json(expected));
+  EXPECT_EQ(bundled.weights.source, WeightSource::measured_frf);
+  EXPECT_EQ(bundled.weights.fit_target, FitTarget::running_max);
+  EXPECT_EQ(bundled.weights.gimbal_frf.size(), 4u);
 }
 
 TEST(DualStageConfig, JsonRoundTripKeepsEveryField) {
   DesignConfig config = default_config(KESTREL_SOURCE_DIR);
   config.nominal.gimbal.inertia = 0.031;
   config.weights.fit_min_hz = 2.5;
+  config.weights.fit_target = FitTarget::radius;
   config.weights.auto_rho = false;
   config.weights.rho_gimbal = 7.5;
   config.adaptation.gains[kThetaY2] = 3e6;
@@ -235,6 +290,7 @@ TEST(DualStageConfig, JsonRoundTripKeepsEveryField) {
   EXPECT_DOUBLE_EQ(back.nominal.gimbal.inertia, 0.031);
   EXPECT_DOUBLE_EQ(back.weights.rho_gimbal, 7.5);
   EXPECT_FALSE(back.weights.auto_rho);
+  EXPECT_EQ(back.weights.fit_target, FitTarget::radius);
   ASSERT_EQ(back.weights.gimbal_frf.size(), 4u);
 }
 
@@ -257,6 +313,7 @@ TEST(DualStageConfig, BadFieldsAreNamed) {
   expect_config_error(R"({"weights": {"source": "guess"}})", "weights.source");
   expect_config_error(R"({"weights": {"fit_max_hz": 1.0}})", "weights.fit_max_hz");
   expect_config_error(R"({"weights": {"rho_lens": "big"}})", "weights.rho_lens");
+  expect_config_error(R"({"weights": {"fit_target": "envelope"}})", "weights.fit_target");
   expect_config_error(R"({"performance": {"peak_sensitivity": 0.5}})",
                       "performance.peak_sensitivity");
   expect_config_error(R"({"adaptation": {"lower": {"theta_y2": 100}}})", "adaptation");

@@ -326,8 +326,8 @@ DesignConfig config_from_json(const json& document, const std::filesystem::path&
   const json& weights = section(document, "weights", "");
   reject_unknown(weights,
                  {"source", "gimbal_frf", "lens_frf", "fit_min_hz", "fit_max_hz", "max_order",
-                  "max_zero_hz", "target_excess_db", "gimbal_biquad", "lens_biquad", "rho_gimbal",
-                  "rho_lens", "coarse_bandwidth_hz", "overall_bandwidth_hz"},
+                  "max_zero_hz", "target_excess_db", "fit_target", "gimbal_biquad", "lens_biquad",
+                  "rho_gimbal", "rho_lens", "coarse_bandwidth_hz", "overall_bandwidth_hz"},
                  "weights.");
   WeightConfig& w = config.weights;
   if (weights.contains("source")) {
@@ -349,6 +349,17 @@ DesignConfig config_from_json(const json& document, const std::filesystem::path&
   read(weights, "max_order", w.max_order, "weights.");
   read(weights, "max_zero_hz", w.max_zero_hz, "weights.");
   read(weights, "target_excess_db", w.target_excess_db, "weights.");
+  if (weights.contains("fit_target")) {
+    const json& target = weights.at("fit_target");
+    if (target == "running_max") {
+      w.fit_target = FitTarget::running_max;
+    } else if (target == "radius") {
+      w.fit_target = FitTarget::radius;
+    } else {
+      throw InvalidInput("weights.fit_target: expected \"running_max\" or \"radius\", got " +
+                         describe(target));
+    }
+  }
   for (const auto& [key, biquad] :
        {std::pair{"gimbal_biquad", &w.gimbal_biquad}, std::pair{"lens_biquad", &w.lens_biquad}}) {
     const json& b = section(weights, key, "weights.");
@@ -433,20 +444,22 @@ json config_to_json(const DesignConfig& config) {
                      {"coil_pole_hz", config.measured.coil_pole_hz},
                      {"delay", config.measured.delay},
                      {"pade_order", config.measured.pade_order}};
-  out["weights"] = {{"source", w.source == WeightSource::measured_frf ? "measured_frf" : "biquad"},
-                    {"gimbal_frf", paths(w.gimbal_frf)},
-                    {"lens_frf", paths(w.lens_frf)},
-                    {"fit_min_hz", w.fit_min_hz},
-                    {"fit_max_hz", w.fit_max_hz},
-                    {"max_order", w.max_order},
-                    {"max_zero_hz", w.max_zero_hz},
-                    {"target_excess_db", w.target_excess_db},
-                    {"gimbal_biquad", biquad(w.gimbal_biquad)},
-                    {"lens_biquad", biquad(w.lens_biquad)},
-                    {"rho_gimbal", w.auto_rho ? json("auto") : json(w.rho_gimbal)},
-                    {"rho_lens", w.auto_rho ? json("auto") : json(w.rho_lens)},
-                    {"coarse_bandwidth_hz", w.coarse_bandwidth_hz},
-                    {"overall_bandwidth_hz", w.overall_bandwidth_hz}};
+  out["weights"] = {
+      {"source", w.source == WeightSource::measured_frf ? "measured_frf" : "biquad"},
+      {"gimbal_frf", paths(w.gimbal_frf)},
+      {"lens_frf", paths(w.lens_frf)},
+      {"fit_min_hz", w.fit_min_hz},
+      {"fit_max_hz", w.fit_max_hz},
+      {"max_order", w.max_order},
+      {"max_zero_hz", w.max_zero_hz},
+      {"target_excess_db", w.target_excess_db},
+      {"fit_target", w.fit_target == FitTarget::running_max ? "running_max" : "radius"},
+      {"gimbal_biquad", biquad(w.gimbal_biquad)},
+      {"lens_biquad", biquad(w.lens_biquad)},
+      {"rho_gimbal", w.auto_rho ? json("auto") : json(w.rho_gimbal)},
+      {"rho_lens", w.auto_rho ? json("auto") : json(w.rho_lens)},
+      {"coarse_bandwidth_hz", w.coarse_bandwidth_hz},
+      {"overall_bandwidth_hz", w.overall_bandwidth_hz}};
   out["performance"] = {{"peak_sensitivity", config.performance.peak_sensitivity},
                         {"bandwidth", config.performance.bandwidth},
                         {"dc_sensitivity", config.performance.dc_sensitivity}};

@@ -107,7 +107,8 @@ ReplayResult compile_and_replay(const codegen::GeneratedModule& module, const st
       " -std=c++17 -O2 -ffp-contract=off -Wall -Wextra -Wpedantic -Werror -Wconversion "
       "-Wdouble-promotion -Wshadow " +
       extra_flags + " -c " + quoted(module.source_name) + " -o module.o 2> build.log && " + cxx +
-      " -std=c++17 -O2 " + extra_flags + " driver.cpp module.o -o driver 2>> build.log && nm -uC module.o > "
+      " -std=c++17 -O2 " + extra_flags +
+      " driver.cpp module.o -o driver 2>> build.log && nm -uC module.o > "
       "symbols.txt 2>> build.log";
   if (std::system(command.c_str()) != 0) {
     std::string log = fs::exists(dir / "build.log") ? io::read_file(dir / "build.log") : "";

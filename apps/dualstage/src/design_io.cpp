@@ -143,8 +143,7 @@ json weight_summary(const StageWeight& stage, double rho) {
     out["max_excess_db"] = fit.max_excess_db;
     out["mean_excess_db"] = fit.mean_excess_db;
     out["tightest_frequency_hz"] = fit.tightest_frequency / (kTwoPi);
-    out["fit_band_hz"] = {stage.frequencies(0) / (kTwoPi),
-                          stage.frequencies(stage.frequencies.size() - 1) / (kTwoPi)};
+    out["fit_band_hz"] = {stage.fit_min_hz, stage.fit_max_hz};
     out["message"] = fit.message;
   } else {
     out["source"] = "biquad";

@@ -181,14 +181,20 @@ StageWeight fit_stage_weight(const std::vector<lti::FrequencyResponse>& runs,
                        " FRF points in the fit band [" + format_number(config.fit_min_hz) + ", " +
                        format_number(config.fit_max_hz) + "] Hz");
   result.frequencies = radius.frequencies;
+  result.fit_min_hz = radius.frequencies(first) / kTwoPi;
+  result.fit_max_hz = radius.frequencies(last) / kTwoPi;
   result.radius.resize(radius.frequencies.size());
   for (Index k = 0; k < radius.frequencies.size(); ++k)
     result.radius(k) = radius.radius(std::clamp(k, first, last)) / input_gain;
+  result.fit_target = result.radius;
+  if (config.fit_target == FitTarget::running_max)
+    for (Index k = 1; k < result.fit_target.size(); ++k)
+      result.fit_target(k) = std::max(result.fit_target(k), result.fit_target(k - 1));
   weights::W1FitOptions options;
   options.max_order = config.max_order;
   options.target_excess_db = config.target_excess_db;
   weights::W1FitResult fit =
-      weights::fit_uncertainty_weight(result.frequencies, result.radius, options);
+      weights::fit_uncertainty_weight(result.frequencies, result.fit_target, options);
   if (!fit.certified)
     throw std::runtime_error(std::string("weights: the ") + stage +
                              " W1 fit is not certified: " + fit.message);
@@ -197,7 +203,7 @@ StageWeight fit_stage_weight(const std::vector<lti::FrequencyResponse>& runs,
       cap_zero_frequencies(fit, kTwoPi * config.max_zero_hz, &result.capped_zeros, &zeros);
   if (result.capped_zeros > 0) {
     const weights::WeightCertificate certificate =
-        weights::certify_weight(result.weight, result.frequencies, result.radius);
+        weights::certify_weight(result.weight, result.frequencies, result.fit_target);
     if (!certificate.certified)
       throw std::runtime_error(std::string("weights: the ") + stage +
                                " W1 with capped zeros is not certified: " + certificate.message);

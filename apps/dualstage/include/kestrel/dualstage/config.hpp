@@ -19,6 +19,17 @@ enum class WeightSource {
   biquad,        // the fixed biquads of section 4 (k, f1, zeta1, f2, zeta2 below)
 };
 
+// The curve a measured_frf weight is fitted to (and certified against), both >= the radius.
+enum class FitTarget {
+  // max of the radius over [fit_min_hz, w]: W1 never drops below the uncertainty seen at lower
+  // frequencies. In this state-feedback set-up W1 is the only control-effort penalty and gamma
+  // is pinned by |W1| at low frequency (v must cancel w there), so a W1 that dips between the
+  // low-frequency deviation and the resonances leaves the crossover band unpenalized: the coarse
+  // loop then ignores rho (docs/dualstage.md, "Fit target").
+  running_max,
+  radius,  // the radius itself (tightest overbound; the loop bandwidths then follow its shape)
+};
+
 // W(s) = k (w2/w1)^2 (s^2 + 2 zeta1 w1 s + w1^2)/(s^2 + 2 zeta2 w2 s + w2^2): DC gain k, in the
 // virtual-input units of v (section 4).
 struct BiquadWeight {
@@ -41,6 +52,7 @@ struct WeightConfig {
   // 1350 Hz = 8482 rad/s: Ts |lambda| = 0.85 at 10 kHz, the section 4 lens biquad's zero.
   double max_zero_hz = 1350.0;
   double target_excess_db = 6.0;
+  FitTarget fit_target = FitTarget::running_max;
   BiquadWeight gimbal_biquad{5.12e-5, 270.0, 0.2, 108.0, 0.3};
   BiquadWeight lens_biquad{2.66e-7, 1350.0, 1.0, 540.0, 0.3};
   // rho >= 1 scales each weight (section 4 "design knobs"); auto_rho picks them so that the

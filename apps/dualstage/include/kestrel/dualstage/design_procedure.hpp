@@ -77,8 +77,10 @@ struct StageWeight {
   lti::StateSpace weight = lti::StateSpace::gain(Matrix::Ones(1, 1));
   std::optional<weights::W1FitResult> fit;  // measured_frf source
   Vector frequencies;                       // rad/s: the measured grid (empty for biquads)
-  Vector radius;                            // |G_i - G_nom| / (input gain), v units
-  int capped_zeros = 0;                     // fitted zeros moved down to weights.max_zero_hz
+  Vector radius;      // |G_i - G_nom| / (input gain), v units, held flat outside the fit band
+  Vector fit_target;  // the curve W is fitted to and certified against (>= radius)
+  double fit_min_hz = 0.0, fit_max_hz = 0.0;  // the measured points actually in the fit band
+  int capped_zeros = 0;                       // fitted zeros moved down to weights.max_zero_hz
 };
 
 struct DesignReport {
