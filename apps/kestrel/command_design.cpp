@@ -14,6 +14,7 @@
 #include "kestrel/dualstage/design_io.hpp"
 #include "kestrel/dualstage/design_procedure.hpp"
 #include "kestrel/dualstage/monte_carlo.hpp"
+#include "kestrel/dualstage/parameter_corners.hpp"
 #include "kestrel/dualstage/simulation_io.hpp"
 #include "kestrel/io/atomic_file.hpp"
 #include "kestrel/lti/frequency_response.hpp"
@@ -221,7 +222,17 @@ void run_design(const DesignArgs& args) {
     io::write_file_atomically(out / "montecarlo" / "montecarlo.json", document.dump(2) + "\n");
     json max_errors = json::array();
     for (const auto& draw : mc.draws) max_errors.push_back(draw.metrics.max_error_deg);
+    const ds::CornerCheck corners =
+        ds::check_parameter_corners(report.design, config.measured, options.bounds);
+    json worst = json::object();
+    for (std::size_t k = 0; k < corners.parameters.size(); ++k)
+      worst[corners.parameters[k]] = corners.worst.factors[k];
     summary["monte_carlo"] = {{"runs", mc.runs},
+                              {"corners",
+                               {{"tested", corners.corners},
+                                {"unstable", corners.unstable},
+                                {"worst_max_real_pole", corners.worst.max_real_pole},
+                                {"worst_factors", std::move(worst)}}},
                               {"failures", mc.failures},
                               {"seed", options.seed},
                               {"case", ds::to_string(options.case_id)},

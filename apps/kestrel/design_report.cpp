@@ -263,6 +263,10 @@ void tables(std::ostringstream& html, const json& summary) {
        << " deg); max |e| p50 " << format(mc["max_error_deg"]["p50"]) << ", p95 "
        << format(mc["max_error_deg"]["p95"]) << ", worst " << format(mc["max_error_deg"]["max"])
        << " deg</td></tr>\n"
+       << "<tr><td>linear loop at the box corners</td><td>" << format(mc["corners"]["unstable"])
+       << " of " << format(mc["corners"]["tested"]) << " unstable; worst max Re "
+       << format(mc["corners"]["worst_max_real_pole"]) << " at "
+       << escape(mc["corners"]["worst_factors"].dump()) << "</td></tr>\n"
        << "<tr><td>generated controller</td><td>" << escape(format(summary["controller"]["source"]))
        << ": " << escape(format(verification["status"]));
   if (verification.contains("steps"))

@@ -400,6 +400,13 @@ ClosedLoopAnalysis analyze_closed_loop(const Design& design, const Vector& frequ
   return analysis;
 }
 
+double loop_max_real_pole(const Design& design, const PlantParameters& plant,
+                          const UnmodeledDynamics& unmodeled) {
+  const lti::StateSpace model = stage_plant(gimbal_measured_model(plant.gimbal, unmodeled),
+                                            lens_measured_model(plant.lens, unmodeled));
+  return max_real(loop_matrix(model, feedback_controller(design)));
+}
+
 RobustnessCheck check_robustness(const Design& design, const DesignConfig& config,
                                  const std::vector<lti::FrequencyResponse>& gimbal_frf,
                                  const std::vector<lti::FrequencyResponse>& lens_frf) {

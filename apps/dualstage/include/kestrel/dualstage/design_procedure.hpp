@@ -72,6 +72,11 @@ RobustnessCheck check_robustness(const Design& design, const DesignConfig& confi
                                  const std::vector<lti::FrequencyResponse>& gimbal_frf,
                                  const std::vector<lti::FrequencyResponse>& lens_frf);
 
+// Max Re of the continuous loop of the design's controller (nominal compensation) around the
+// measured stage models built from plant and unmodeled (>= 0: unstable).
+double loop_max_real_pole(const Design& design, const PlantParameters& plant,
+                          const UnmodeledDynamics& unmodeled);
+
 // A weight of one stage in v units (before rho) with its provenance.
 struct StageWeight {
   lti::StateSpace weight = lti::StateSpace::gain(Matrix::Ones(1, 1));
