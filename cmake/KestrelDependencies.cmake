@@ -35,6 +35,11 @@ kestrel_require(nlohmann_json_FOUND "nlohmann/json" nlohmann-json3-dev)
 find_package(CLI11 QUIET)
 kestrel_require(CLI11_FOUND "CLI11" libcli11-dev)
 
+# Configuration files may also be YAML or TOML (read into the same JSON tree).
+find_package(yaml-cpp QUIET)
+kestrel_require(yaml-cpp_FOUND "yaml-cpp" libyaml-cpp-dev)
+find_package(tomlplusplus QUIET)
+kestrel_require(tomlplusplus_FOUND "toml++" libtomlplusplus-dev)
 pkg_check_modules(MATIO QUIET IMPORTED_TARGET matio)
 kestrel_require(MATIO_FOUND "matio" libmatio-dev)
 pkg_check_modules(NLOPT QUIET IMPORTED_TARGET nlopt)

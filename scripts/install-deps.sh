@@ -12,6 +12,7 @@ packages=(
   coinor-libipopt-dev                # weight-fit convex start
   libmatio-dev                       # MATLAB .mat files
   nlohmann-json3-dev                 # JSON
+  libyaml-cpp-dev libtomlplusplus-dev  # YAML / TOML configuration files
   libcli11-dev                       # command-line parsing
   gnuplot-nox                        # the plots of kestrel design's report (SVG)
   libgtest-dev libgmock-dev          # unit tests

@@ -311,7 +311,8 @@ void register_design_pipeline(CLI::App& app) {
       "report.html");
   auto args = std::make_shared<DesignArgs>();
   command->add_option("--config,-c", args->config,
-                      "design configuration JSON (default: data/dualstage/default.json)");
+                      "design configuration, JSON, YAML or TOML by extension (default: "
+                      "data/dualstage/default.json)");
   command->add_option("--out,-o", args->out, "output directory (default out/design)");
   command->add_option("--runs,-n", args->runs, "Monte-Carlo draws (default 20)");
   command->add_option("--duration", args->duration,

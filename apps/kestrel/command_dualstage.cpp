@@ -22,9 +22,9 @@ void register_design(CLI::App& group) {
     std::string config, out, write_config;
   };
   auto args = std::make_shared<Args>();
-  command->add_option(
-      "--config,-c", args->config,
-      "design configuration JSON (default: the bundled data/dualstage/default.json)");
+  command->add_option("--config,-c", args->config,
+                      "design configuration, JSON, YAML or TOML by extension (default: the bundled "
+                      "data/dualstage/default.json)");
   command->add_option("--out,-o", args->out, "output directory")->required();
   command->add_option("--write-config", args->write_config,
                       "also write the full configuration used (every default filled in) here");

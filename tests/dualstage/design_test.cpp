@@ -1,7 +1,11 @@
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <numbers>
+#include <sstream>
 
 #include "kestrel/dualstage/design_procedure.hpp"
 #include "kestrel/lti/analysis.hpp"
@@ -323,6 +327,63 @@ TEST(DualStageConfig, BadFieldsAreNamed) {
   expect_config_error(R"({"wieghts": {}})", "wieghts: unknown field");
   expect_config_error(R"({"plant": {"gimbal": {"inertai": 0.03}}})",
                       "plant.gimbal.inertai: unknown field");
+}
+
+void expect_config_file_error(const std::filesystem::path& path, const std::string& expected) {
+  try {
+    read_config(path);
+    FAIL() << "accepted " << path;
+  } catch (const InvalidInput& error) {
+    const std::string what = error.what();
+    EXPECT_EQ(what.rfind(path.string(), 0), 0u) << what;  // starts with the path
+    EXPECT_NE(what.find(expected), std::string::npos) << what;
+  }
+}
+
+TEST(DualStageConfig, YamlAndTomlReadLikeJson) {
+  // The bundled default written by hand in YAML and TOML reads to the same configuration.
+  const std::string dir = std::string(KESTREL_SOURCE_DIR) + "/data/dualstage";
+  auto runs = [&](const std::string& stage) {
+    std::ostringstream list;
+    for (int run = 1; run <= 4; ++run)
+      list << (run > 1 ? ", " : "") << '"' << dir << "/../frf/" << stage << "_run" << run
+           << ".csv\"";
+    return list.str();
+  };
+  const std::string gimbal = runs("gimbal"), lens = runs("msl");
+  const std::string yaml = "weights:\n  source: measured_frf\n  gimbal_frf: [" + gimbal +
+                           "]\n  lens_frf: [" + lens +
+                           "]\n  fit_min_hz: 3\n  fit_max_hz: 5000\n  fit_target: running_max\n"
+                           "  rho_gimbal: 4.0\n  rho_lens: 37\nperformance:\n"
+                           "  peak_sensitivity: 1.5\n  bandwidth: 50.24\n  dc_sensitivity: 0.01\n"
+                           "synthesis: {suboptimality: 1.0, relative_tolerance: 1e-6}\n"
+                           "controller:\n  sample_time: 0.0001\n";
+  const std::string toml =
+      "[weights]\nsource = \"measured_frf\"\ngimbal_frf = [" + gimbal + "]\nlens_frf = [" + lens +
+      "]\nfit_min_hz = 3.0\nfit_max_hz = 5000.0\nfit_target = \"running_max\"\n"
+      "rho_gimbal = 4.0\nrho_lens = 37.0\n[performance]\n"
+      "peak_sensitivity = 1.5\nbandwidth = 50.24\ndc_sensitivity = 0.01\n"
+      "[synthesis]\nsuboptimality = 1.0\nrelative_tolerance = 1e-6\n"
+      "[controller]\nsample_time = 1e-4\n";
+  const std::filesystem::path scratch =
+      std::filesystem::temp_directory_path() /
+      ("kestrel_yaml_toml_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
+       "_" + std::to_string(static_cast<long>(::getpid())));
+  std::filesystem::create_directories(scratch);
+  const nlohmann::json expected = config_to_json(read_config(dir + "/default.json"));
+  for (const auto& [name, text] : {std::pair{"c.yaml", yaml}, std::pair{"c.toml", toml}}) {
+    const std::filesystem::path path = scratch / name;
+    std::ofstream(path) << text;
+    EXPECT_EQ(config_to_json(read_config(path)), expected) << name;
+  }
+  // A field error names the field in these formats too.
+  std::ofstream(scratch / "bad.yaml") << "weights:\n  fit_target: envelope\n";
+  expect_config_file_error(scratch / "bad.yaml", "weights.fit_target");
+  std::ofstream(scratch / "bad.toml") << "[weights]\nrho_lens = \"big\"\n";
+  expect_config_file_error(scratch / "bad.toml", "weights.rho_lens");
+  std::ofstream(scratch / "broken.toml") << "[weights\n";
+  expect_config_file_error(scratch / "broken.toml", "malformed TOML: line 1");
+  std::filesystem::remove_all(scratch);
 }
 
 TEST(DualStageConfig, MissingFrfFileIsNamed) {

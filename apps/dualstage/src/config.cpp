@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "kestrel/io/model_json.hpp"
+#include "kestrel/io/structured_document.hpp"
 #include "kestrel/solvers/common.hpp"
 
 namespace kestrel::dualstage {
@@ -409,12 +410,11 @@ DesignConfig config_from_json(const json& document, const std::filesystem::path&
 }
 
 DesignConfig read_config(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InvalidInput(path.string() + ": cannot open the configuration file");
-  std::ostringstream text;
-  text << in.rdbuf();
+  if (!std::filesystem::is_regular_file(path))
+    throw InvalidInput(path.string() + ": cannot open the configuration file");
+  const json document = io::read_document(path);  // its messages start with the path
   try {
-    return config_from_json(io::parse_json(text.str()), path.parent_path());
+    return config_from_json(document, path.parent_path());
   } catch (const InvalidInput& error) {
     throw InvalidInput(path.string() + ": " + error.what());
   }

@@ -85,7 +85,7 @@ struct DesignConfig {
 // The bundled default: section 3 parameters, weights fitted from data/frf/ of source_dir.
 DesignConfig default_config(const std::filesystem::path& source_dir);
 
-// Reads a JSON configuration; missing fields keep the defaults of DesignConfig, except that the
+// Reads a JSON, YAML or TOML configuration (by extension: io::read_document); missing fields keep the defaults of DesignConfig, except that the
 // FRF file lists are empty unless given (relative paths resolve against base, the directory of
 // the file). Throws
 // InvalidInput naming the field: negative inertia, inverted bounds, a sample time too slow ...
