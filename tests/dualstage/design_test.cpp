@@ -274,6 +274,14 @@ TEST(DualStageConfig, BundledConfigurations) {
   expected.weights.auto_rho = false;
   expected.weights.rho_gimbal = 4.0;
   expected.weights.rho_lens = 37.0;
+  // The lens parameters adapt at theta_y2's normalized rate Gamma / theta0^2 = 1e7 / 16.
+  expected.adaptation.gains[kThetaF1] = 4.9e17;
+  expected.adaptation.gains[kThetaF2] = 1.1e12;
+  expected.adaptation.gains[kThetaFu] = 1.2e9;
+  for (std::size_t i : {std::size_t{kThetaF1}, std::size_t{kThetaF2}, std::size_t{kThetaFu}}) {
+    const double theta0 = expected.adaptation.initial[i];
+    EXPECT_NEAR(expected.adaptation.gains[i] / (theta0 * theta0), 1e7 / 16.0, 0.05 * 1e7 / 16.0);
+  }
   EXPECT_EQ(config_to_json(bundled), config_to_json(expected));
   EXPECT_EQ(bundled.weights.source, WeightSource::measured_frf);
   EXPECT_EQ(bundled.weights.fit_target, FitTarget::running_max);
@@ -357,14 +365,17 @@ TEST(DualStageConfig, YamlAndTomlReadLikeJson) {
                            "  rho_gimbal: 4.0\n  rho_lens: 37\nperformance:\n"
                            "  peak_sensitivity: 1.5\n  bandwidth: 50.24\n  dc_sensitivity: 0.01\n"
                            "synthesis: {suboptimality: 1.0, relative_tolerance: 1e-6}\n"
-                           "controller:\n  sample_time: 0.0001\n";
+                           "controller:\n  sample_time: 0.0001\nadaptation:\n  gains:\n"
+                           "    theta_y2: 1.0e+7\n    theta_f1: 4.9e17\n    theta_f2: 1.1e12\n"
+                           "    theta_fu: 1.2e9\n";
   const std::string toml =
       "[weights]\nsource = \"measured_frf\"\ngimbal_frf = [" + gimbal + "]\nlens_frf = [" + lens +
       "]\nfit_min_hz = 3.0\nfit_max_hz = 5000.0\nfit_target = \"running_max\"\n"
       "rho_gimbal = 4.0\nrho_lens = 37.0\n[performance]\n"
       "peak_sensitivity = 1.5\nbandwidth = 50.24\ndc_sensitivity = 0.01\n"
       "[synthesis]\nsuboptimality = 1.0\nrelative_tolerance = 1e-6\n"
-      "[controller]\nsample_time = 1e-4\n";
+      "[controller]\nsample_time = 1e-4\n[adaptation.gains]\n"
+      "theta_y2 = 1e7\ntheta_f1 = 4.9e17\ntheta_f2 = 1.1e12\ntheta_fu = 1.2e9\n";
   const std::filesystem::path scratch =
       std::filesystem::temp_directory_path() /
       ("kestrel_yaml_toml_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
