@@ -7,7 +7,10 @@
 #include <numbers>
 #include <sstream>
 
+#include "kestrel/dualstage/controller.hpp"
 #include "kestrel/dualstage/design_procedure.hpp"
+#include "kestrel/dualstage/monte_carlo.hpp"
+#include "kestrel/dualstage/simulation.hpp"
 #include "kestrel/lti/analysis.hpp"
 #include "kestrel/lti/frequency_response.hpp"
 #include "kestrel/lti/interconnect.hpp"
@@ -245,6 +248,28 @@ TEST(DualStageDesign, BundledDesignMeetsThePaperTargets) {
   const double pinned =
       report.rho_gimbal * std::abs(siso_response(report.gimbal_weight.weight, 0.0));
   EXPECT_GE(report.design.gamma_opt, pinned * (1 - 1e-6));
+}
+
+TEST(DualStageDesign, LensAdaptationHoldsASoftLensDraw) {
+  // Monte-Carlo draw 7 of seed 1 (lens wf x 0.959, Af x 1.037): with theta_y2 alone adapted the
+  // bundled design's fine stage runs to its stroke; adapting the lens parameters (the bundled
+  // default) holds it within the paper's AH error.
+  const Design& design = bundled_report().design;
+  const Scenario base = make_scenario(CaseId::experiment, design.nominal, 2.0);
+  Scenario scenario = base;
+  scenario.truth = draw_truth(base.truth, MonteCarloBounds{}, draw_seed(1, 7));
+  ASSERT_LT(scenario.truth.plant.lens.natural_frequency,
+            0.97 * design.nominal.lens.natural_frequency);
+  Design theta_y2_only = design;
+  for (std::size_t i : {std::size_t{kThetaF1}, std::size_t{kThetaF2}, std::size_t{kThetaFu}}) {
+    ASSERT_GT(design.adaptation.gains[i], 0.0);
+    theta_y2_only.adaptation.gains[i] = 0.0;
+  }
+  const SimulationMetrics adapted = simulate(make_controller(design), scenario).metrics;
+  const SimulationMetrics fixed = simulate(make_controller(theta_y2_only), scenario).metrics;
+  EXPECT_FALSE(adapted.stroke_exceeded);
+  EXPECT_LT(adapted.max_error_deg, 0.011);
+  EXPECT_TRUE(fixed.stroke_exceeded || fixed.max_error_deg > 0.1) << fixed.max_error_deg;
 }
 
 TEST(DualStageDesign, FittingTheRadiusItselfLeavesTheCoarseLoopUnpenalized) {
