@@ -2,10 +2,13 @@
 #include <filesystem>
 
 #include "cli_support.hpp"
+#include "design_report.hpp"
 #include "kestrel/weights/frf_readers.hpp"
 #include "kestrel/weights/performance_weight.hpp"
 #include "kestrel/weights/uncertainty.hpp"
 #include "kestrel/weights/w1_fit.hpp"
+#include "kestrel/weights/w1_plot_data.hpp"
+#include "weights_plot.hpp"
 
 namespace kestrel::cli {
 
@@ -80,15 +83,23 @@ void register_fit(CLI::App& weights) {
       "fit", "W1: certified additive/multiplicative uncertainty weight from measured FRFs");
   struct Args {
     std::vector<std::string> frf;
-    std::string nominal, form = "additive", optimizer = "both", out, report;
+    std::string nominal, centre, form = "additive", optimizer = "both", out, report, plot;
     int order = -1, max_order = 6, averages = 0;
-    double target_db = 6.0;
+    double target_db = 6.0, error_multiplier = 1.0;
     bool inflate = false;
   };
   auto args = std::make_shared<Args>();
   command->add_option("--frf", args->frf, "measured FRF files (CSV/TSV, UFF 58, .mat); repeat")
       ->required();
-  command->add_option("--nominal", args->nominal, "nominal model JSON")->required();
+  auto* nominal = command->add_option("--nominal", args->nominal, "nominal model JSON");
+  auto* centre =
+      command
+          ->add_option("--centre", args->centre,
+                       "no nominal model: the centre of the measurement cloud is the nominal "
+                       "(minimax: smallest enclosing circle per frequency; mean)")
+          ->check(CLI::IsMember({"minimax", "mean"}))
+          ->excludes(nominal);
+  nominal->excludes(centre);
   command->add_option("--form", args->form, "uncertainty form")
       ->check(CLI::IsMember({"additive", "input", "output"}));
   auto* order =
@@ -105,23 +116,43 @@ void register_fit(CLI::App& weights) {
   command->add_flag("--inflate", args->inflate,
                     "inflate the radius by the FRF random error from coherence (needs --averages)");
   command->add_option("--averages", args->averages, "number of averages behind each FRF");
+  command->add_option("--error-multiplier", args->error_multiplier,
+                      "--inflate: the random error is added this many times (default 1)");
   command->add_option("--out,-o", args->out, "weight model JSON (default: stdout)");
   command->add_option("--report", args->report, "fit report JSON");
+  command->add_option("--plot", args->plot,
+                      "Bode magnitude plot (SVG, gnuplot): r, the step envelope, |W1| and the "
+                      "tightest point");
   command->callback([args] {
+    if (args->nominal.empty() && args->centre.empty())
+      throw_invalid("weights fit", "give --nominal MODEL.json or --centre minimax|mean");
+    // Before the fit: a missing gnuplot must not cost the fit's time, nor leave half the outputs.
+    const std::string gnuplot = args->plot.empty() ? "" : find_gnuplot();
+    if (!args->plot.empty() && gnuplot.empty())
+      throw std::runtime_error(
+          "--plot: gnuplot is not on PATH (Debian: apt-get install gnuplot-nox)");
     std::vector<lti::FrequencyResponse> measurements;
     for (const auto& path : args->frf) {
       for (auto& m : read_measurements(path)) measurements.push_back(std::move(m));
     }
     const weights::MeasurementSet set = weights::combine_measurements(measurements);
-    const io::ModelFile nominal = load_model(args->nominal);
     weights::UncertaintyOptions radius_options;
     radius_options.form = args->form == "additive" ? weights::UncertaintyForm::kAdditive
                           : args->form == "input"  ? weights::UncertaintyForm::kInputMultiplicative
                                                   : weights::UncertaintyForm::kOutputMultiplicative;
     radius_options.inflate_by_random_error = args->inflate;
     radius_options.averages = args->averages;
+    radius_options.error_multiplier = args->error_multiplier;
     const weights::UncertaintyRadius radius =
-        weights::uncertainty_radius(set.measurements, nominal.model, radius_options);
+        args->centre.empty()
+            ? weights::uncertainty_radius(set.measurements, load_model(args->nominal).model,
+                                          radius_options)
+            : weights::uncertainty_radius(
+                  set.measurements,
+                  weights::measurement_centre(
+                      set.measurements, args->centre == "mean" ? weights::CloudCentre::kMean
+                                                               : weights::CloudCentre::kMinimax),
+                  radius_options);
     if (radius.status != weights::UncertaintyStatus::kOk) throw std::runtime_error(radius.message);
 
     weights::W1FitOptions fit_options;
@@ -140,7 +171,13 @@ void register_fit(CLI::App& weights) {
     report["measurements"] = set.measurements.size();
     report["grid"] = set.message;
     report["form"] = args->form;
-    // Report first, then the weight: a caller that finds the weight finds its report too.
+    report["nominal"] = args->centre.empty() ? args->nominal : "centre (" + args->centre + ")";
+    // Plot, report, then the weight: a caller that finds the weight finds the others too.
+    if (!args->plot.empty()) {
+      const weights::W1PlotData data = weights::w1_plot_data(fit.weight, radius.frequencies,
+                                                             radius.radius, fit.tightest_frequency);
+      write_w1_plot(args->plot, data, fit, gnuplot);
+    }
     if (!args->report.empty()) emit_json(args->report, report);
     emit_json(args->out, io::model_to_json(fit.weight));
   });

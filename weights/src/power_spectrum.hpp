@@ -36,6 +36,10 @@ struct PowerSpectrum {
 // > 0) are a valid grid.
 void validate_grid(const Vector& w, const Vector& radius);
 
+// max_k 20 log10(max(r_{k-1}, r_k, r_{k+1}) / r_k): no weight certified against the step envelope
+// of radius has a smaller max excess over radius at the grid points.
+double excess_lower_bound_db(const Vector& radius);
+
 // Certificate and statistics of spectrum against the step envelope of radius (see w1_fit.hpp).
 WeightCertificate certify_power_spectrum(const PowerSpectrum& spectrum, const Vector& w,
                                          const Vector& radius);

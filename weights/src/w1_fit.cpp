@@ -799,6 +799,7 @@ OrderFit fit_order(const Problem& problem, const Vector& w, const Vector& radius
   fit.theta = std::move(theta);
   fit.row.min_margin_db = fit.certificate.min_margin_db;
   fit.row.max_excess_db = fit.certificate.max_excess_db;
+  fit.row.max_envelope_excess_db = fit.certificate.max_envelope_excess_db;
   fit.row.area_db_decade = fit.certificate.area_db_decade;
   fit.row.certified = fit.certificate.certified;
   fit.row.seconds =
@@ -918,6 +919,9 @@ W1FitResult fit_uncertainty_weight(const Vector& w, const Vector& radius,
   result.order = best.row.order;
   result.min_margin_db = best.certificate.min_margin_db;
   result.max_excess_db = best.certificate.max_excess_db;
+  result.max_excess_frequency = best.certificate.max_excess_frequency;
+  result.excess_lower_bound_db = best.certificate.excess_lower_bound_db;
+  result.max_envelope_excess_db = best.certificate.max_envelope_excess_db;
   result.mean_excess_db = best.certificate.mean_excess_db;
   result.area_db_decade = best.certificate.area_db_decade;
   result.certified = best.certificate.certified;
@@ -931,7 +935,11 @@ W1FitResult fit_uncertainty_weight(const Vector& w, const Vector& radius,
     result.status = W1FitStatus::kTargetNotReached;
     os << "no order up to " << options.max_order
        << " reaches max excess <= " << options.target_excess_db << " dB; best order "
-       << result.order << " has " << result.max_excess_db << " dB; " << best.certificate.message;
+       << result.order << " has " << result.max_excess_db << " dB";
+    if (result.excess_lower_bound_db > options.target_excess_db)
+      os << " (no weight of any order can: the radius jumps by " << result.excess_lower_bound_db
+         << " dB between neighbouring grid points)";
+    os << "; " << best.certificate.message;
   } else {
     result.status = W1FitStatus::kSuccess;
     os << "order " << result.order << ", max excess " << result.max_excess_db << " dB; "
@@ -950,6 +958,7 @@ nlohmann::json to_json(const W1FitResult& result) {
     orders.push_back({{"order", row.order},
                       {"min_margin_db", row.min_margin_db},
                       {"max_excess_db", row.max_excess_db},
+                      {"max_envelope_excess_db", row.max_envelope_excess_db},
                       {"area_db_decade", row.area_db_decade},
                       {"seconds", row.seconds},
                       {"certified", row.certified},
@@ -959,6 +968,9 @@ nlohmann::json to_json(const W1FitResult& result) {
   return {{"order", result.order},
           {"min_margin_db", result.min_margin_db},
           {"max_excess_db", result.max_excess_db},
+          {"max_excess_frequency", result.max_excess_frequency},
+          {"excess_lower_bound_db", result.excess_lower_bound_db},
+          {"max_envelope_excess_db", result.max_envelope_excess_db},
           {"mean_excess_db", result.mean_excess_db},
           {"area_db_decade", result.area_db_decade},
           {"certified", result.certified},

@@ -211,6 +211,20 @@ void validate_grid(const Vector& w, const Vector& radius) {
   }
 }
 
+double excess_lower_bound_db(const Vector& radius) {
+  // |W(jw_k)| >= c_{k-1} and >= c_k (the two intervals meeting at w_k), so the excess at w_k is
+  // at least max(r_{k-1}, r_k, r_{k+1}) / r_k whatever W is.
+  const Index count = radius.size();
+  double bound = 0.0;
+  for (Index k = 0; k < count; ++k) {
+    double e = radius(k);
+    if (k > 0) e = std::max(e, radius(k - 1));
+    if (k + 1 < count) e = std::max(e, radius(k + 1));
+    bound = std::max(bound, 20.0 * std::log10(e / radius(k)));
+  }
+  return bound;
+}
+
 WeightCertificate certify_power_spectrum(const PowerSpectrum& spectrum, const Vector& w,
                                          const Vector& radius) {
   WeightCertificate cert;
@@ -220,8 +234,19 @@ WeightCertificate certify_power_spectrum(const PowerSpectrum& spectrum, const Ve
   for (Index k = 0; k < count; ++k) {
     excess(k) = kDbPerNeper2 * (spectrum.log_magnitude2(w(k) * w(k)) - 2.0 * std::log(radius(k)));
   }
-  cert.max_excess_db = excess.maxCoeff();
+  Index worst = 0;
+  cert.max_excess_db = excess.maxCoeff(&worst);
+  cert.max_excess_frequency = w(worst);
   cert.mean_excess_db = excess.mean();
+  cert.excess_lower_bound_db = excess_lower_bound_db(radius);
+  cert.max_envelope_excess_db = -std::numeric_limits<double>::infinity();
+  for (Index k = 0; k < count; ++k) {
+    double e = radius(k);
+    if (k > 0) e = std::max(e, radius(k - 1));
+    if (k + 1 < count) e = std::max(e, radius(k + 1));
+    cert.max_envelope_excess_db =
+        std::max(cert.max_envelope_excess_db, excess(k) - 20.0 * std::log10(e / radius(k)));
+  }
   for (Index k = 0; k + 1 < count; ++k) {
     cert.area_db_decade +=
         0.5 * (excess(k) + excess(k + 1)) * (std::log10(w(k + 1)) - std::log10(w(k)));

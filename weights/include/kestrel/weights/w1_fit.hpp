@@ -76,9 +76,17 @@ struct WeightCertificate {
   double tightest_frequency = 0.0;  // rad/s
   // Excess over the raw radius at the grid points: max and mean of 20 log10(|W(jw_k)| / r_k).
   double max_excess_db = 0.0;
+  double max_excess_frequency = 0.0;  // rad/s, where the max excess is attained
   double mean_excess_db = 0.0;
   // Trapezoidal integral of the excess (dB) over log10(w) (decades).
   double area_db_decade = 0.0;
+  // max_k 20 log10(max(r_{k-1}, r_k, r_{k+1}) / r_k): since |W| >= c_{k-1}, c_k at w_k, no weight
+  // that passes this certificate has a max excess below it, whatever its order. A jagged (noisy)
+  // radius makes it large: the max-excess target is then out of reach of every order.
+  double excess_lower_bound_db = 0.0;
+  // max_k 20 log10(|W(jw_k)| / max(r_{k-1}, r_k, r_{k+1})): the excess over the least level a
+  // certified weight may have at w_k (0 dB is the ideal); a diagnostic, not the fit's objective.
+  double max_envelope_excess_db = 0.0;
   Index failed_intervals = 0;     // intervals with a counterexample or an inconclusive test
   double failed_frequency = 0.0;  // rad/s, first failure (0 when certified)
   std::string message;
@@ -89,6 +97,7 @@ struct W1OrderRow {
   int order = 0;
   double min_margin_db = 0.0;
   double max_excess_db = 0.0;
+  double max_envelope_excess_db = 0.0;
   double area_db_decade = 0.0;
   double seconds = 0.0;
   bool certified = false;
@@ -111,8 +120,11 @@ struct W1FitResult {
   int order = 0;
   double min_margin_db = 0.0;
   double max_excess_db = 0.0;
+  double max_excess_frequency = 0.0;  // rad/s
   double mean_excess_db = 0.0;
   double area_db_decade = 0.0;
+  double excess_lower_bound_db = 0.0;   // see WeightCertificate
+  double max_envelope_excess_db = 0.0;  // see WeightCertificate
   bool certified = false;
   double tightest_frequency = 0.0;  // rad/s
   W1Optimizer optimizer = W1Optimizer::kBoth;
