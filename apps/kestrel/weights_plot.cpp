@@ -44,7 +44,7 @@ std::string w1_plot_script(const weights::W1PlotData& data, const weights::W1Fit
                            const fs::path& dir, const fs::path& svg) {
   std::ostringstream s;
   s << std::setprecision(4);
-  s << "set terminal svg size 900,520 dynamic enhanced font 'Arial,12'\n"
+  s << "set terminal svg size 900,520 dynamic noenhanced font 'Arial,12'\n"
     << "set output " << shell_quoted(svg) << "\n"
     << "set grid\nset key top right\nset logscale x\n"
     << "set xlabel 'frequency [Hz]'\nset ylabel 'magnitude [dB]'\n"
@@ -56,7 +56,7 @@ std::string w1_plot_script(const weights::W1PlotData& data, const weights::W1Fit
     << "plot " << shell_quoted(dir / "radius.dat")
     << " using 1:2 with lines lw 1 lc 'black' title 'r (radius at the grid points)', "
     << shell_quoted(dir / "envelope.dat")
-    << " using 1:2 with lines lw 1 dt 2 lc 'dark-green' title 'step envelope max(r_k, r_{k+1})', "
+    << " using 1:2 with lines lw 1 dt 2 lc 'dark-green' title 'step envelope max(r_k, r_k+1)', "
     << shell_quoted(dir / "weight.dat") << " using 1:2 with lines lw 2 lc 'blue' title '|W1|', "
     << shell_quoted(dir / "tightest.dat")
     << " using 1:2 with points pt 6 ps 1.5 lc 'red' title 'tightest point'\n";
@@ -72,7 +72,7 @@ void write_w1_plot(const fs::path& out, const weights::W1PlotData& data,
   ScratchDir scratch{target.parent_path() / scratch_name};
   fs::remove_all(scratch.path);
   std::error_code error;
-  fs::create_directories(scratch.path, error);
+  fs::create_directory(scratch.path, error);  // not its parents: a missing folder fails
   if (error)
     throw std::runtime_error(out.string() + ": cannot create the plot's scratch folder " +
                              scratch.path.string() + ": " + error.message());

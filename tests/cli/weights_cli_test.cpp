@@ -1,0 +1,142 @@
+// kestrel weights fit, run as a user would: the --plot SVG (every curve drawn with its points,
+// written only when gnuplot succeeded), the centre-of-cloud nominal and the report's diagnostics.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <map>
+
+#include "cli_fixture.hpp"
+#include "kestrel/io/model_json.hpp"
+
+namespace kestrel {
+namespace {
+
+// The <g ...> element starting at `at`, up to its matching </g>.
+std::string group_at(const std::string& text, std::size_t at) {
+  int depth = 0;
+  for (std::size_t k = at; k < text.size(); ++k) {
+    if (text.compare(k, 3, "<g ") == 0 || text.compare(k, 3, "<g>") == 0) ++depth;
+    if (text.compare(k, 4, "</g>") == 0 && --depth == 0) return text.substr(at, k + 4 - at);
+  }
+  return text.substr(at);
+}
+
+// Per gnuplot plot element (by its key text): coordinate pairs of its paths, the key sample's
+// two included, and its point markers (<use>).
+struct Curve {
+  int points = 0, markers = 0;
+};
+
+std::map<std::string, Curve> curves(const std::string& svg) {
+  std::map<std::string, Curve> out;
+  const std::string marker = "<g id=\"gnuplot_plot_";
+  for (std::size_t g = svg.find(marker); g != std::string::npos; g = svg.find(marker, g + 1)) {
+    const std::string group = group_at(svg, g);
+    // The key entry's text (gnuplot's noenhanced SVG puts the title there, not in <title>).
+    const std::size_t t = group.find("<text>");
+    const std::string title = group.substr(t + 6, group.find("</text>") - t - 6);
+    Curve& c = out[title];
+    for (std::size_t at = group.find(" d='"); at != std::string::npos;
+         at = group.find(" d='", at + 1)) {
+      const std::size_t end = group.find('\'', at + 4);
+      c.points +=
+          static_cast<int>(std::count(group.begin() + static_cast<std::ptrdiff_t>(at),
+                                      group.begin() + static_cast<std::ptrdiff_t>(end), ','));
+    }
+    for (std::size_t at = group.find("<use"); at != std::string::npos;
+         at = group.find("<use", at + 1))
+      ++c.markers;
+  }
+  return out;
+}
+
+class WeightsCli : public Cli {
+ protected:
+  std::string gimbal_runs(int count) const {
+    std::string args;
+    const fs::path data = fs::path(KESTREL_SOURCE_DIR) / "data" / "frf";
+    for (int i = 1; i <= count; ++i)
+      args += " --frf " + (data / ("gimbal_run" + std::to_string(i) + ".csv")).string();
+    return args;
+  }
+};
+
+TEST_F(WeightsCli, PlotDrawsEveryCurveWithItsPoints) {
+  const fs::path plot = dir_ / "w1.svg", report = dir_ / "fit.json", weight = dir_ / "w1.json";
+  const RunResult r =
+      run("weights fit" + gimbal_runs(2) + " --nominal " + model_path("gimbal_nominal.json") +
+          " --order 3 --optimizer nlopt --out " + weight.string() + " --report " + report.string() +
+          " --plot " + plot.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string svg = io::read_file(plot);
+  ASSERT_NE(svg.rfind("</svg>"), std::string::npos) << "not a whole SVG";
+  EXPECT_EQ(svg.find_first_not_of(" \n", svg.rfind("</svg>") + 6), std::string::npos);
+  const auto fit = io::parse_json(io::read_file(report));
+  EXPECT_NE(svg.find("W1 of order 3"), std::string::npos);
+  const std::map<std::string, Curve> c = curves(svg);
+  ASSERT_EQ(c.size(), 4u) << svg.substr(0, 400);
+  // 300 grid points (2 more for the key sample). The envelope's 2 x 299 corners lose those
+  // where c_k = c_{k+1} (a repeated point), so at least one per interval remains; |W1| has 8
+  // points per interval.
+  EXPECT_EQ(c.at("r (radius at the grid points)").points, 300 + 2);
+  EXPECT_GE(c.at("step envelope max(r_k, r_k+1)").points, 299 + 2);
+  EXPECT_LE(c.at("step envelope max(r_k, r_k+1)").points, 2 * 299 + 2);
+  EXPECT_EQ(c.at("|W1|").points, 8 * 299 + 1 + 2);
+  EXPECT_EQ(c.at("tightest point").markers, 2);  // the point and its key sample
+  EXPECT_TRUE(fit["certified"].get<bool>());
+  // No scratch folder is left beside the plot.
+  for (const auto& entry : fs::directory_iterator(dir_))
+    EXPECT_EQ(entry.path().filename().string().find(".w1.svg.plot-"), std::string::npos)
+        << entry.path();
+}
+
+TEST_F(WeightsCli, PlotFailureWritesNothing) {
+  const fs::path weight = dir_ / "w1.json", report = dir_ / "fit.json";
+  const std::string common =
+      "weights fit" + gimbal_runs(1) + " --nominal " + model_path("gimbal_nominal.json") +
+      " --order 1 --optimizer nlopt --out " + weight.string() + " --report " + report.string();
+  // A plot into a missing folder fails before the report and the weight are written.
+  expect_one_line_error(run(common + " --plot " + (dir_ / "missing" / "w1.svg").string()),
+                        "missing");
+  EXPECT_FALSE(fs::exists(weight));
+  EXPECT_FALSE(fs::exists(report));
+  // Without gnuplot on PATH the command stops before the fit.
+  const char* path = std::getenv("PATH");
+  const std::string saved = path != nullptr ? path : "";
+  ::setenv("PATH", dir_.c_str(), 1);
+  const RunResult r = run(common + " --plot " + (dir_ / "w1.svg").string());
+  ::setenv("PATH", saved.c_str(), 1);
+  expect_one_line_error(r, "--plot: gnuplot is not on PATH");
+  EXPECT_FALSE(fs::exists(dir_ / "w1.svg"));
+  EXPECT_FALSE(fs::exists(weight));
+}
+
+TEST_F(WeightsCli, CentreOfTheCloudIsTheNominalWhenAsked) {
+  // Order 0: W1 is the constant max_k r_k (plus 1e-5 dB). The minimax centre minimizes the
+  // radius at every frequency over all centres, the nominal model's response among them, so its
+  // constant weight can only be smaller.
+  const auto constant_weight = [&](const std::string& nominal, const std::string& name) {
+    const fs::path report = dir_ / (name + ".report.json"), weight = dir_ / (name + ".json");
+    const RunResult r = run("weights fit" + gimbal_runs(4) + " " + nominal + " --order 0 --out " +
+                            weight.string() + " --report " + report.string());
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    const auto fit = io::parse_json(io::read_file(report));
+    EXPECT_TRUE(fit["certified"].get<bool>());
+    return std::make_pair(io::read_model(weight).model.D()(0, 0), fit);
+  };
+  const auto [centre, centre_fit] = constant_weight("--centre minimax", "centre");
+  const auto [nominal, nominal_fit] =
+      constant_weight("--nominal " + model_path("gimbal_nominal.json"), "nominal");
+  EXPECT_EQ(centre_fit["nominal"], "centre (minimax)");
+  EXPECT_EQ(nominal_fit["nominal"], model_path("gimbal_nominal.json"));
+  EXPECT_GT(centre, 0.0);
+  EXPECT_LE(centre, nominal);
+  expect_one_line_error(run("weights fit" + gimbal_runs(1) + " --order 1"),
+                        "give --nominal MODEL.json or --centre minimax|mean");
+  // CLI11's own validation exits with its status (105), on one line naming the option.
+  expect_one_line(run("weights fit" + gimbal_runs(1) + " --centre median"), 105,
+                  "--centre: median not in {minimax,mean}");
+}
+
+}  // namespace
+}  // namespace kestrel
