@@ -1,8 +1,10 @@
 // kestrel weights perf | fit: performance (W2) and uncertainty (W1) weights.
+#include <cmath>
 #include <filesystem>
 
 #include "cli_support.hpp"
 #include "design_report.hpp"
+#include "kestrel/weights/closed_loop_cost.hpp"
 #include "kestrel/weights/frf_readers.hpp"
 #include "kestrel/weights/performance_weight.hpp"
 #include "kestrel/weights/uncertainty.hpp"
@@ -83,7 +85,9 @@ void register_fit(CLI::App& weights) {
       "fit", "W1: certified additive/multiplicative uncertainty weight from measured FRFs");
   struct Args {
     std::vector<std::string> frf;
-    std::string nominal, centre, form = "additive", optimizer = "both", out, report, plot;
+    std::string nominal, centre, form = "additive", optimizer = "both", out, report, plot,
+                                 controller;
+    bool positive_feedback = false;
     int order = -1, max_order = 6, averages = 0;
     double target_db = 6.0, error_multiplier = 1.0;
     bool inflate = false;
@@ -123,6 +127,15 @@ void register_fit(CLI::App& weights) {
   command->add_option("--plot", args->plot,
                       "Bode magnitude plot (SVG, gnuplot): r, the step envelope, |W1| and the "
                       "tightest point");
+  auto* controller = command->add_option(
+      "--controller", args->controller,
+      "controller model JSON: report the closed-loop cost ||W1 M||inf against max_k r_k "
+      "|M(jw_k)| (M = K S, or T_i / T for --form input / output), needs --nominal");
+  controller->needs(nominal);
+  command
+      ->add_flag("--positive-feedback", args->positive_feedback,
+                 "the controller acts as u = K y (as kestrel hinfsyn writes it), not u = -K y")
+      ->needs(controller);
   command->callback([args] {
     if (args->nominal.empty() && args->centre.empty())
       throw_invalid("weights fit", "give --nominal MODEL.json or --centre minimax|mean");
@@ -143,10 +156,15 @@ void register_fit(CLI::App& weights) {
     radius_options.inflate_by_random_error = args->inflate;
     radius_options.averages = args->averages;
     radius_options.error_multiplier = args->error_multiplier;
+    const lti::StateSpace nominal_model = args->nominal.empty()
+                                              ? lti::StateSpace::gain(Matrix::Zero(1, 1))
+                                              : load_model(args->nominal).model;
+    const lti::StateSpace controller_model = args->controller.empty()
+                                                 ? lti::StateSpace::gain(Matrix::Zero(1, 1))
+                                                 : load_model(args->controller).model;
     const weights::UncertaintyRadius radius =
         args->centre.empty()
-            ? weights::uncertainty_radius(set.measurements, load_model(args->nominal).model,
-                                          radius_options)
+            ? weights::uncertainty_radius(set.measurements, nominal_model, radius_options)
             : weights::uncertainty_radius(
                   set.measurements,
                   weights::measurement_centre(
@@ -172,6 +190,25 @@ void register_fit(CLI::App& weights) {
     report["grid"] = set.message;
     report["form"] = args->form;
     report["nominal"] = args->centre.empty() ? args->nominal : "centre (" + args->centre + ")";
+    if (!args->controller.empty()) {
+      const weights::ClosedLoopCost cost =
+          weights::closed_loop_cost(nominal_model, controller_model, fit.weight, radius.frequencies,
+                                    radius.radius, radius_options.form, args->positive_feedback);
+      const auto finite_or_null = [](double x) {
+        return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr);
+      };
+      report["closed_loop"] = {{"controller", args->controller},
+                               {"transfer", cost.transfer},
+                               {"positive_feedback", args->positive_feedback},
+                               {"stable", cost.closed_loop_stable},
+                               {"raw_radius_peak", cost.raw_peak},
+                               {"raw_radius_peak_frequency", cost.raw_peak_frequency},
+                               {"fit_grid_peak", cost.fit_grid_peak},
+                               {"fit_hinf", finite_or_null(cost.fit_hinf)},
+                               {"fit_peak_frequency", finite_or_null(cost.fit_peak_frequency)},
+                               {"cost_db", finite_or_null(cost.cost_db)},
+                               {"message", cost.message}};
+    }
     // Plot, report, then the weight: a caller that finds the weight finds the others too.
     if (!args->plot.empty()) {
       const weights::W1PlotData data = weights::w1_plot_data(fit.weight, radius.frequencies,

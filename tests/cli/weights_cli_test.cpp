@@ -2,6 +2,7 @@
 // written only when gnuplot succeeded), the centre-of-cloud nominal and the report's diagnostics.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <map>
 
@@ -136,6 +137,39 @@ TEST_F(WeightsCli, CentreOfTheCloudIsTheNominalWhenAsked) {
   // CLI11's own validation exits with its status (105), on one line naming the option.
   expect_one_line(run("weights fit" + gimbal_runs(1) + " --centre median"), 105,
                   "--centre: median not in {minimax,mean}");
+}
+
+TEST_F(WeightsCli, ControllerGivesTheClosedLoopCostOfTheFit) {
+  // K = 1 around G = 2/(s (s + 1.2)): a stable loop s^2 + 1.2 s + 2.
+  const fs::path k = write("k.json", R"({"A": [], "B": [], "C": [], "D": [[1.0]]})");
+  const fs::path report = dir_ / "fit.json";
+  const std::string common = "weights fit" + gimbal_runs(2) + " --nominal " +
+                             model_path("gimbal_nominal.json") +
+                             " --order 2 --optimizer nlopt --out " + (dir_ / "w1.json").string() +
+                             " --report " + report.string() + " --controller " + k.string();
+  const RunResult r = run(common);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto loop = io::parse_json(io::read_file(report))["closed_loop"];
+  EXPECT_EQ(loop["transfer"], "K S");
+  EXPECT_TRUE(loop["stable"].get<bool>());
+  // |W1| >= r on the grid, and the H-inf norm is >= any grid value.
+  const double raw = loop["raw_radius_peak"].get<double>();
+  EXPECT_GT(raw, 0.0);
+  EXPECT_GE(loop["fit_grid_peak"].get<double>(), raw);
+  EXPECT_GE(loop["fit_hinf"].get<double>(), loop["fit_grid_peak"].get<double>() * (1 - 1e-9));
+  EXPECT_NEAR(loop["cost_db"].get<double>(), 20 * std::log10(loop["fit_hinf"].get<double>() / raw),
+              1e-12);
+  // u = K y with K = 1 is positive feedback around a double integrator: unstable, no norm.
+  const RunResult p = run(common + " --positive-feedback");
+  ASSERT_EQ(p.exit_code, 0) << p.err;
+  const auto unstable = io::parse_json(io::read_file(report))["closed_loop"];
+  EXPECT_FALSE(unstable["stable"].get<bool>());
+  EXPECT_TRUE(unstable["fit_hinf"].is_null());
+  EXPECT_NE(unstable["message"].get<std::string>().find("unstable"), std::string::npos);
+  // The controller needs a nominal model (not the cloud's centre).
+  expect_one_line(
+      run("weights fit" + gimbal_runs(1) + " --centre minimax --controller " + k.string()), 106,
+      "--controller requires --nominal");
 }
 
 }  // namespace
