@@ -166,9 +166,9 @@ TEST_F(WeightsCli, ControllerGivesTheClosedLoopCostOfTheFit) {
   EXPECT_FALSE(unstable["stable"].get<bool>());
   EXPECT_TRUE(unstable["fit_hinf"].is_null());
   EXPECT_NE(unstable["message"].get<std::string>().find("unstable"), std::string::npos);
-  // The controller needs a nominal model (not the cloud's centre).
+  // The controller needs a nominal model (not the cloud's centre); CLI11 exits 107 for that.
   expect_one_line(
-      run("weights fit" + gimbal_runs(1) + " --centre minimax --controller " + k.string()), 106,
+      run("weights fit" + gimbal_runs(1) + " --centre minimax --controller " + k.string()), 107,
       "--controller requires --nominal");
 }
 
