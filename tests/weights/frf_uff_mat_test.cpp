@@ -4,6 +4,8 @@
 #include <matio.h>
 
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <numbers>
 
@@ -136,10 +138,6 @@ TEST(Uff58, BadFilesNameTheLine) {
   bad_int[7] = "    x         1    1         0 NONE               1   3 NONE               1   3";
   EXPECT_EQ(uff_message(join(bad_int)),
             "t.unv:8: record 6 function type (columns 1-5): expected an integer, got 'x'");
-  auto binary = lines;
-  binary[1] = "    58b     1     1           11        2   0  0  0  0  0  0";
-  EXPECT_EQ(uff_message(join(binary)),
-            "t.unv:2: binary dataset 58b is not supported (export the file as ASCII dataset 58)");
   auto coherence_only = lines;
   coherence_only[7][4] = '6';
   EXPECT_EQ(uff_message(join(coherence_only)),
@@ -177,6 +175,150 @@ TEST(Uff58, WriteThenReadKeepsTheFormatsPrecision) {
       EXPECT_NEAR(b.data.coherence()[k](0, 0), g[k](0, 0), 5e-13);
     }
   }
+}
+
+// ---------------------------------------------------------------- 58b
+
+// IEEE 754 bytes of values in the given order, built here bit by bit (not by the library).
+std::string ieee_bytes(const std::vector<double>& values, bool single, bool big_endian) {
+  std::string out;
+  for (double v : values) {
+    std::uint64_t bits = 0;
+    int size = 8;
+    if (single) {
+      const float f = static_cast<float>(v);
+      std::uint32_t b32 = 0;
+      std::memcpy(&b32, &f, 4);
+      bits = b32;
+      size = 4;
+    } else {
+      std::memcpy(&bits, &v, 8);
+    }
+    for (int i = 0; i < size; ++i) {
+      const int shift = 8 * (big_endian ? size - 1 - i : i);
+      out += static_cast<char>((bits >> shift) & 0xFF);
+    }
+  }
+  return out;
+}
+
+// A 58b dataset: the header line, records 1..11 of minimal_dataset with record 7 replaced, the
+// bytes, then the closing delimiter (right after the bytes, as pyuff writes it, or on a new line).
+std::string binary_dataset(const std::string& record7, const std::string& bytes, int ordering,
+                           bool newline_before_delimiter, std::size_t declared_bytes = 0) {
+  std::vector<std::string> lines = minimal_dataset();
+  char header[120];
+  std::snprintf(header, sizeof header, "%6d%c%6d%6d%12d%12zu%6d%6d%12d%12d", 58, 'b', ordering, 2,
+                11, declared_bytes ? declared_bytes : bytes.size(), 0, 0, 0, 0);
+  lines[1] = header;
+  lines[8] = record7;
+  std::string out;
+  for (std::size_t k = 0; k < 13; ++k) out += lines[k] + "\n";
+  return out + bytes + (newline_before_delimiter ? "\n" : "") + "    -1\n";
+}
+
+TEST(Uff58b, ReadsBinaryDatasetsOfBothPrecisionsAndByteOrders) {
+  // Complex single, even spacing (x = 10 + 0.5 k), big endian; bytes that include '\n' (0x0A)
+  // and '-1'-looking text must not confuse the reader.
+  const std::vector<double> single = {1.5, -2.0, 10.0, 0.25, -0.125, 1.0e-3};
+  const std::string even =
+      binary_dataset("         5         3         1  1.00000E+01  5.00000E-01  0.00000E+00",
+                     ieee_bytes(single, true, true), 2, false);
+  // Complex double, uneven, little endian: x, re, im per point; 2.0000000000000004 needs double.
+  const std::vector<double> uneven = {1.0, 3.0, -4.0, 2.0000000000000004, 1e-300, 7.0};
+  const std::string odd =
+      binary_dataset("         6         2         0  0.00000E+00  0.00000E+00  0.00000E+00",
+                     ieee_bytes(uneven, false, false), 1, true);
+  // ASCII dataset after the binary ones: the line numbers of its errors still count every line.
+  const auto functions = parse_uff58(even + odd + join(minimal_dataset()), "t.unv");
+  ASSERT_EQ(functions.size(), 3u);
+  ASSERT_EQ(functions[0].abscissa.size(), 3);
+  EXPECT_EQ(functions[0].ordinate_type, 5);
+  EXPECT_TRUE(functions[0].even_spacing);
+  for (Index k = 0; k < 3; ++k) {
+    EXPECT_EQ(functions[0].abscissa(k), 10.0 + 0.5 * static_cast<double>(k));
+    EXPECT_EQ(functions[0].ordinate(k).real(), static_cast<float>(single[2 * k]));
+    EXPECT_EQ(functions[0].ordinate(k).imag(), static_cast<float>(single[2 * k + 1]))
+        << std::hexfloat << functions[0].ordinate(k).imag();
+  }
+  ASSERT_EQ(functions[1].abscissa.size(), 2);
+  EXPECT_EQ(functions[1].abscissa(1), 2.0000000000000004);
+  EXPECT_EQ(functions[1].ordinate(0), Complex(3.0, -4.0));
+  EXPECT_EQ(functions[1].ordinate(1), Complex(1e-300, 7.0));
+  EXPECT_EQ(functions[2].ordinate(1), Complex(2.0, -1.0));
+  // The ASCII dataset starts after the 15 lines of text the two binary ones hold plus the
+  // newlines inside their bytes.
+  const std::string all = even + odd;
+  EXPECT_EQ(functions[2].first_line,
+            static_cast<std::size_t>(std::count(all.begin(), all.end(), '\n')) + 2);
+}
+
+TEST(Uff58b, WriteThenReadIsBitExactInBothByteOrders) {
+  const Matrix r = testing::random_matrix(40, 3, 12);
+  Vector w(40);
+  std::vector<ComplexMatrix> h;
+  std::vector<Matrix> g;
+  for (Index k = 0; k < 40; ++k) {
+    w(k) = kTwoPi * 0.1 * std::pow(1.17, static_cast<double>(k));
+    h.push_back(ComplexMatrix::Constant(1, 1, Complex(r(k, 1), r(k, 2)) / (1.0 + k * k)));
+    g.push_back(Matrix::Constant(1, 1, 0.5 + 0.5 * std::tanh(r(k, 0))));
+  }
+  const UffFrf frf{lti::FrequencyResponse(w, h, g), 7, 1, 2, -1, "binary"};
+  for (bool big : {false, true}) {
+    const std::string text = format_uff58b({frf, frf}, big);
+    EXPECT_NE(
+        text.find(big ? "    58b     2     2          11" : "    58b     1     2          11"),
+        std::string::npos);
+    const auto back = parse_uff58_frf(text);
+    ASSERT_EQ(back.size(), 2u);
+    for (const auto& b : back) {
+      EXPECT_EQ(b.response_node, 7);
+      ASSERT_TRUE(b.data.has_coherence());
+      for (Index k = 0; k < 40; ++k) {
+        // Hz in double, times 2 pi back: the frequency to one rounding of each conversion.
+        EXPECT_NEAR(b.data.frequencies()(k), w(k), 4e-16 * w(k));
+        EXPECT_EQ(b.data.at(k)(0, 0), h[k](0, 0));
+        EXPECT_EQ(b.data.coherence()[k](0, 0), g[k](0, 0));
+      }
+    }
+  }
+}
+
+TEST(Uff58b, BadBinaryDatasetsNameTheProblem) {
+  const std::string r7 = "         6         2         0  0.00000E+00  0.00000E+00  0.00000E+00";
+  const std::string bytes = ieee_bytes({1, 2, 3, 4, 5, 6}, false, false);
+  auto header = [](const std::string& text, const std::string& line) {
+    std::string out = text;
+    const std::size_t a = out.find('\n') + 1;
+    out.replace(a, out.find('\n', a) - a, line);
+    return out;
+  };
+  const std::string good = binary_dataset(r7, bytes, 1, true);
+  EXPECT_EQ(uff_message(good), "no exception");
+  EXPECT_EQ(uff_message(header(good, "    58b     3     2          11          48")),
+            "t.unv:2: 58b header byte ordering (columns 8-13): expected 1 (little endian) or 2 "
+            "(big endian), got 3");
+  EXPECT_EQ(uff_message(header(good, "    58b     1     3          11          48")),
+            "t.unv:2: 58b header floating-point format (columns 14-19): expected 2 (IEEE 754), "
+            "got 3 (1 = DEC VMS, 3 = IBM are not supported)");
+  EXPECT_EQ(uff_message(header(good, "    58b     1     2          12          48")),
+            "t.unv:2: 58b header ASCII lines (columns 20-31): expected 11 (records 1-11), got 12");
+  EXPECT_EQ(uff_message(header(good, "    58b     1     2          11")),
+            "t.unv:2: 58b header bytes (columns 32-43): missing");
+  EXPECT_EQ(uff_message(binary_dataset(r7, bytes, 1, true, 40)),
+            "t.unv:2: 58b header bytes: expected 48 (2 points of 3 x 8 bytes), got 40");
+  // The declared bytes run past the end of the file.
+  EXPECT_THAT(uff_message(good.substr(0, good.size() - 20)),
+              HasSubstr("truncated 58b record 12: expected 48 bytes, the file has 36"));
+  // No delimiter after the bytes.
+  std::string no_end = good;
+  no_end.replace(no_end.rfind("    -1"), 6, "     1");
+  EXPECT_THAT(uff_message(no_end),
+              HasSubstr("): expected the closing '    -1' right after the 48 bytes of record 12"));
+  // A NaN value.
+  EXPECT_THAT(uff_message(binary_dataset(
+                  r7, ieee_bytes({1, 2, std::nan(""), 4, 5, 6}, false, false), 1, true)),
+              HasSubstr("58b record 12 value 3: expected a finite number"));
 }
 
 // ---------------------------------------------------------------- .mat

@@ -4,10 +4,12 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cctype>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <memory>
 #include <numbers>
 
@@ -512,13 +514,81 @@ double real_field(const Line& line, std::size_t begin, std::size_t width, std::s
 
 bool is_delimiter(std::string_view line) { return trim(line) == "-1"; }
 
+// Record 12's values, point after point ([x,] re [, im]), into the function's arrays.
+void fill_function(UffFunction& fn, const std::vector<double>& values, int count,
+                   std::size_t per_point, bool complex, double x_min, double dx) {
+  fn.abscissa.resize(count);
+  fn.ordinate.resize(count);
+  for (Index k = 0; k < count; ++k) {
+    std::size_t q = static_cast<std::size_t>(k) * per_point;
+    fn.abscissa(k) = fn.even_spacing ? x_min + static_cast<double>(k) * dx : values[q++];
+    const double re = values[q++];
+    const double im = complex ? values[q] : 0.0;
+    fn.ordinate(k) = Complex(re, im);
+  }
+}
+
+// The binary layout that a "58b" dataset line declares (after "    58b", format 4I6,2I12,...):
+// byte ordering 1 = little endian, 2 = big endian; floating-point format 2 = IEEE 754; the
+// number of ASCII lines (records 1..11) and of bytes of record 12 that follow them.
+struct BinaryLayout {
+  bool big_endian = false;
+  std::size_t bytes = 0;
+};
+
+BinaryLayout binary_layout(const Line& id, std::string_view source) {
+  const int ordering = int_field(id, 7, 6, source, "byte ordering", true, "58b header");
+  const int format = int_field(id, 13, 6, source, "floating-point format", true, "58b header");
+  const int ascii_lines = int_field(id, 19, 12, source, "ASCII lines", true, "58b header");
+  const int bytes = int_field(id, 31, 12, source, "bytes", true, "58b header");
+  if (ordering != 1 && ordering != 2)
+    fail_at(source, id.number,
+            "58b header byte ordering (columns 8-13): expected 1 (little endian) or 2 (big "
+            "endian), got " +
+                std::to_string(ordering));
+  if (format != 2)
+    fail_at(source, id.number,
+            "58b header floating-point format (columns 14-19): expected 2 (IEEE 754), got " +
+                std::to_string(format) + " (1 = DEC VMS, 3 = IBM are not supported)");
+  if (ascii_lines != 11)
+    fail_at(source, id.number,
+            "58b header ASCII lines (columns 20-31): expected 11 (records 1-11), got " +
+                std::to_string(ascii_lines));
+  if (bytes <= 0)
+    fail_at(source, id.number,
+            "58b header bytes (columns 32-43): expected a positive count, got " +
+                std::to_string(bytes));
+  return {ordering == 2, static_cast<std::size_t>(bytes)};
+}
+
+// IEEE 754 values of `size` bytes (4 or 8) in the given byte order.
+std::vector<double> decode_binary(std::string_view bytes, std::size_t size, bool big_endian) {
+  std::vector<double> values(bytes.size() / size);
+  const bool swap = big_endian != (std::endian::native == std::endian::big);
+  for (std::size_t k = 0; k < values.size(); ++k) {
+    std::array<char, 8> raw{};
+    std::memcpy(raw.data(), bytes.data() + k * size, size);
+    if (swap) std::reverse(raw.begin(), raw.begin() + static_cast<std::ptrdiff_t>(size));
+    if (size == 4) {
+      float f;
+      std::memcpy(&f, raw.data(), 4);
+      values[k] = f;
+    } else {
+      std::memcpy(&values[k], raw.data(), 8);
+    }
+  }
+  return values;
+}
+
 }  // namespace
 
 std::vector<UffFunction> parse_uff58(std::string_view text, std::string_view source) {
-  const std::vector<Line> lines = split_lines(text);
+  // A binary 58b block may hold any byte, newlines included: after one, the rest of the file
+  // is split into lines anew (numbered on from the bytes consumed).
+  std::vector<Line> lines = split_lines(text);
   std::vector<UffFunction> functions;
   std::size_t i = 0;
-  const std::size_t n = lines.size();
+  std::size_t n = lines.size();
   auto end_line = [&]() { return n == 0 ? std::size_t{1} : lines.back().number; };
   while (i < n) {
     if (trim(lines[i].text).empty()) {
@@ -537,11 +607,10 @@ std::vector<UffFunction> parse_uff58(std::string_view text, std::string_view sou
     std::string_view number_field = trim(id.text);
     number_field = number_field.substr(0, number_field.find_first_of(" \t"));
     ++i;
-    if (number_field != "58") {
-      if (number_field == "58b") {
-        fail_at(source, id.number,
-                "binary dataset 58b is not supported (export the file as ASCII dataset 58)");
-      }
+    const bool binary = number_field == "58b";
+    BinaryLayout layout;
+    if (binary) layout = binary_layout(id, source);
+    if (number_field != "58" && !binary) {
       // Another dataset (units 164, nodes 2411, ...): skip to its closing delimiter.
       while (i < n && !is_delimiter(lines[i].text)) ++i;
       if (i >= n) {
@@ -622,6 +691,51 @@ std::vector<UffFunction> parse_uff58(std::string_view text, std::string_view sou
     }
     const std::size_t per_point = (complex ? 2u : 1u) + (fn.even_spacing ? 0u : 1u);
     const std::size_t expected = per_point * static_cast<std::size_t>(count);
+    if (binary) {
+      // Record 12 as raw values of one precision (the abscissa too, when uneven), then '-1'.
+      const std::size_t size = double_precision ? 8 : 4;
+      if (layout.bytes != expected * size)
+        fail_at(source, id.number,
+                "58b header bytes: expected " + std::to_string(expected * size) + " (" +
+                    std::to_string(count) + " points of " + std::to_string(per_point) + " x " +
+                    std::to_string(size) + " bytes), got " + std::to_string(layout.bytes));
+      const std::size_t start =
+          i < n ? static_cast<std::size_t>(lines[i].text.data() - text.data()) : text.size();
+      if (start + layout.bytes > text.size())
+        fail_at(source, i < n ? lines[i].number : end_line(),
+                "truncated 58b record 12: expected " + std::to_string(layout.bytes) +
+                    " bytes, the file has " + std::to_string(text.size() - start));
+      const std::vector<double> values =
+          decode_binary(text.substr(start, layout.bytes), size, layout.big_endian);
+      for (std::size_t v = 0; v < values.size(); ++v) {
+        if (!std::isfinite(values[v]))
+          fail_at(source, lines[i].number,
+                  "58b record 12 value " + std::to_string(v + 1) + ": expected a finite number");
+      }
+      // The rest of the file: optional end of line, then the closing delimiter.
+      std::size_t rest = start + layout.bytes;
+      if (text.compare(rest, 2, "\r\n") == 0)
+        rest += 2;
+      else if (text.compare(rest, 1, "\n") == 0)
+        rest += 1;
+      const std::size_t base = lines[i].number - 1 +
+                               static_cast<std::size_t>(std::count(
+                                   text.begin() + static_cast<std::ptrdiff_t>(start),
+                                   text.begin() + static_cast<std::ptrdiff_t>(rest), '\n'));
+      lines = split_lines(text.substr(rest));
+      for (Line& l : lines) l.number += base;
+      n = lines.size();
+      i = 0;
+      if (n == 0 || !is_delimiter(lines[0].text))
+        fail_at(source, n == 0 ? base + 1 : lines[0].number,
+                "58b (line " + std::to_string(id.number) +
+                    "): expected the closing '    -1' right after the " +
+                    std::to_string(layout.bytes) + " bytes of record 12");
+      ++i;
+      fill_function(fn, values, count, per_point, complex, x_min, dx);
+      functions.push_back(std::move(fn));
+      continue;
+    }
     std::vector<double> values;
     values.reserve(std::min(expected, text.size() / 13 + 1));  // count is untrusted
     while (i < n && !is_delimiter(lines[i].text)) {
@@ -662,16 +776,7 @@ std::vector<UffFunction> parse_uff58(std::string_view text, std::string_view sou
                   std::to_string(count) + " points), got " + std::to_string(values.size()));
     }
     ++i;  // closing delimiter
-    fn.abscissa.resize(count);
-    fn.ordinate.resize(count);
-    for (Index k = 0; k < count; ++k) {
-      const std::size_t base = static_cast<std::size_t>(k) * per_point;
-      std::size_t q = base;
-      fn.abscissa(k) = fn.even_spacing ? x_min + static_cast<double>(k) * dx : values[q++];
-      const double re = values[q++];
-      const double im = complex ? values[q] : 0.0;
-      fn.ordinate(k) = Complex(re, im);
-    }
+    fill_function(fn, values, count, per_point, complex, x_min, dx);
     functions.push_back(std::move(fn));
   }
   return functions;
@@ -768,19 +873,34 @@ std::vector<UffFrf> read_uff58_frf(const std::filesystem::path& path) {
   return parse_uff58_frf(io::read_file(path), path.string());
 }
 
-std::string format_uff58(const std::vector<UffFrf>& frfs) {
+namespace {
+
+// Dataset 58 of every FRF (and its coherence), ASCII or binary 58b in the given byte order.
+std::string format_uff58_datasets(const std::vector<UffFrf>& frfs, bool binary, bool big_endian) {
   std::string out;
   char buffer[160];
   auto put = [&](const char* format, auto... args) {
     std::snprintf(buffer, sizeof buffer, format, args...);
     out += buffer;
   };
+  auto put_binary = [&](double value) {
+    std::array<char, 8> raw;
+    std::memcpy(raw.data(), &value, 8);
+    if (big_endian != (std::endian::native == std::endian::big))
+      std::reverse(raw.begin(), raw.end());
+    out.append(raw.data(), 8);
+  };
   int function_id = 0;
   for (const UffFrf& frf : frfs) {
     for (int kind = 0; kind < (frf.data.has_coherence() ? 2 : 1); ++kind) {
       const bool is_coherence = kind == 1;
       const Index nw = frf.data.num_frequencies();
-      put("%6d\n%6d\n", -1, 58);
+      const std::size_t values = static_cast<std::size_t>(nw) * (is_coherence ? 2 : 3);
+      if (binary)
+        put("%6d\n%6d%c%6d%6d%12d%12zu%6d%6d%12d%12d\n", -1, 58, 'b', big_endian ? 2 : 1, 2, 11,
+            8 * values, 0, 0, 0, 0);
+      else
+        put("%6d\n%6d\n", -1, 58);
       const std::string name = frf.name.empty() ? "Kestrel FRF" : frf.name.substr(0, 80);
       put("%s\n", is_coherence ? ("Coherence " + name).substr(0, 80).c_str() : name.c_str());
       put("NONE\nNONE\nNONE\nNONE\n");
@@ -795,18 +915,37 @@ std::string format_uff58(const std::vector<UffFrf>& frfs) {
       put("%10d%5d%5d%5d %-20s %-20s\n", 0, 0, 0, 0, "NONE", "NONE");
       for (Index k = 0; k < nw; ++k) {
         const double f = frf.data.frequencies()(k) / kTwoPi;
-        if (is_coherence) {
+        const Complex h = frf.data.at(k)(0, 0);
+        if (binary) {  // the abscissa in full precision too (58b stores it as the ordinate)
+          put_binary(f);
+          if (is_coherence) {
+            put_binary(frf.data.coherence()[k](0, 0));
+          } else {
+            put_binary(h.real());
+            put_binary(h.imag());
+          }
+        } else if (is_coherence) {
           put("%13.5E%20.12E", f, frf.data.coherence()[k](0, 0));
           if (k % 2 == 1 || k == nw - 1) out += "\n";
         } else {
-          const Complex h = frf.data.at(k)(0, 0);
           put("%13.5E%20.12E%20.12E\n", f, h.real(), h.imag());
         }
       }
+      if (binary) out += "\n";
       put("%6d\n", -1);
     }
   }
   return out;
+}
+
+}  // namespace
+
+std::string format_uff58(const std::vector<UffFrf>& frfs) {
+  return format_uff58_datasets(frfs, false, false);
+}
+
+std::string format_uff58b(const std::vector<UffFrf>& frfs, bool big_endian) {
+  return format_uff58_datasets(frfs, true, big_endian);
 }
 
 // ---------------------------------------------------------------- MATLAB .mat

@@ -85,7 +85,10 @@ struct UffFunction {
 
 // All dataset-58 functions of an ASCII UFF/UNV file, in file order; other datasets are skipped.
 // Fixed-column parsing of records 6, 7 and 12 as the format defines them (fields may run
-// together), Fortran 'D' exponents accepted. Binary 58b is rejected with a message.
+// together), Fortran 'D' exponents accepted. Binary 58b datasets (the "58b" line's byte
+// ordering 1 little / 2 big endian, floating-point format 2 = IEEE 754 only, 11 ASCII lines,
+// byte count; then records 1..11 in ASCII and record 12 as raw 4- or 8-byte values of the
+// ordinate's precision, the uneven abscissa included, then '-1') are read as well.
 std::vector<UffFunction> parse_uff58(std::string_view text, std::string_view source = "uff");
 
 // One FRF (function type 4) of a UFF file with its coherence, if the file holds a coherence
@@ -104,6 +107,8 @@ std::vector<UffFrf> read_uff58_frf(const std::filesystem::path& path);
 // Writes FRFs (channel (0, 0) of each) as dataset 58, complex double, uneven spacing, abscissa
 // in Hz, function type 4 (and a type-6 coherence function when the data has coherence).
 std::string format_uff58(const std::vector<UffFrf>& frfs);
+// The same as binary 58b: complex/real double values, abscissa in double (bit-exact round trip).
+std::string format_uff58b(const std::vector<UffFrf>& frfs, bool big_endian = false);
 
 // MATLAB .mat (v5, and v7.3 when matio has HDF5): real vector `w` (rad/s) or `f` (Hz), complex
 // `H` as a vector of nw entries (1 x 1 response) or ny x nu x nw, optional real `coherence` of
