@@ -1,6 +1,8 @@
 // W1 fit timing and quality: 500 log-spaced points, order 4 (target: under 1 s), Ipopt start
 // alone vs NLopt alone vs Ipopt start + NLopt polish, on the dual-stage gimbal radius
-// (dualstage-model.md section 4) and on a three-resonance plant; plus automatic order.
+// (dualstage-model.md section 4) and on a three-resonance plant; plus automatic order, also on
+// the bundled synthetic measured FRFs (data/frf: 4 noisy runs, 300 points) about their nominal
+// models, where the printed table shows the excess lower bound the noisy radius forces.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -8,6 +10,9 @@
 #include <cstdio>
 #include <numbers>
 
+#include "kestrel/io/model_json.hpp"
+#include "kestrel/weights/frf_readers.hpp"
+#include "kestrel/weights/uncertainty.hpp"
 #include "kestrel/weights/w1_fit.hpp"
 
 namespace {
@@ -58,6 +63,21 @@ void three_resonances(Index count, Vector& w, Vector& r) {
   }
 }
 
+// Additive radius of data/frf/<plant>_run{1..4}.csv about data/models/<plant>_nominal.json.
+void bundled(const std::string& plant, Vector& w, Vector& r) {
+  const std::string root = KESTREL_SOURCE_DIR;
+  std::vector<kestrel::lti::FrequencyResponse> runs;
+  for (int i = 1; i <= 4; ++i)
+    runs.push_back(kestrel::weights::read_frf_csv(root + "/data/frf/" + plant + "_run" +
+                                                  std::to_string(i) + ".csv"));
+  const auto nominal = kestrel::io::read_model(root + "/data/models/" + plant + "_nominal.json");
+  const auto radius = kestrel::weights::uncertainty_radius(runs, nominal.model);
+  w = radius.frequencies;
+  r = radius.radius;
+}
+void bundled_gimbal(Index, Vector& w, Vector& r) { bundled("gimbal", w, r); }
+void bundled_msl(Index, Vector& w, Vector& r) { bundled("msl", w, r); }
+
 void run(benchmark::State& state, const char* tag, void (*radius)(Index, Vector&, Vector&),
          int order) {
   Vector w, r;
@@ -79,13 +99,18 @@ void run(benchmark::State& state, const char* tag, void (*radius)(Index, Vector&
   state.counters["min_margin_db"] = fit.min_margin_db;
   state.counters["gain_raise_db"] = fit.gain_raise_db;
   state.counters["certified"] = fit.certified ? 1.0 : 0.0;
+  state.counters["excess_lower_bound_db"] = fit.excess_lower_bound_db;
+  state.counters["points"] = static_cast<double>(w.size());
   for (const auto& row : fit.orders) {
     std::printf(
-        "  %s/%s order %d: max excess %.3f dB, margin %.2e dB, %.3f s, start %s, polish %s\n", tag,
-        std::string(kestrel::weights::to_string(options.optimizer)).c_str(), row.order,
-        row.max_excess_db, row.min_margin_db, row.seconds, row.start_status.c_str(),
-        row.polish_status.c_str());
+        "  %s/%s order %d: max excess %.3f dB (over the 3-point envelope %.3f), margin %.2e dB, "
+        "area %.2f dB*dec, %.3f s, start %s, polish %s\n",
+        tag, std::string(kestrel::weights::to_string(options.optimizer)).c_str(), row.order,
+        row.max_excess_db, row.max_envelope_excess_db, row.min_margin_db, row.area_db_decade,
+        row.seconds, row.start_status.c_str(), row.polish_status.c_str());
   }
+  std::printf("  %s: excess lower bound %.3f dB (any weight certified against this radius)\n", tag,
+              fit.excess_lower_bound_db);
 }
 
 void BM_W1Fit_DualStage_Order4(benchmark::State& state) { run(state, "dual_stage", dual_stage, 4); }
@@ -94,6 +119,13 @@ void BM_W1Fit_ThreeResonances_Order4(benchmark::State& state) {
 }
 void BM_W1Fit_ThreeResonances_Auto(benchmark::State& state) {
   run(state, "three_resonances_auto", three_resonances, -1);
+}
+
+void BM_W1Fit_BundledGimbal_Auto(benchmark::State& state) {
+  run(state, "bundled_gimbal_auto", bundled_gimbal, -1);
+}
+void BM_W1Fit_BundledMsl_Auto(benchmark::State& state) {
+  run(state, "bundled_msl_auto", bundled_msl, -1);
 }
 
 // range(0): 0 = ipopt (start only), 1 = nlopt (polish from a neutral start), 2 = both.
@@ -109,6 +141,11 @@ BENCHMARK(BM_W1Fit_ThreeResonances_Auto)
     ->DenseRange(0, 2)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
+BENCHMARK(BM_W1Fit_BundledGimbal_Auto)
+    ->DenseRange(0, 2)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK(BM_W1Fit_BundledMsl_Auto)->DenseRange(0, 2)->Unit(benchmark::kMillisecond)->Iterations(1);
 
 }  // namespace
 

@@ -129,12 +129,18 @@ TEST(W1Fit, RecoversKnownSecondOrderWeight) {
   expect_overbound(fit, w, r);
   expect_dense_overbound(fit.weight, w, r);
   expect_stable_minimum_phase(fit.weight);
-  // Poles near -100 (double), zeros near -1 (double): to a few percent, since excess <= 0.55 dB
-  // leaves a little freedom in the corner frequencies.
+  // Poles near -100 (double), zeros near -1 (double): excess <= 0.55 dB leaves some freedom in
+  // the corners (a double zero may split into 0.78 and 1.16 with the same max excess), so the
+  // pairs are checked by their geometric mean (the section's wn) to 10 percent, and the
+  // magnitude itself against the true weight over the band.
   ASSERT_EQ(fit.poles.size(), 2);
-  for (Index i = 0; i < 2; ++i) {
-    EXPECT_NEAR(std::abs(fit.poles(i)), 100.0, 10.0);
-    EXPECT_NEAR(std::abs(fit.zeros(i)), 1.0, 0.1);
+  EXPECT_NEAR(std::sqrt(std::abs(fit.poles(0)) * std::abs(fit.poles(1))), 100.0, 10.0);
+  EXPECT_NEAR(std::sqrt(std::abs(fit.zeros(0)) * std::abs(fit.zeros(1))), 1.0, 0.1);
+  for (Index k = 0; k < w.size(); ++k) {
+    const double ratio_db =
+        20.0 * std::log10(magnitude(fit.weight, w(k)) / std::abs(second_order_weight(w(k))));
+    EXPECT_GE(ratio_db, -1e-6) << w(k);
+    EXPECT_LE(ratio_db, step + 0.05) << w(k);
   }
 }
 

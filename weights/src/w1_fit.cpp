@@ -152,11 +152,13 @@ class PowerSpectrumNlp : public Ipopt::TNLP {
   PowerSpectrumNlp(const Problem& problem, int poles, int zeros)
       : n_(poles), m_(zeros), count_(problem.w.size()) {
     basis_.resize(count_, n_ + 1);
+    u_.resize(count_);
     r2_.resize(count_);
     e2_.resize(count_);
     for (Index k = 0; k < count_; ++k) {
       const double xi = problem.w(k) * problem.w(k);
       const double u = xi / (1.0 + xi), v = 1.0 / (1.0 + xi);
+      u_(k) = u;
       double binomial = 1.0;
       for (int i = 0; i <= n_; ++i) {
         basis_(k, i) = binomial * std::pow(u, i) * std::pow(v, n_ - i);
@@ -166,6 +168,13 @@ class PowerSpectrumNlp : public Ipopt::TNLP {
       e2_(k) = std::exp(2.0 * problem.log_e(k));
     }
     x_.assign(static_cast<std::size_t>(num_vars()), 0.0);
+    // Start: D = 1 (partition of unity), N = c sum_{i<=m} beta_i with c making g_lo >= 0.
+    for (Index k = 0; k < count_; ++k)
+      start_c_ = std::max(start_c_, e2_(k) / basis_.row(k).head(m_ + 1).sum());
+    double tau = 1.0;
+    for (Index k = 0; k < count_; ++k)
+      tau = std::max(tau, start_c_ * basis_.row(k).head(m_ + 1).sum() / r2_(k));
+    start_tau_ = 1.05 * tau;
   }
 
   int num_vars() const { return (m_ + 1) + (n_ + 1) + 1; }
@@ -219,16 +228,34 @@ class PowerSpectrumNlp : public Ipopt::TNLP {
 
   bool get_starting_point(Ipopt::Index n, bool, Ipopt::Number* x, bool, Ipopt::Number*,
                           Ipopt::Number*, Ipopt::Index, bool, Ipopt::Number*) override {
-    // D = 1 (partition of unity), N = c sum_{i<=m} beta_i with c making g_lo >= 0.
-    double c = 0.0;
-    for (Index k = 0; k < count_; ++k) c = std::max(c, e2_(k) / basis_.row(k).head(m_ + 1).sum());
-    double tau = 1.0;
-    for (Index k = 0; k < count_; ++k)
-      tau = std::max(tau, c * basis_.row(k).head(m_ + 1).sum() / r2_(k));
     for (Ipopt::Index i = 0; i < n; ++i) x[i] = 0.0;
-    for (int i = 0; i <= m_; ++i) x[i] = c;
+    for (int i = 0; i <= m_; ++i) x[i] = start_c_;
     for (int i = 0; i <= n_; ++i) x[m_ + 1 + i] = 1.0;
-    x[tau_index()] = 1.05 * tau;
+    x[tau_index()] = start_tau_;
+    return true;
+  }
+
+  // Variable scaling (nlp_scaling_method user-scaling): a_i near the envelope e^2 where
+  // beta_i peaks (u = i/n), since N ~ e^2 D there; a radius spanning 150 dB makes the a_i span
+  // 1e15, which Ipopt's gradient-based row scaling alone leaves badly conditioned. tau and the
+  // g_hi rows on the scale of the start's tau.
+  bool get_scaling_parameters(Ipopt::Number& obj_scaling, bool& use_x_scaling, Ipopt::Index n,
+                              Ipopt::Number* x_scaling, bool& use_g_scaling, Ipopt::Index m,
+                              Ipopt::Number* g_scaling) override {
+    obj_scaling = 1.0 / start_tau_;
+    use_x_scaling = true;
+    for (Ipopt::Index i = 0; i < n; ++i) x_scaling[i] = 1.0;
+    for (int i = 0; i <= m_; ++i) {
+      const double u = n_ > 0 ? static_cast<double>(i) / n_ : 0.5;
+      Index nearest = 0;
+      for (Index k = 0; k < count_; ++k)
+        if (std::abs(u_(k) - u) < std::abs(u_(nearest) - u)) nearest = k;
+      x_scaling[i] = 1.0 / e2_(nearest);
+    }
+    x_scaling[tau_index()] = 1.0 / start_tau_;
+    use_g_scaling = true;
+    for (Ipopt::Index j = 0; j < m; ++j) g_scaling[j] = 1.0;
+    for (Index k = 0; k < count_; ++k) g_scaling[count_ + k] = 1.0 / start_tau_;
     return true;
   }
 
@@ -321,7 +348,8 @@ class PowerSpectrumNlp : public Ipopt::TNLP {
   int n_, m_;
   Index count_;
   Matrix basis_;
-  Vector r2_, e2_;
+  Vector r2_, e2_, u_;
+  double start_c_ = 0.0, start_tau_ = 1.0;
   std::vector<double> x_;
 };
 
@@ -448,6 +476,7 @@ StartResult ipopt_start(const Problem& full_problem, const Layout& layout, int m
   app->Options()->SetNumericValue("tol", 1e-9);
   app->Options()->SetIntegerValue("max_iter", max_iterations);
   app->Options()->SetStringValue("mu_strategy", "adaptive");
+  app->Options()->SetStringValue("nlp_scaling_method", "user-scaling");
   StartResult start;
   Ipopt::ApplicationReturnStatus status = app->Initialize();
   if (status == Ipopt::Solve_Succeeded) status = app->OptimizeTNLP(nlp);
@@ -756,7 +785,14 @@ OrderFit fit_order(const Problem& problem, const Vector& w, const Vector& radius
       // Polish the start; with kBoth also the neutral start (NLopt costs milliseconds, and the
       // two local minima differ on resonant radii). Keep the smallest max excess.
       std::vector<std::vector<double>> starts{theta};
-      if (have_start) starts.push_back(neutral_start(problem, fit.layout));
+      if (have_start) {
+        // Exactly the kNlopt start (clamped, gain normalized): SLSQP is sensitive enough to its
+        // starting point that an un-normalized copy polished to a different (worse) minimum.
+        std::vector<double> neutral = neutral_start(problem, fit.layout);
+        clamp_to_bounds(fit.layout, problem, neutral);
+        normalize_gain(fit.layout, problem, neutral);
+        starts.push_back(std::move(neutral));
+      }
       if (previous != nullptr && previous->layout.poles() + 1 == order &&
           previous->layout.zeros() + 1 == fit.layout.zeros()) {
         std::vector<double> warm = extend_by_one(previous->theta, previous->layout, fit.layout);
