@@ -84,14 +84,16 @@ void run(benchmark::State& state, const char* tag, void (*radius)(Index, Vector&
   radius(500, w, r);
   W1FitOptions options;
   options.order = order;
-  options.optimizer = static_cast<W1Optimizer>(state.range(0));
+  options.optimizer = static_cast<W1Optimizer>(state.range(0) % 3);
+  options.scaled_start = state.range(0) >= 3;  // 3, 4, 5: the same with the scaled Ipopt start
   kestrel::weights::W1FitResult fit;
   for (auto _ : state) {
     fit = kestrel::weights::fit_uncertainty_weight(w, r, options);
     benchmark::DoNotOptimize(&fit);
     benchmark::ClobberMemory();
   }
-  state.SetLabel(std::string(kestrel::weights::to_string(options.optimizer)));
+  state.SetLabel(std::string(kestrel::weights::to_string(options.optimizer)) +
+                 (options.scaled_start ? " scaled" : ""));
   state.counters["order"] = fit.order;
   state.counters["max_excess_db"] = fit.max_excess_db;
   state.counters["mean_excess_db"] = fit.mean_excess_db;
@@ -103,11 +105,12 @@ void run(benchmark::State& state, const char* tag, void (*radius)(Index, Vector&
   state.counters["points"] = static_cast<double>(w.size());
   for (const auto& row : fit.orders) {
     std::printf(
-        "  %s/%s order %d: max excess %.3f dB (over the 3-point envelope %.3f), margin %.2e dB, "
+        "  %s/%s%s order %d: max excess %.3f dB (over the 3-point envelope %.3f), margin %.2e dB, "
         "area %.2f dB*dec, %.3f s, start %s, polish %s\n",
-        tag, std::string(kestrel::weights::to_string(options.optimizer)).c_str(), row.order,
-        row.max_excess_db, row.max_envelope_excess_db, row.min_margin_db, row.area_db_decade,
-        row.seconds, row.start_status.c_str(), row.polish_status.c_str());
+        tag, std::string(kestrel::weights::to_string(options.optimizer)).c_str(),
+        options.scaled_start ? " scaled" : "", row.order, row.max_excess_db,
+        row.max_envelope_excess_db, row.min_margin_db, row.area_db_decade, row.seconds,
+        row.start_status.c_str(), row.polish_status.c_str());
   }
   std::printf("  %s: excess lower bound %.3f dB (any weight certified against this radius)\n", tag,
               fit.excess_lower_bound_db);
@@ -128,7 +131,8 @@ void BM_W1Fit_BundledMsl_Auto(benchmark::State& state) {
   run(state, "bundled_msl_auto", bundled_msl, -1);
 }
 
-// range(0): 0 = ipopt (start only), 1 = nlopt (polish from a neutral start), 2 = both.
+// range(0): 0 = ipopt (start only), 1 = nlopt (polish from a neutral start), 2 = both; 3..5 the
+// same with W1FitOptions::scaled_start.
 BENCHMARK(BM_W1Fit_DualStage_Order4)
     ->DenseRange(0, 2)
     ->Unit(benchmark::kMillisecond)
@@ -142,10 +146,10 @@ BENCHMARK(BM_W1Fit_ThreeResonances_Auto)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
 BENCHMARK(BM_W1Fit_BundledGimbal_Auto)
-    ->DenseRange(0, 2)
+    ->DenseRange(0, 5)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
-BENCHMARK(BM_W1Fit_BundledMsl_Auto)->DenseRange(0, 2)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_W1Fit_BundledMsl_Auto)->DenseRange(0, 5)->Unit(benchmark::kMillisecond)->Iterations(1);
 
 }  // namespace
 

@@ -87,7 +87,7 @@ void register_fit(CLI::App& weights) {
     std::vector<std::string> frf;
     std::string nominal, centre, form = "additive", optimizer = "both", out, report, plot,
                                  controller;
-    bool positive_feedback = false;
+    bool positive_feedback = false, scaled_start = false;
     int order = -1, max_order = 6, averages = 0;
     double target_db = 6.0, error_multiplier = 1.0;
     bool inflate = false;
@@ -117,6 +117,9 @@ void register_fit(CLI::App& weights) {
       ->add_option("--optimizer", args->optimizer,
                    "ipopt (convex start only), nlopt (polish only), or both")
       ->check(CLI::IsMember({"ipopt", "nlopt", "both"}));
+  command->add_flag("--scaled-start", args->scaled_start,
+                    "Ipopt start with the coefficients scaled to the radius (for radii spanning "
+                    "~100 dB or more, where the unscaled start stops at its iteration limit)");
   command->add_flag("--inflate", args->inflate,
                     "inflate the radius by the FRF random error from coherence (needs --averages)");
   command->add_option("--averages", args->averages, "number of averages behind each FRF");
@@ -177,6 +180,7 @@ void register_fit(CLI::App& weights) {
     fit_options.order = args->order;
     fit_options.max_order = args->max_order;
     fit_options.target_excess_db = args->target_db;
+    fit_options.scaled_start = args->scaled_start;
     fit_options.optimizer = args->optimizer == "ipopt"   ? weights::W1Optimizer::kIpopt
                             : args->optimizer == "nlopt" ? weights::W1Optimizer::kNlopt
                                                          : weights::W1Optimizer::kBoth;

@@ -427,6 +427,38 @@ void expect_invalid(const std::function<void()>& call, const std::string& fragme
   }
 }
 
+// A radius spanning 160 dB, |(s/1e3 + 1)^2 / (s/0.1 + 1)^2| on 0.01 .. 1e5 rad/s. The convex start
+// with scaled coefficients converges (the unscaled one stops at its iteration limit with a
+// ~160 dB excess: the reason for scaled_start), and polished it recovers the weight exactly.
+TEST(W1Fit, ScaledIpoptStartRecoversAWideRangeWeight) {
+  const Vector w = log_grid(0.01, 1e5, 150);
+  const Vector r = magnitudes(
+      [](double x) {
+        const Complex s = kJ * x;
+        return (s / 1e3 + 1.0) * (s / 1e3 + 1.0) / ((s / 0.1 + 1.0) * (s / 0.1 + 1.0));
+      },
+      w);
+  ASSERT_GT(20 * std::log10(r.maxCoeff() / r.minCoeff()), 155.0);
+  W1FitOptions options;
+  options.order = 2;
+  options.optimizer = W1Optimizer::kIpopt;
+  const W1FitResult unscaled = fit_uncertainty_weight(w, r, options);
+  EXPECT_EQ(unscaled.orders[0].start_status, "Maximum_Iterations_Exceeded");
+  EXPECT_GT(unscaled.max_excess_db, 100.0);
+  options.scaled_start = true;
+  const W1FitResult start = fit_uncertainty_weight(w, r, options);
+  ASSERT_TRUE(start.certified) << start.message;
+  EXPECT_EQ(start.orders[0].start_status, "Solve_Succeeded");
+  EXPECT_LT(start.max_excess_db, 10.0);
+  options.optimizer = W1Optimizer::kBoth;
+  const W1FitResult fit = fit_uncertainty_weight(w, r, options);
+  ASSERT_TRUE(fit.certified) << fit.message;
+  EXPECT_LE(fit.max_excess_db, max_step_db(r) + 0.05) << fit.message;
+  expect_overbound(fit, w, r);
+  expect_dense_overbound(fit.weight, w, r);
+  expect_stable_minimum_phase(fit.weight);
+}
+
 TEST(W1Fit, RejectsInvalidInput) {
   const Vector w = log_grid(1.0, 100.0, 10);
   const Vector r = Vector::Constant(10, 1.0);

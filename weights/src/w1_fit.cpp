@@ -235,10 +235,10 @@ class PowerSpectrumNlp : public Ipopt::TNLP {
     return true;
   }
 
-  // Variable scaling (nlp_scaling_method user-scaling): a_i near the envelope e^2 where
-  // beta_i peaks (u = i/n), since N ~ e^2 D there; a radius spanning 150 dB makes the a_i span
-  // 1e15, which Ipopt's gradient-based row scaling alone leaves badly conditioned. tau and the
-  // g_hi rows on the scale of the start's tau.
+  // Variable scaling (W1FitOptions::scaled_start, nlp_scaling_method user-scaling): a_i near the
+  // envelope e^2 where beta_i peaks (u = i/n), since N ~ e^2 D there; a radius spanning 150 dB
+  // makes the a_i span 1e15, which Ipopt's gradient-based row scaling alone leaves badly
+  // conditioned. tau and the g_hi rows on the scale of the start's tau.
   bool get_scaling_parameters(Ipopt::Number& obj_scaling, bool& use_x_scaling, Ipopt::Index n,
                               Ipopt::Number* x_scaling, bool& use_g_scaling, Ipopt::Index m,
                               Ipopt::Number* g_scaling) override {
@@ -466,7 +466,7 @@ Problem subsample(const Problem& problem, int max_points) {
 }
 
 StartResult ipopt_start(const Problem& full_problem, const Layout& layout, int max_iterations,
-                        int max_points) {
+                        int max_points, bool scaled) {
   const Problem problem = subsample(full_problem, max_points);
   const int n = layout.poles(), m = layout.zeros();
   Ipopt::SmartPtr<PowerSpectrumNlp> nlp = new PowerSpectrumNlp(problem, n, m);
@@ -476,7 +476,7 @@ StartResult ipopt_start(const Problem& full_problem, const Layout& layout, int m
   app->Options()->SetNumericValue("tol", 1e-9);
   app->Options()->SetIntegerValue("max_iter", max_iterations);
   app->Options()->SetStringValue("mu_strategy", "adaptive");
-  app->Options()->SetStringValue("nlp_scaling_method", "user-scaling");
+  if (scaled) app->Options()->SetStringValue("nlp_scaling_method", "user-scaling");
   StartResult start;
   Ipopt::ApplicationReturnStatus status = app->Initialize();
   if (status == Ipopt::Solve_Succeeded) status = app->OptimizeTNLP(nlp);
@@ -772,8 +772,8 @@ OrderFit fit_order(const Problem& problem, const Vector& w, const Vector& radius
     fit.row.start_status = "closed form (constant weight)";
   } else {
     if (options.optimizer != W1Optimizer::kNlopt) {
-      StartResult start =
-          ipopt_start(problem, fit.layout, options.max_start_iterations, options.max_start_points);
+      StartResult start = ipopt_start(problem, fit.layout, options.max_start_iterations,
+                                      options.max_start_points, options.scaled_start);
       fit.row.start_status = start.status;
       theta = std::move(start.theta);
     }
