@@ -88,7 +88,7 @@ void register_fit(CLI::App& weights) {
     std::string nominal, centre, form = "additive", optimizer = "both", out, report, plot,
                                  controller;
     bool positive_feedback = false, scaled_start = false;
-    int order = -1, max_order = 6, averages = 0;
+    int order = -1, max_order = 6, averages = 0, relative_degree = 0;
     double target_db = 6.0, error_multiplier = 1.0;
     bool inflate = false;
   };
@@ -111,6 +111,10 @@ void register_fit(CLI::App& weights) {
   command->add_option("--max-order", args->max_order, "highest order tried (automatic order)")
       ->check(CLI::Range(0, 20))
       ->excludes(order);
+  command
+      ->add_option("--relative-degree", args->relative_degree,
+                   "poles minus zeros of W1 (default 0: biproper, D != 0 as H-inf design needs)")
+      ->check(CLI::Range(0, 20));
   command->add_option("--target-db", args->target_db,
                       "automatic order: lowest order whose max excess is below this (dB)");
   command
@@ -181,6 +185,7 @@ void register_fit(CLI::App& weights) {
     fit_options.max_order = args->max_order;
     fit_options.target_excess_db = args->target_db;
     fit_options.scaled_start = args->scaled_start;
+    fit_options.relative_degree = args->relative_degree;
     fit_options.optimizer = args->optimizer == "ipopt"   ? weights::W1Optimizer::kIpopt
                             : args->optimizer == "nlopt" ? weights::W1Optimizer::kNlopt
                                                          : weights::W1Optimizer::kBoth;

@@ -172,5 +172,20 @@ TEST_F(WeightsCli, ControllerGivesTheClosedLoopCostOfTheFit) {
       "--controller requires --nominal");
 }
 
+TEST_F(WeightsCli, RelativeDegreeGivesAStrictlyProperWeight) {
+  const fs::path weight = dir_ / "w1.json";
+  const RunResult r =
+      run("weights fit" + gimbal_runs(1) + " --nominal " + model_path("gimbal_nominal.json") +
+          " --order 2 --relative-degree 1 --optimizer nlopt --out " + weight.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto w1 = io::read_model(weight).model;
+  EXPECT_EQ(w1.num_states(), 2);
+  EXPECT_EQ(w1.D()(0, 0), 0.0);  // one zero fewer than poles: strictly proper
+  expect_one_line_error(
+      run("weights fit" + gimbal_runs(1) + " --nominal " + model_path("gimbal_nominal.json") +
+          " --order 1 --relative-degree 2 --out " + weight.string() + "x"),
+      "options.relative_degree: expected <= order = 1, got 2");
+}
+
 }  // namespace
 }  // namespace kestrel
