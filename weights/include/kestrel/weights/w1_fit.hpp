@@ -61,6 +61,13 @@ struct W1FitOptions {
   // ~100 iterations of O(K) each, so a long grid is thinned (per log-frequency bin, the point of
   // largest envelope); the polish and the certificate always use all points.
   int max_start_points = 120;
+  // Ipopt with user scaling of the power-spectrum coefficients (each on the envelope's scale
+  // where its basis function peaks). On a radius spanning ~150 dB (the bundled gimbal data) the
+  // unscaled start stops at max_start_iterations at every order and ipopt alone is ~150 dB off;
+  // scaled it converges (order 4: 14.3 dB). Off by default: the dual-stage measured-FRF design
+  // (data/dualstage/measured-frf.json) is tuned on the unscaled fits, and the scaled ones give it
+  // a closed-loop pole too fast for its sample time.
+  bool scaled_start = false;
   double min_damping = 1e-3;  // lower bound on zeta of every section, in (0, 1)
   // true: grid constraints against e_k = max(r_{k-1}, r_k, r_{k+1}), so only a dip inside an
   // interval can fail the certificate. false: against r_k itself (MATLAB fitmagfrd style); the
@@ -76,9 +83,17 @@ struct WeightCertificate {
   double tightest_frequency = 0.0;  // rad/s
   // Excess over the raw radius at the grid points: max and mean of 20 log10(|W(jw_k)| / r_k).
   double max_excess_db = 0.0;
+  double max_excess_frequency = 0.0;  // rad/s, where the max excess is attained
   double mean_excess_db = 0.0;
   // Trapezoidal integral of the excess (dB) over log10(w) (decades).
   double area_db_decade = 0.0;
+  // max_k 20 log10(max(r_{k-1}, r_k, r_{k+1}) / r_k): since |W| >= c_{k-1}, c_k at w_k, no weight
+  // that passes this certificate has a max excess below it, whatever its order. A jagged (noisy)
+  // radius makes it large: the max-excess target is then out of reach of every order.
+  double excess_lower_bound_db = 0.0;
+  // max_k 20 log10(|W(jw_k)| / max(r_{k-1}, r_k, r_{k+1})): the excess over the least level a
+  // certified weight may have at w_k (0 dB is the ideal); a diagnostic, not the fit's objective.
+  double max_envelope_excess_db = 0.0;
   Index failed_intervals = 0;     // intervals with a counterexample or an inconclusive test
   double failed_frequency = 0.0;  // rad/s, first failure (0 when certified)
   std::string message;
@@ -89,6 +104,7 @@ struct W1OrderRow {
   int order = 0;
   double min_margin_db = 0.0;
   double max_excess_db = 0.0;
+  double max_envelope_excess_db = 0.0;
   double area_db_decade = 0.0;
   double seconds = 0.0;
   bool certified = false;
@@ -111,8 +127,11 @@ struct W1FitResult {
   int order = 0;
   double min_margin_db = 0.0;
   double max_excess_db = 0.0;
+  double max_excess_frequency = 0.0;  // rad/s
   double mean_excess_db = 0.0;
   double area_db_decade = 0.0;
+  double excess_lower_bound_db = 0.0;   // see WeightCertificate
+  double max_envelope_excess_db = 0.0;  // see WeightCertificate
   bool certified = false;
   double tightest_frequency = 0.0;  // rad/s
   W1Optimizer optimizer = W1Optimizer::kBoth;
