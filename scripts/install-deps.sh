@@ -13,6 +13,7 @@ packages=(
   libmatio-dev                       # MATLAB .mat files
   nlohmann-json3-dev                 # JSON
   libcli11-dev                       # command-line parsing
+  libopenmpi-dev openmpi-bin         # campaigns across MPI ranks (mpirun; optional)
   gnuplot-nox                        # the plots of kestrel design's report (SVG)
   libgtest-dev libgmock-dev          # unit tests
   libbenchmark-dev                   # benchmarks

@@ -1,12 +1,15 @@
 // kestrel dualstage simulate / montecarlo: the scenarios of dualstage-model.md section 8 and the
 // Monte-Carlo robustness runs, on a design.json written by `kestrel dualstage design`.
+#include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <set>
 #include <string>
 #include <vector>
 
 #include "cli_support.hpp"
+#include "kestrel/campaign/campaign.hpp"
 #include "kestrel/dualstage/design_io.hpp"
 #include "kestrel/dualstage/monte_carlo.hpp"
 #include "kestrel/dualstage/simulation_io.hpp"
@@ -37,6 +40,15 @@ std::vector<ds::Compensation> parse_compensations(const std::string& name) {
     throw InvalidInput("--compensation: expected adaptive, nominal_linear, none or all, got '" +
                        name + "'");
   }
+}
+
+// FNV-1a of the design file: a resumed journal must come from the same design.
+std::string fnv1a_hex(const std::string& text) {
+  std::uint64_t hash = 0xcbf29ce484222325ull;
+  for (unsigned char c : text) hash = (hash ^ c) * 0x100000001b3ull;
+  char buffer[17];
+  std::snprintf(buffer, sizeof buffer, "%016llx", static_cast<unsigned long long>(hash));
+  return buffer;
 }
 
 ds::ControllerModel controller_for(const ds::Design& design, ds::Compensation compensation) {
@@ -112,12 +124,15 @@ void register_dualstage_montecarlo(CLI::App& group) {
   auto* command = group.add_subcommand(
       "montecarlo",
       "random truth plants (inertia, motor constants, friction, lens, resonances) within "
-      "factor bounds, each simulated in one scenario, in parallel on all cores");
+      "factor bounds, each simulated in one scenario: on all cores, or across MPI ranks under "
+      "mpirun (docs/scale-out.md)");
   struct Args {
-    std::string design, out, case_name = "experiment", compensation = "adaptive";
+    std::string design, out, case_name = "experiment", compensation = "adaptive", fail_runs;
     int runs = 100, threads = 0;
+    std::int64_t stop_after = 0;
     std::uint64_t seed = 1;
     double duration = 0.0, max_error_deg = 0.011;
+    bool resume = false;
   };
   auto args = std::make_shared<Args>();
   command->add_option("--design,-d", args->design, "design.json from `kestrel dualstage design`")
@@ -125,13 +140,23 @@ void register_dualstage_montecarlo(CLI::App& group) {
   command->add_option("--out,-o", args->out, "output directory")->required();
   command->add_option("--runs,-n", args->runs, "number of draws (default 100)");
   command->add_option("--seed", args->seed, "seed of the draw sequence (default 1)");
-  command->add_option("--threads", args->threads, "worker threads (default 0: all cores)");
+  command->add_option("--threads", args->threads,
+                      "worker threads (default 0: all cores; under mpirun one per rank)");
   command->add_option("--case", args->case_name, "1, 2, 3 or experiment (default experiment)");
   command->add_option("--compensation", args->compensation,
                       "adaptive, nominal_linear or none (default adaptive)");
   command->add_option("--duration", args->duration, "seconds per draw (default: the scenario's)");
   command->add_option("--max-error-deg", args->max_error_deg,
                       "a draw fails above this max |e| (default 0.011, the paper's AH)");
+  command->add_flag("--resume", args->resume,
+                    "continue an interrupted campaign from OUT/runs.journal");
+  // Test hooks (docs/scale-out.md): make runs throw, or stop a campaign part way.
+  command->add_option("--fail-runs", args->fail_runs, "runs that throw, e.g. 7,13 (testing)")
+      ->group("Testing");
+  command
+      ->add_option("--stop-after", args->stop_after,
+                   "stop after this many new runs, as if interrupted (testing)")
+      ->group("Testing");
   command->callback([args] {
     ds::MonteCarloOptions options;
     const std::vector<ds::CaseId> cases = parse_cases(args->case_name);
@@ -145,23 +170,68 @@ void register_dualstage_montecarlo(CLI::App& group) {
     options.threads = args->threads;
     options.duration = args->duration;
     options.max_error_limit_deg = args->max_error_deg;
+    ds::validate(options);
+    const std::vector<std::int64_t> fail_list =
+        campaign::parse_indices(args->fail_runs, "--fail-runs", options.runs);
+    const std::set<std::int64_t> fail_runs(fail_list.begin(), fail_list.end());
+    const std::string design_text = io::read_file(args->design);
     const ds::Design design = ds::read_design(args->design);
     const ds::ControllerModel controller = controller_for(design, compensations.front());
-    // About 20 progress lines however many runs.
-    const int every = std::max(1, options.runs / 20);
-    options.progress = [every](int finished, int total) {
-      if (finished % every == 0 || finished == total)
-        std::cerr << "kestrel dualstage montecarlo: " << finished << "/" << total << "\n";
+    const ds::Scenario scenario =
+        ds::make_scenario(options.case_id, design.nominal, options.duration);
+
+    campaign::Task task;
+    task.runs = options.runs;
+    nlohmann::json header = ds::monte_carlo_options_to_json(options);
+    header["compensation"] = ds::to_string(compensations.front());
+    header["design_fnv1a"] = fnv1a_hex(design_text);
+    task.header = header.dump();
+    task.run = [&](std::int64_t i) {
+      if (fail_runs.count(i)) throw std::runtime_error("injected failure (--fail-runs)");
+      return ds::draw_to_json(ds::run_draw(controller, scenario, options, static_cast<int>(i)))
+          .dump();
     };
-    const ds::MonteCarloSummary summary = ds::run_monte_carlo(controller, design.nominal, options);
-    const nlohmann::json document = ds::monte_carlo_to_json(summary, options);
+    task.error_row = [&](std::int64_t i, const std::string& error) {
+      return ds::draw_to_json(ds::failed_draw(scenario, options, static_cast<int>(i), error))
+          .dump();
+    };
     const std::filesystem::path out = args->out;
-    std::filesystem::create_directories(out);
+    campaign::RunnerOptions runner;
+    runner.threads = args->threads;
+    runner.journal = out / "runs.journal";
+    runner.resume = args->resume;
+    runner.stop_after = args->stop_after;
+    runner.label = "kestrel dualstage montecarlo";
+    runner.progress = &std::cerr;
+
+    campaign::Session session;
+    const campaign::Outcome outcome = campaign::run_campaign(session, task, runner);
+    if (!outcome.root) return;
+    if (!outcome.complete)
+      throw std::runtime_error("stopped after " + std::to_string(outcome.computed) +
+                               " new runs (--stop-after): " + runner.journal.string() + " holds " +
+                               std::to_string(outcome.resumed + outcome.computed) + " of " +
+                               std::to_string(task.runs) + " rows; continue with --resume");
+    // The summary is computed from the rows as written, so a resumed campaign (rows read back
+    // from the journal) gives the same bytes as an uninterrupted one.
+    std::vector<ds::MonteCarloDraw> draws;
+    draws.reserve(outcome.rows.size());
+    std::string rows_text;
+    for (const std::string& row : outcome.rows) {
+      draws.push_back(ds::draw_from_json(nlohmann::json::parse(row), scenario.truth));
+      rows_text += row;
+      rows_text += '\n';
+    }
+    const ds::MonteCarloSummary summary = ds::summarize(std::move(draws));
+    const nlohmann::json document = ds::monte_carlo_to_json(summary, options);
+    io::write_file_atomically(out / "runs.jsonl", rows_text);
     io::write_file_atomically(out / "montecarlo.json", document.dump(2) + "\n");
+    std::filesystem::remove(runner.journal);
     std::cout << summary.runs << " draws, " << summary.failures << " failed; max |e| p50 "
               << summary.max_error_deg.p50 << " deg, p95 " << summary.max_error_deg.p95
               << " deg, worst " << summary.max_error_deg.max << " deg (draw " << summary.worst_index
-              << ")\nwrote " << (out / "montecarlo.json").string() << "\n";
+              << ")\nwrote " << (out / "montecarlo.json").string() << " and "
+              << (out / "runs.jsonl").string() << "\n";
   });
 }
 

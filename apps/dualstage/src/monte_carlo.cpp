@@ -85,35 +85,54 @@ std::uint64_t draw_seed(std::uint64_t seed, int index) {
   return mix(seed + static_cast<std::uint64_t>(index) * kGolden + kGolden);
 }
 
-TruthPlantSettings draw_truth(const TruthPlantSettings& base, const MonteCarloBounds& bounds,
-                              std::uint64_t seed) {
+MonteCarloFactors draw_factors(const MonteCarloBounds& bounds, std::uint64_t seed) {
   Generator g(seed);
+  MonteCarloFactors f;
+  // Always draw every factor, in a fixed order, so a draw does not depend on the scenario.
+  f.inertia = g.uniform(bounds.inertia);
+  f.torque_constant = g.uniform(bounds.torque_constant);
+  f.back_emf_constant = g.uniform(bounds.back_emf_constant);
+  f.viscous = g.uniform(bounds.viscous);
+  f.coulomb = g.uniform(bounds.coulomb);
+  f.lens_frequency = g.uniform(bounds.lens_frequency);
+  f.lens_damping = g.uniform(bounds.lens_damping);
+  f.lens_input_gain = g.uniform(bounds.lens_input_gain);
+  f.gimbal_resonance_frequency = g.uniform(bounds.resonance_frequency);
+  f.gimbal_resonance_damping = g.uniform(bounds.resonance_damping);
+  f.lens_resonance_frequency = g.uniform(bounds.resonance_frequency);
+  f.lens_resonance_damping = g.uniform(bounds.resonance_damping);
+  return f;
+}
+
+TruthPlantSettings apply_factors(const TruthPlantSettings& base, const MonteCarloFactors& f) {
   TruthPlantSettings truth = base;
   GimbalParameters& gimbal = truth.plant.gimbal;
   LensParameters& lens = truth.plant.lens;
-  // Always draw every factor, in a fixed order, so a draw does not depend on the scenario.
-  gimbal.inertia *= g.uniform(bounds.inertia);
-  gimbal.torque_constant *= g.uniform(bounds.torque_constant);
-  gimbal.back_emf_constant *= g.uniform(bounds.back_emf_constant);
-  gimbal.viscous *= g.uniform(bounds.viscous);
-  gimbal.coulomb *= g.uniform(bounds.coulomb);
-  lens.natural_frequency *= g.uniform(bounds.lens_frequency);
-  lens.damping *= g.uniform(bounds.lens_damping);
-  lens.input_gain *= g.uniform(bounds.lens_input_gain);
-  const double gimbal_frequency = g.uniform(bounds.resonance_frequency);
-  const double gimbal_damping = g.uniform(bounds.resonance_damping);
-  const double lens_mode_frequency = g.uniform(bounds.resonance_frequency);
-  const double lens_mode_damping = g.uniform(bounds.resonance_damping);
+  gimbal.inertia *= f.inertia;
+  gimbal.torque_constant *= f.torque_constant;
+  gimbal.back_emf_constant *= f.back_emf_constant;
+  gimbal.viscous *= f.viscous;
+  gimbal.coulomb *= f.coulomb;
+  lens.natural_frequency *= f.lens_frequency;
+  lens.damping *= f.lens_damping;
+  lens.input_gain *= f.lens_input_gain;
   if (truth.unmodeled) {
-    for (auto [pair, f, z] :
-         {std::tuple{&truth.unmodeled->gimbal, gimbal_frequency, gimbal_damping},
-          std::tuple{&truth.unmodeled->lens, lens_mode_frequency, lens_mode_damping}}) {
-      pair->zero_hz *= f;
-      pair->pole_hz *= f;
-      pair->damping *= z;
+    for (auto [pair, frequency, damping] :
+         {std::tuple{&truth.unmodeled->gimbal, f.gimbal_resonance_frequency,
+                     f.gimbal_resonance_damping},
+          std::tuple{&truth.unmodeled->lens, f.lens_resonance_frequency,
+                     f.lens_resonance_damping}}) {
+      pair->zero_hz *= frequency;
+      pair->pole_hz *= frequency;
+      pair->damping *= damping;
     }
   }
   return truth;
+}
+
+TruthPlantSettings draw_truth(const TruthPlantSettings& base, const MonteCarloBounds& bounds,
+                              std::uint64_t seed) {
+  return apply_factors(base, draw_factors(bounds, seed));
 }
 
 Distribution distribution(std::vector<double> values) {
@@ -129,8 +148,7 @@ Distribution distribution(std::vector<double> values) {
   return d;
 }
 
-MonteCarloSummary run_monte_carlo(const ControllerModel& controller, const PlantParameters& nominal,
-                                  const MonteCarloOptions& options) {
+void validate(const MonteCarloOptions& options) {
   if (options.runs < 1)
     throw_invalid("runs", "expected at least 1, got " + std::to_string(options.runs));
   if (options.threads < 0)
@@ -140,44 +158,41 @@ MonteCarloSummary run_monte_carlo(const ControllerModel& controller, const Plant
     throw_invalid("max_error_limit_deg",
                   "expected > 0, got " + format_double(options.max_error_limit_deg));
   options.bounds.validate();
-  const Scenario scenario_template = make_scenario(options.case_id, nominal, options.duration);
+}
 
+MonteCarloDraw failed_draw(const Scenario& scenario_template, const MonteCarloOptions& options,
+                           int index, const std::string& error) {
+  MonteCarloDraw draw;
+  draw.index = index;
+  draw.seed = draw_seed(options.seed, index);
+  draw.factors = draw_factors(options.bounds, draw.seed);
+  draw.truth = apply_factors(scenario_template.truth, draw.factors);
+  draw.failure = "simulation failed: " + error;
+  draw.failed = true;
+  return draw;
+}
+
+MonteCarloDraw run_draw(const ControllerModel& controller, const Scenario& scenario_template,
+                        const MonteCarloOptions& options, int index) {
+  MonteCarloDraw draw = failed_draw(scenario_template, options, index, "");
+  try {
+    Scenario scenario = scenario_template;
+    scenario.log_interval = 0.0;
+    scenario.truth = draw.truth;
+    draw.metrics = simulate(controller, scenario).metrics;
+    draw.failure = failure_of(draw.metrics, options.max_error_limit_deg);
+  } catch (const std::exception& error) {
+    draw.metrics = SimulationMetrics{};
+    draw.failure = std::string("simulation failed: ") + error.what();
+  }
+  draw.failed = !draw.failure.empty();
+  return draw;
+}
+
+MonteCarloSummary summarize(std::vector<MonteCarloDraw> draws) {
   MonteCarloSummary summary;
-  summary.runs = options.runs;
-  summary.draws.resize(static_cast<std::size_t>(options.runs));
-  std::atomic<int> next{0};
-  std::mutex progress_mutex;
-  int finished = 0;
-
-  auto worker = [&] {
-    for (int i = next++; i < options.runs; i = next++) {
-      MonteCarloDraw& draw = summary.draws[static_cast<std::size_t>(i)];
-      draw.index = i;
-      draw.seed = draw_seed(options.seed, i);
-      try {
-        Scenario scenario = scenario_template;
-        scenario.log_interval = 0.0;
-        scenario.truth = draw_truth(scenario_template.truth, options.bounds, draw.seed);
-        draw.truth = scenario.truth;
-        draw.metrics = simulate(controller, scenario).metrics;
-        draw.failure = failure_of(draw.metrics, options.max_error_limit_deg);
-      } catch (const std::exception& error) {
-        draw.failure = std::string("simulation failed: ") + error.what();
-      }
-      draw.failed = !draw.failure.empty();
-      if (options.progress) {
-        const std::lock_guard<std::mutex> lock(progress_mutex);
-        options.progress(++finished, options.runs);
-      }
-    }
-  };
-  const int hardware = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  const int threads = std::min(options.runs, options.threads > 0 ? options.threads : hardware);
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
-  worker();  // the calling thread is one of the pool
-  for (std::thread& thread : pool) thread.join();
-
+  summary.runs = static_cast<int>(draws.size());
+  summary.draws = std::move(draws);
   // Worst: the first draw that did not finish (diverged or threw), else the largest max |e|.
   std::vector<double> max_error, rms_error, umy, uf, stroke;
   int worst_finished = -1, first_unfinished = -1;
@@ -206,6 +221,33 @@ MonteCarloSummary run_monte_carlo(const ControllerModel& controller, const Plant
   summary.max_uf = distribution(uf);
   summary.stroke_usage = distribution(stroke);
   return summary;
+}
+
+MonteCarloSummary run_monte_carlo(const ControllerModel& controller, const PlantParameters& nominal,
+                                  const MonteCarloOptions& options) {
+  validate(options);
+  const Scenario scenario_template = make_scenario(options.case_id, nominal, options.duration);
+
+  std::vector<MonteCarloDraw> draws(static_cast<std::size_t>(options.runs));
+  std::atomic<int> next{0};
+  std::mutex progress_mutex;
+  int finished = 0;
+  auto worker = [&] {
+    for (int i = next++; i < options.runs; i = next++) {
+      draws[static_cast<std::size_t>(i)] = run_draw(controller, scenario_template, options, i);
+      if (options.progress) {
+        const std::lock_guard<std::mutex> lock(progress_mutex);
+        options.progress(++finished, options.runs);
+      }
+    }
+  };
+  const int hardware = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int threads = std::min(options.runs, options.threads > 0 ? options.threads : hardware);
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+  worker();  // the calling thread is one of the pool
+  for (std::thread& thread : pool) thread.join();
+  return summarize(std::move(draws));
 }
 
 }  // namespace kestrel::dualstage

@@ -56,9 +56,18 @@ struct MonteCarloOptions {
   std::function<void(int, int)> progress;
 };
 
+// One draw's factors (the parameters of a run), in the order they are drawn.
+struct MonteCarloFactors {
+  double inertia = 1.0, torque_constant = 1.0, back_emf_constant = 1.0, viscous = 1.0,
+         coulomb = 1.0, lens_frequency = 1.0, lens_damping = 1.0, lens_input_gain = 1.0,
+         gimbal_resonance_frequency = 1.0, gimbal_resonance_damping = 1.0,
+         lens_resonance_frequency = 1.0, lens_resonance_damping = 1.0;
+};
+
 struct MonteCarloDraw {
   int index = 0;
   std::uint64_t seed = 0;  // of this draw's generator
+  MonteCarloFactors factors;
   TruthPlantSettings truth;
   SimulationMetrics metrics;
   bool failed = false;
@@ -80,12 +89,30 @@ struct MonteCarloSummary {
   std::vector<MonteCarloDraw> draws;  // all, in index order
 };
 
-// One draw's truth plant: the base settings with the factors of bounds applied.
+// One draw's factors within bounds, from its generator's seed.
+MonteCarloFactors draw_factors(const MonteCarloBounds& bounds, std::uint64_t draw_seed);
+// The base settings with the factors applied.
+TruthPlantSettings apply_factors(const TruthPlantSettings& base, const MonteCarloFactors& factors);
+// One draw's truth plant: apply_factors(base, draw_factors(bounds, draw_seed)).
 TruthPlantSettings draw_truth(const TruthPlantSettings& base, const MonteCarloBounds& bounds,
                               std::uint64_t draw_seed);
 
 // The seed of draw i: output i (from 0) of the SplitMix64 stream started at seed.
 std::uint64_t draw_seed(std::uint64_t seed, int index);
+
+// Throws InvalidInput for bad options (runs, threads, limit, bounds).
+void validate(const MonteCarloOptions& options);
+
+// Draw index of a campaign: its factors applied to scenario_template's truth, simulated and
+// checked against the limit. Never throws: a simulation that throws is a failed draw.
+MonteCarloDraw run_draw(const ControllerModel& controller, const Scenario& scenario_template,
+                        const MonteCarloOptions& options, int index);
+// The draw recorded when its run failed with `error` (no metrics): failure "simulation failed:
+// <error>".
+MonteCarloDraw failed_draw(const Scenario& scenario_template, const MonteCarloOptions& options,
+                           int index, const std::string& error);
+// Failures, worst draw and distributions of draws (all runs, in index order).
+MonteCarloSummary summarize(std::vector<MonteCarloDraw> draws);
 
 // Runs every draw on a pool of options.threads threads. Throws InvalidInput for bad options.
 MonteCarloSummary run_monte_carlo(const ControllerModel& controller, const PlantParameters& nominal,
