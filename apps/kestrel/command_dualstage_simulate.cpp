@@ -174,6 +174,7 @@ void register_dualstage_montecarlo(CLI::App& group) {
     const std::vector<std::int64_t> fail_list =
         campaign::parse_indices(args->fail_runs, "--fail-runs", options.runs);
     const std::set<std::int64_t> fail_runs(fail_list.begin(), fail_list.end());
+    campaign::Session session;  // MPI (under mpirun) and single-threaded BLAS from here on
     const std::string design_text = io::read_file(args->design);
     const ds::Design design = ds::read_design(args->design);
     const ds::ControllerModel controller = controller_for(design, compensations.front());
@@ -204,7 +205,6 @@ void register_dualstage_montecarlo(CLI::App& group) {
     runner.label = "kestrel dualstage montecarlo";
     runner.progress = &std::cerr;
 
-    campaign::Session session;
     const campaign::Outcome outcome = campaign::run_campaign(session, task, runner);
     if (!outcome.root) return;
     if (!outcome.complete)

@@ -9,6 +9,7 @@
 #include "kestrel/benchmarks/riccati_harness.hpp"
 #include "kestrel/io/atomic_file.hpp"
 #include "kestrel/solvers/riccati.hpp"
+#include "riccati_sweep.hpp"
 #include "sparse_commands.hpp"
 
 namespace kestrel::cli {
@@ -167,6 +168,7 @@ void register_bench(CLI::App& app) {
   struct Args {
     std::string suite = "carex", methods = "auto,schur,gschur,newton,sign,sda",
                 sizes = "100,200,400", json, data, examples;
+    RiccatiSweepArgs sweep;
   };
   auto args = std::make_shared<Args>();
   riccati->add_option("--suite", args->suite, "carex | darex | random | random-dare | rail");
@@ -178,7 +180,30 @@ void register_bench(CLI::App& app) {
   riccati->add_option("--data", args->data,
                       "folder with BB01xxx.dat / BB02xxx.dat (rail: with rail_<n>.mat)");
   riccati->add_option("--json", args->json, "also write the rows as JSON");
+  RiccatiSweepArgs& sweep = args->sweep;
+  riccati->add_option("--sweep", sweep.sweep,
+                      "run as a campaign over \"method=..;n=..;seed=..;example=..;repeat=k\" "
+                      "(threads, or MPI ranks under mpirun; docs/scale-out.md)");
+  riccati->add_option("--out,-o", sweep.out, "--sweep: output directory (sweep.json, runs.jsonl)");
+  riccati->add_option("--threads", sweep.threads, "--sweep: worker threads (0: all cores)");
+  riccati->add_flag("--resume", sweep.resume, "--sweep: continue from OUT/runs.journal");
+  riccati->add_option("--fail-runs", sweep.fail_runs, "--sweep: runs that throw (testing)")
+      ->group("Testing");
+  riccati->add_option("--stop-after", sweep.stop_after,
+                      "--sweep: stop after this many new runs (testing)")
+      ->group("Testing");
   riccati->callback([args, riccati] {
+    if (!args->sweep.sweep.empty()) {
+      if (!args->json.empty()) throw InvalidInput("--json: not used with --sweep (see --out)");
+      RiccatiSweepArgs s = args->sweep;
+      s.suite = args->suite;
+      s.methods = args->methods;
+      s.sizes = args->sizes;
+      s.examples = args->examples;
+      s.data = args->data;
+      run_riccati_sweep(s);
+      return;
+    }
     if (args->suite == "rail") {
       // Sparse methods and rail sizes; defaults unless given.
       const bool methods_given = riccati->get_option("--methods")->count() > 0;

@@ -49,8 +49,9 @@ std::vector<std::string> read_journal(const std::filesystem::path& journal, cons
     ++line;
     if (line == 1) {
       if (content != detail::journal_header(task))
-        throw InvalidInput(name + ": written by another campaign (its options differ: " +
-                           content.substr(0, 200) + ")");
+        throw InvalidInput(name +
+                           ": written by another campaign (other options or input); remove it "
+                           "or run without --resume");
       continue;
     }
     const std::size_t tab = content.find('\t');

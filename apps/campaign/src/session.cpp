@@ -12,6 +12,9 @@
 #include <mpi.h>
 #endif
 
+// OpenBLAS (the BLAS Kestrel builds with, cmake/KestrelDependencies.cmake).
+extern "C" void openblas_set_num_threads(int threads);
+
 namespace kestrel::campaign {
 
 namespace {
@@ -34,6 +37,9 @@ bool built_with_mpi() {
 }
 
 Session::Session() {
+  // A campaign is parallel across runs: BLAS threads inside a run would only oversubscribe the
+  // cores (threads x BLAS threads, or ranks x BLAS threads).
+  openblas_set_num_threads(1);
   const char* size = launcher_size();
   if (!size && !std::getenv("PMIX_RANK")) return;
 #ifdef KESTREL_WITH_MPI

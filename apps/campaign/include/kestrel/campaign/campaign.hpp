@@ -19,6 +19,7 @@ namespace kestrel::campaign {
 // The MPI environment: initialized when the process was started by mpirun (Open MPI) and Kestrel
 // was built with KESTREL_WITH_MPI; otherwise one rank that runs its campaign on threads. One per
 // process, constructed after the arguments are validated and destroyed at the end of the command.
+// It also makes BLAS single-threaded: the runs are the parallelism.
 class Session {
  public:
   Session();
