@@ -30,6 +30,13 @@ target_link_libraries(kestrel_lapack INTERFACE ${LAPACKE_LIBRARY} LAPACK::LAPACK
 set(THREADS_PREFER_PTHREAD_FLAG ON)
 find_package(Threads REQUIRED)
 
+# Open MPI (optional): campaigns across ranks, apps/campaign only; without it they run threaded.
+set(MPI_CXX_SKIP_MPICXX TRUE)  # the C API only, no libmpi_cxx
+find_package(MPI COMPONENTS CXX QUIET)
+include(CMakeDependentOption)
+cmake_dependent_option(KESTREL_WITH_MPI "Run campaigns across MPI ranks (libopenmpi-dev)" ON
+                       "MPI_CXX_FOUND" OFF)
+
 find_package(nlohmann_json 3.10 QUIET)
 kestrel_require(nlohmann_json_FOUND "nlohmann/json" nlohmann-json3-dev)
 find_package(CLI11 QUIET)

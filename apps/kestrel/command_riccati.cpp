@@ -189,8 +189,9 @@ void register_bench(CLI::App& app) {
   riccati->add_flag("--resume", sweep.resume, "--sweep: continue from OUT/runs.journal");
   riccati->add_option("--fail-runs", sweep.fail_runs, "--sweep: runs that throw (testing)")
       ->group("Testing");
-  riccati->add_option("--stop-after", sweep.stop_after,
-                      "--sweep: stop after this many new runs (testing)")
+  riccati
+      ->add_option("--stop-after", sweep.stop_after,
+                   "--sweep: stop after this many new runs (testing)")
       ->group("Testing");
   riccati->callback([args, riccati] {
     if (!args->sweep.sweep.empty()) {

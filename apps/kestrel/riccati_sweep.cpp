@@ -134,8 +134,8 @@ void run_riccati_sweep(const RiccatiSweepArgs& args) {
   if (!random && (!spec.sizes.empty() || !spec.seeds.empty()))
     throw InvalidInput("--sweep: n and seed: only for the random and random-dare suites");
 
-  std::vector<std::string> method_names = spec.methods.empty() ? split(args.methods, ',')
-                                                               : spec.methods;
+  std::vector<std::string> method_names =
+      spec.methods.empty() ? split(args.methods, ',') : spec.methods;
   std::vector<solvers::RiccatiMethod> methods;
   for (std::string& name : method_names) {
     methods.push_back(solvers::riccati_method_from_string(name));
@@ -148,8 +148,7 @@ void run_riccati_sweep(const RiccatiSweepArgs& args) {
   std::vector<benchmarks::RiccatiExample> examples;
   std::vector<std::string> skipped;
   if (random) {
-    const std::vector<std::string> sizes =
-        spec.sizes.empty() ? split(args.sizes, ',') : spec.sizes;
+    const std::vector<std::string> sizes = spec.sizes.empty() ? split(args.sizes, ',') : spec.sizes;
     for (const std::string& text : sizes) {
       std::size_t used = 0;
       long long n = 0;
@@ -164,9 +163,9 @@ void run_riccati_sweep(const RiccatiSweepArgs& args) {
       for (const std::string& s : spec.seeds) seeds.push_back(parse_seed(s));
       if (seeds.empty()) seeds.push_back(static_cast<std::uint64_t>(1000 + n));  // the suite's
       for (std::uint64_t seed : seeds)
-        problems.push_back({args.suite + " n=" + std::to_string(n) + " seed=" +
-                                std::to_string(seed),
-                            static_cast<Index>(n), seed, -1});
+        problems.push_back(
+            {args.suite + " n=" + std::to_string(n) + " seed=" + std::to_string(seed),
+             static_cast<Index>(n), seed, -1});
     }
   } else {
     const std::filesystem::path data = args.data.empty() ? benchmarks::default_riccati_data_dir()
@@ -205,19 +204,19 @@ void run_riccati_sweep(const RiccatiSweepArgs& args) {
   };
   campaign::Task task;
   task.runs = runs;
-  task.header = json{{"suite", args.suite},
-                     {"sweep", args.sweep},
-                     {"methods", method_names},
-                     {"problems", runs / static_cast<std::int64_t>(method_names.size()) /
-                                      spec.repeat}}
-                    .dump();
+  task.header =
+      json{{"suite", args.suite},
+           {"sweep", args.sweep},
+           {"methods", method_names},
+           {"problems", runs / static_cast<std::int64_t>(method_names.size()) / spec.repeat}}
+          .dump();
   task.run = [&](std::int64_t i) {
     if (fail_runs.count(i)) throw std::runtime_error("injected failure (--fail-runs)");
     const Point& point = points[static_cast<std::size_t>(i)];
     const Problem& problem = problems[point.problem];
     const Index m = std::max<Index>(1, problem.n / 10);  // as the random suites
     const benchmarks::RiccatiExample example =
-        !random ? examples[static_cast<std::size_t>(problem.example)]
+        !random                  ? examples[static_cast<std::size_t>(problem.example)]
         : args.suite == "random" ? benchmarks::random_care(problem.n, m, problem.seed)
                                  : benchmarks::random_dare(problem.n, m, problem.seed);
     const benchmarks::BenchmarkRow r =

@@ -65,7 +65,8 @@ TEST_F(DualstageCli, MonteCarloWritesTheSummary) {
   EXPECT_NE(r.err.find("montecarlo: 3/3"), std::string::npos) << r.err;  // progress
   const auto summary = io::parse_json(io::read_file(out / "montecarlo.json"));
   EXPECT_EQ(summary["runs"], 3);
-  EXPECT_EQ(summary["draws"].size(), 3u);
+  const std::string rows = io::read_file(out / "runs.jsonl");  // one row per draw
+  EXPECT_EQ(std::count(rows.begin(), rows.end(), '\n'), 3) << rows;
   EXPECT_LE(summary["max_error_deg"]["p50"].get<double>(),
             summary["max_error_deg"]["max"].get<double>());
 }
