@@ -111,8 +111,9 @@ SweepSpec parse_sweep(const std::string& text) {
       spec.examples = values;
     else if (key == "repeat") {
       if (values.size() != 1 || values[0].find_first_not_of("0123456789") != std::string::npos ||
-          values[0].size() > 4 || std::stoi(values[0]) < 1 || std::stoi(values[0]) > 1000)
-        throw InvalidInput("--sweep: repeat: expected one count in 1..1000, got \"" + part + "\"");
+          values[0].size() > 7 || std::stoi(values[0]) < 1 || std::stoi(values[0]) > 1000000)
+        throw InvalidInput("--sweep: repeat: expected one count in 1..1000000, got \"" + part +
+                           "\"");
       spec.repeat = std::stoi(values[0]);
     } else
       throw InvalidInput("--sweep: unknown key '" + key +

@@ -25,12 +25,13 @@ class CampaignCli : public Cli {
   }
 
   // kestrel under mpirun on this machine: more ranks than cores allowed, root allowed (CI runs as
-  // root), shared memory without the single-copy mechanism that containers often forbid.
+  // root), and the messages over TCP on loopback, the transport between the nodes of a cluster.
   RunResult mpirun(int ranks, const std::string& arguments) {
     return run_command("OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 " +
-                       std::string(KESTREL_MPIRUN) + " --oversubscribe --mca " +
-                       "btl_vader_single_copy_mechanism none -np " + std::to_string(ranks) + " " +
-                       KESTREL_CLI_PATH + " " + arguments);
+                       std::string(KESTREL_MPIRUN) +
+                       " --oversubscribe --mca btl self,tcp --mca btl_tcp_if_include lo --mca "
+                       "oob_tcp_if_include lo -np " +
+                       std::to_string(ranks) + " " + KESTREL_CLI_PATH + " " + arguments);
   }
 
   RunResult run_command(const std::string& command) {
