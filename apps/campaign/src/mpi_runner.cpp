@@ -8,6 +8,7 @@
 
 #include <mpi.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstring>
 #include <iostream>
@@ -20,8 +21,11 @@ namespace {
 constexpr int kTagRows = 1;
 constexpr int kTagWork = 2;
 // Rank 0 polls for messages instead of blocking in MPI_Recv, which spins a core in Open MPI and
-// would take it from rank 0's compute thread; a poll every 200 us costs well under 1 % of a run.
-constexpr auto kPollInterval = std::chrono::microseconds(200);
+// would take it from rank 0's compute thread. The pause doubles while nothing arrives, from 50 us
+// to 2 ms: a request waits at most about 2 ms, and an idle poller wakes 500 times a second (a
+// fixed 200 us poll cost 8 percent more CPU per run at -np 2, measured: docs/scale-out.md).
+constexpr auto kShortestPause = std::chrono::microseconds(50);
+constexpr auto kLongestPause = std::chrono::microseconds(2000);
 
 void append(std::string& buffer, std::int64_t index, const std::string& row) {
   const auto length = static_cast<std::int64_t>(row.size());
@@ -67,14 +71,17 @@ Outcome root(Session& session, const Task& task, const RunnerOptions& options) {
   try {
     int active = session.size() - 1;
     std::vector<char> buffer;
+    auto pause = kShortestPause;
     while (active > 0) {
       int flag = 0;
       MPI_Status status;
       PMPI_Iprobe(MPI_ANY_SOURCE, kTagRows, MPI_COMM_WORLD, &flag, &status);
       if (!flag) {
-        std::this_thread::sleep_for(kPollInterval);
+        std::this_thread::sleep_for(pause);
+        pause = std::min(2 * pause, kLongestPause);
         continue;
       }
+      pause = kShortestPause;
       int count = 0;
       PMPI_Get_count(&status, MPI_BYTE, &count);
       buffer.resize(static_cast<std::size_t>(count));
