@@ -7,6 +7,7 @@
 #include <numeric>
 
 #include "dualstage_fixture.hpp"
+#include "kestrel/dualstage/simulation_io.hpp"
 
 namespace kestrel::dualstage {
 namespace {
@@ -115,6 +116,42 @@ TEST(MonteCarlo, RejectsBadOptions) {
   options.bounds.inertia = {1.2, 0.8};
   expect_invalid([&] { run_monte_carlo(model, PlantParameters{}, options); },
                  "bounds.inertia: inverted range");
+}
+
+// The rows of a campaign (runs.jsonl) carry everything the summary needs: a draw read back from
+// its row has the same metrics, factors and truth plant, bit for bit, so a resumed campaign
+// summarizes to the same figures.
+TEST(MonteCarlo, ADrawReadBackFromItsRowIsTheSameDraw) {
+  const ControllerModel model = make_controller(dualstage_design());
+  const MonteCarloOptions options = short_runs(1);
+  const Scenario scenario = make_scenario(options.case_id, dualstage_design().nominal, 1.0);
+  std::vector<MonteCarloDraw> draws, read;
+  for (int i = 0; i < 3; ++i) {
+    draws.push_back(i == 1 ? failed_draw(scenario, options, i, "disk on fire")
+                           : run_draw(model, scenario, options, i));
+    const nlohmann::json row = nlohmann::json::parse(draw_to_json(draws.back()).dump());
+    read.push_back(draw_from_json(row, scenario.truth));
+  }
+  EXPECT_EQ(draw_to_json(read[1])["status"], "error");
+  EXPECT_FALSE(draw_to_json(read[1]).contains("metrics"));
+  EXPECT_EQ(read[1].failure, "simulation failed: disk on fire");
+  for (int i = 0; i < 3; ++i) {
+    const MonteCarloDraw& a = draws[static_cast<std::size_t>(i)];
+    const MonteCarloDraw& b = read[static_cast<std::size_t>(i)];
+    EXPECT_EQ(b.seed, draw_seed(42, i));
+    EXPECT_EQ(metrics_to_json(a.metrics), metrics_to_json(b.metrics));
+    EXPECT_EQ(truth_to_json(a.truth), truth_to_json(b.truth));
+    // The factors applied to the base truth are draw_truth's plant.
+    EXPECT_EQ(truth_to_json(b.truth),
+              truth_to_json(draw_truth(scenario.truth, options.bounds, draw_seed(42, i))));
+    EXPECT_EQ(b.truth.plant.gimbal.inertia,
+              scenario.truth.plant.gimbal.inertia * b.factors.inertia);
+  }
+  EXPECT_EQ(monte_carlo_to_json(summarize(draws), options),
+            monte_carlo_to_json(summarize(read), options));
+  const MonteCarloSummary s = summarize(read);
+  EXPECT_EQ(s.failures, 1);
+  EXPECT_EQ(s.worst_index, 1);  // a draw that did not finish is the worst
 }
 
 }  // namespace
