@@ -179,6 +179,11 @@ TEST_F(CampaignCli, AResumedCampaignGivesTheUninterruptedResult) {
       run(montecarlo(other, "--max-error-deg 0.02 --resume")),
       "--resume: " + (other / "runs.journal").string() + ": written by another campaign");
   EXPECT_FALSE(fs::exists(other / "montecarlo.json"));
+  if (!have_mpirun()) GTEST_SKIP() << "mpirun not found or kestrel built without MPI";
+  r = mpirun(2, montecarlo(other, "--max-error-deg 0.02 --resume"));  // the workers end too
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("written by another campaign"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(other / "montecarlo.json"));
 }
 
 TEST_F(CampaignCli, BadCampaignOptionsGiveOneLine) {

@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cstring>
 #include <iostream>
+#include <memory>
 #include <thread>
 
 namespace kestrel::campaign::detail {
@@ -55,11 +56,40 @@ void decode(const std::vector<char>& buffer, Deliver&& deliver) {
   std::abort();
 }
 
+// Answers every worker's first request with "stop": rank 0 could not start the campaign (a
+// journal of another campaign, an unwritable directory), and the workers then end normally.
+void release_workers(Session& session) {
+  std::vector<char> buffer;
+  for (int worker = 1; worker < session.size(); ++worker) {
+    MPI_Status status;
+    PMPI_Probe(MPI_ANY_SOURCE, kTagRows, MPI_COMM_WORLD, &status);
+    int count = 0;
+    PMPI_Get_count(&status, MPI_BYTE, &count);
+    buffer.resize(static_cast<std::size_t>(count));
+    PMPI_Recv(buffer.data(), count, MPI_BYTE, status.MPI_SOURCE, kTagRows, MPI_COMM_WORLD,
+              MPI_STATUS_IGNORE);
+    PMPI_Send(nullptr, 0, MPI_INT64_T, status.MPI_SOURCE, kTagWork, MPI_COMM_WORLD);
+  }
+}
+
+// The journal's rows and a dispatcher over the rest; errors before any work is handed out stop
+// the workers cleanly and reach the command as on one process.
+std::unique_ptr<Dispatcher> start(Session& session, const Task& task,
+                                  const RunnerOptions& options) {
+  try {
+    std::vector<std::string> rows;
+    if (options.resume && std::filesystem::exists(options.journal))
+      rows = read_journal(options.journal, task);
+    return std::make_unique<Dispatcher>(task, options, std::move(rows));
+  } catch (...) {
+    release_workers(session);
+    throw;
+  }
+}
+
 Outcome root(Session& session, const Task& task, const RunnerOptions& options) {
-  std::vector<std::string> rows;
-  if (options.resume && std::filesystem::exists(options.journal))
-    rows = read_journal(options.journal, task);  // InvalidInput here: before any work
-  Dispatcher dispatcher(task, options, std::move(rows));
+  const std::unique_ptr<Dispatcher> started = start(session, task, options);
+  Dispatcher& dispatcher = *started;
   std::exception_ptr local_error;
   std::thread local([&] {
     try {
