@@ -14,6 +14,7 @@
 #include "kestrel/dualstage/design_io.hpp"
 #include "kestrel/dualstage/design_procedure.hpp"
 #include "kestrel/dualstage/monte_carlo.hpp"
+#include "kestrel/dualstage/parameter_corners.hpp"
 #include "kestrel/dualstage/simulation_io.hpp"
 #include "kestrel/io/atomic_file.hpp"
 #include "kestrel/lti/frequency_response.hpp"
@@ -69,7 +70,8 @@ Vector magnitude(const lti::StateSpace& sys, const Vector& w) {
 // The measured runs against the nominal angle channel, the additive radius in v units (as the
 // weights floor computes it) and |W1| (rho included) on the measured grid.
 json stage_frequency_data(const std::vector<fs::path>& files, const lti::StateSpace& nominal,
-                          double input_gain, const lti::StateSpace& W1, double rho) {
+                          double input_gain, const lti::StateSpace& W1, double rho,
+                          const ds::StageWeight& stage) {
   if (files.empty()) return nullptr;
   std::vector<lti::FrequencyResponse> runs;
   for (const auto& path : files) runs.push_back(weights::read_frf_csv(path));
@@ -86,6 +88,9 @@ json stage_frequency_data(const std::vector<fs::path>& files, const lti::StateSp
     for (Index k = 0; k < w.size(); ++k) m(k) = std::abs(run.at(k)(0, 0));
     out["runs"].push_back(vector_json(m));
   }
+  // The curve the fit was certified against (held flat outside the fit band).
+  if (stage.fit && stage.fit_target.size() == w.size())
+    out["fit_target"] = vector_json(stage.fit_target);
   return out;
 }
 
@@ -97,17 +102,18 @@ json frequency_data(const ds::DesignConfig& config, const ds::DesignReport& repo
   const double lens_gain = config.nominal.lens.los_gain * config.nominal.lens.theta_fu();
   const ds::ClosedLoopAnalysis& loop = report.closed_loop;
   const Vector w = loop.frequencies_hz * kTwoPi;
-  return {
-      {"gimbal", stage_frequency_data(config.weights.gimbal_frf, gimbal, gimbal_gain,
-                                      lti::select(report.design.W1, {0}, {0}), report.rho_gimbal)},
-      {"lens", stage_frequency_data(config.weights.lens_frf, lens, lens_gain,
-                                    lti::select(report.design.W1, {1}, {1}), report.rho_lens)},
-      {"closed_loop",
-       {{"freq_hz", vector_json(loop.frequencies_hz)},
-        {"coarse", vector_json(loop.coarse)},
-        {"overall", vector_json(loop.overall)},
-        {"sensitivity", vector_json(loop.sensitivity)},
-        {"inverse_W2", vector_json(magnitude(report.design.W2, w).cwiseInverse())}}}};
+  return {{"gimbal", stage_frequency_data(config.weights.gimbal_frf, gimbal, gimbal_gain,
+                                          lti::select(report.design.W1, {0}, {0}),
+                                          report.rho_gimbal, report.gimbal_weight)},
+          {"lens", stage_frequency_data(config.weights.lens_frf, lens, lens_gain,
+                                        lti::select(report.design.W1, {1}, {1}), report.rho_lens,
+                                        report.lens_weight)},
+          {"closed_loop",
+           {{"freq_hz", vector_json(loop.frequencies_hz)},
+            {"coarse", vector_json(loop.coarse)},
+            {"overall", vector_json(loop.overall)},
+            {"sensitivity", vector_json(loop.sensitivity)},
+            {"inverse_W2", vector_json(magnitude(report.design.W2, w).cwiseInverse())}}}};
 }
 
 // Every n-th row of columns t, e (deg) and th_y2 of a series, at most kMaxSeriesPoints rows.
@@ -216,7 +222,17 @@ void run_design(const DesignArgs& args) {
     io::write_file_atomically(out / "montecarlo" / "montecarlo.json", document.dump(2) + "\n");
     json max_errors = json::array();
     for (const auto& draw : mc.draws) max_errors.push_back(draw.metrics.max_error_deg);
+    const ds::CornerCheck corners =
+        ds::check_parameter_corners(report.design, config.measured, options.bounds);
+    json worst = json::object();
+    for (std::size_t k = 0; k < corners.parameters.size(); ++k)
+      worst[corners.parameters[k]] = corners.worst.factors[k];
     summary["monte_carlo"] = {{"runs", mc.runs},
+                              {"corners",
+                               {{"tested", corners.corners},
+                                {"unstable", corners.unstable},
+                                {"worst_max_real_pole", corners.worst.max_real_pole},
+                                {"worst_factors", std::move(worst)}}},
                               {"failures", mc.failures},
                               {"seed", options.seed},
                               {"case", ds::to_string(options.case_id)},
@@ -295,7 +311,8 @@ void register_design_pipeline(CLI::App& app) {
       "report.html");
   auto args = std::make_shared<DesignArgs>();
   command->add_option("--config,-c", args->config,
-                      "design configuration JSON (default: data/dualstage/default.json)");
+                      "design configuration, JSON, YAML or TOML by extension (default: "
+                      "data/dualstage/default.json)");
   command->add_option("--out,-o", args->out, "output directory (default out/design)");
   command->add_option("--runs,-n", args->runs, "Monte-Carlo draws (default 20)");
   command->add_option("--duration", args->duration,

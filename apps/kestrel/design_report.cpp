@@ -119,6 +119,8 @@ void frequency_plots(Page& page, const json& frequency, const json& design) {
     std::vector<const json*> columns = {&data["freq_hz"], &data["nominal"], &data["radius"],
                                         &data["W1_over_rho"]};
     for (const json& run : data["runs"]) columns.push_back(&run);
+    const bool has_target = data.contains("fit_target");
+    if (has_target) columns.push_back(&data["fit_target"]);
     write_columns(page.scratch / ("frf_" + s + ".dat"), columns);
     std::ostringstream plot;
     plot << "set logscale xy\nset format y '10^{%T}'\nset xlabel 'frequency [Hz]'\n"
@@ -142,6 +144,9 @@ void frequency_plots(Page& page, const json& frequency, const json& design) {
     radius << "plot " << dat(page.scratch, "frf_" + s)
            << " using 1:3 with lines lw 2 title '|Delta| radius', " << dat(page.scratch, "frf_" + s)
            << " using 1:4 with lines lw 2 title '|W1| / rho'";
+    if (has_target)
+      radius << ", " << dat(page.scratch, "frf_" + s) << " using 1:" << 5 + data["runs"].size()
+             << " with lines lw 1 dt 2 title 'fit target (certified)'";
     page.figure("radius_" + s,
                 "Additive uncertainty radius of the measured runs and the weight (" + s + ")",
                 radius.str());
@@ -258,6 +263,10 @@ void tables(std::ostringstream& html, const json& summary) {
        << " deg); max |e| p50 " << format(mc["max_error_deg"]["p50"]) << ", p95 "
        << format(mc["max_error_deg"]["p95"]) << ", worst " << format(mc["max_error_deg"]["max"])
        << " deg</td></tr>\n"
+       << "<tr><td>linear loop at the box corners</td><td>" << format(mc["corners"]["unstable"])
+       << " of " << format(mc["corners"]["tested"]) << " unstable; worst max Re "
+       << format(mc["corners"]["worst_max_real_pole"]) << " at "
+       << escape(mc["corners"]["worst_factors"].dump()) << "</td></tr>\n"
        << "<tr><td>generated controller</td><td>" << escape(format(summary["controller"]["source"]))
        << ": " << escape(format(verification["status"]));
   if (verification.contains("steps"))

@@ -72,13 +72,20 @@ RobustnessCheck check_robustness(const Design& design, const DesignConfig& confi
                                  const std::vector<lti::FrequencyResponse>& gimbal_frf,
                                  const std::vector<lti::FrequencyResponse>& lens_frf);
 
+// Max Re of the continuous loop of the design's controller (nominal compensation) around the
+// measured stage models built from plant and unmodeled (>= 0: unstable).
+double loop_max_real_pole(const Design& design, const PlantParameters& plant,
+                          const UnmodeledDynamics& unmodeled);
+
 // A weight of one stage in v units (before rho) with its provenance.
 struct StageWeight {
   lti::StateSpace weight = lti::StateSpace::gain(Matrix::Ones(1, 1));
   std::optional<weights::W1FitResult> fit;  // measured_frf source
   Vector frequencies;                       // rad/s: the measured grid (empty for biquads)
-  Vector radius;                            // |G_i - G_nom| / (input gain), v units
-  int capped_zeros = 0;                     // fitted zeros moved down to weights.max_zero_hz
+  Vector radius;      // |G_i - G_nom| / (input gain), v units, held flat outside the fit band
+  Vector fit_target;  // the curve W is fitted to and certified against (>= radius)
+  double fit_min_hz = 0.0, fit_max_hz = 0.0;  // the measured points actually in the fit band
+  int capped_zeros = 0;                       // fitted zeros moved down to weights.max_zero_hz
 };
 
 struct DesignReport {
