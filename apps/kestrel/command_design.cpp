@@ -218,7 +218,10 @@ void run_design(const DesignArgs& args) {
     const ds::MonteCarloSummary mc = ds::run_monte_carlo(controller_for(ds::Compensation::adaptive),
                                                          report.design.nominal, options);
     json document = ds::monte_carlo_to_json(mc, options);
+    std::string rows;  // runs.jsonl, which montecarlo.json refers to (as dualstage montecarlo)
+    for (const ds::MonteCarloDraw& draw : mc.draws) rows += ds::draw_to_json(draw).dump() + "\n";
     fs::create_directories(out / "montecarlo");
+    io::write_file_atomically(out / "montecarlo" / "runs.jsonl", rows);
     io::write_file_atomically(out / "montecarlo" / "montecarlo.json", document.dump(2) + "\n");
     json max_errors = json::array();
     for (const auto& draw : mc.draws) max_errors.push_back(draw.metrics.max_error_deg);

@@ -124,6 +124,8 @@ TEST_F(DesignCli, RunsThePipelineOnTheBundledDefault) {
   EXPECT_EQ(verification["max_abs_difference"], 0.0);
   EXPECT_EQ(summary["monte_carlo"]["runs"], 3);
   EXPECT_EQ(summary["monte_carlo"]["draw_max_error_deg"].size(), 3u);
+  const std::string rows = io::read_file(out / "montecarlo" / "runs.jsonl");  // one per draw
+  EXPECT_EQ(std::count(rows.begin(), rows.end(), '\n'), 3) << rows;
   // The paper table is filled from the computed figures, beside the paper's.
   const auto& paper = summary["paper"];
   ASSERT_EQ(paper.size(), 6u);
