@@ -14,6 +14,7 @@ packages=(
   nlohmann-json3-dev                 # JSON
   libyaml-cpp-dev libtomlplusplus-dev  # YAML / TOML configuration files
   libcli11-dev                       # command-line parsing
+  libopenmpi-dev openmpi-bin         # campaigns across MPI ranks (mpirun; optional)
   gnuplot-nox                        # the plots of kestrel design's report (SVG)
   libgtest-dev libgmock-dev          # unit tests
   libbenchmark-dev                   # benchmarks
