@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "riccati_backends.hpp"
+#include "dense_kernels.hpp"
 #include "schur_kernels.hpp"
 
 namespace kestrel::solvers {
@@ -97,8 +98,10 @@ detail::RiccatiData normalize(const RiccatiProblem& p, const RiccatiOptions& opt
   } else {
     d.E = Matrix::Identity(n, n);
   }
-  d.E_lu.compute(d.E);
-  d.Et_lu.compute(d.E.transpose());
+  if (d.has_e) {  // E = I needs no factorization: every use of E_lu is behind has_e
+    d.E_lu.compute(d.E);
+    d.Et_lu.compute(d.E.transpose());
+  }
   if (d.has_e && lu_rcond(d.E_lu) < kSingularRcond)
     throw_invalid("E",
                   "expected a nonsingular descriptor matrix, rcond(E) = " + num(lu_rcond(d.E_lu)));
@@ -120,8 +123,8 @@ detail::RiccatiData normalize(const RiccatiProblem& p, const RiccatiOptions& opt
   // Reduced form (see riccati_backends.hpp).
   if (d.g_form) {
     d.r_rcond = 1.0;
-    d.At = d.E_lu.solve(d.A);
-    d.Gt = d.E_lu.solve(d.E_lu.solve(d.G).transpose());
+    d.At = d.has_e ? Matrix(d.E_lu.solve(d.A)) : d.A;
+    d.Gt = d.has_e ? Matrix(d.E_lu.solve(d.E_lu.solve(d.G).transpose())) : d.G;
     d.Qt = d.Q;
     d.has_reduced = true;
   } else {
@@ -136,9 +139,11 @@ detail::RiccatiData normalize(const RiccatiProblem& p, const RiccatiOptions& opt
                             " < " + num(kReducedRcond) + ")";
     } else {
       const Matrix RiSt = solve_or_empty(r_lu, d.S.transpose());  // R^-1 S'
-      const Matrix Bt = solve_or_empty(d.E_lu, d.B);
-      d.At = solve_or_empty(d.E_lu, d.A - d.B * RiSt);
-      d.Gt = Bt * solve_or_empty(r_lu, Bt.transpose());
+      const Matrix Bt = d.has_e ? solve_or_empty(d.E_lu, d.B) : d.B;
+      Matrix ABRS = d.A;
+      detail::gemm(-1.0, d.B, false, RiSt, false, 1.0, ABRS);
+      d.At = d.has_e ? solve_or_empty(d.E_lu, ABRS) : ABRS;
+      d.Gt = detail::product(Bt, false, solve_or_empty(r_lu, Bt.transpose()), false);
       d.Gt = detail::symmetric_part(d.Gt);
       d.Qt = d.Q - d.S * RiSt;
       d.Qt = detail::symmetric_part(d.Qt);
@@ -148,14 +153,148 @@ detail::RiccatiData normalize(const RiccatiProblem& p, const RiccatiOptions& opt
   return d;
 }
 
-// Norm of the operator V -> apply(V) estimated in the 1-norm of vec(V) (Hager/Higham).
-double op_norm(Index n, const std::function<void(Matrix&, bool)>& apply) {
-  return detail::estimate_operator_norm1(n, n, apply);
+// What the certificate knows about the closed loop of X: Acr = E^-1 Ac in reduced
+// coordinates, its eigenvalues, and (when the condition is to be estimated) its real Schur
+// form, which the Lyapunov solves of the estimate reuse.
+struct ClosedLoop {
+  Matrix Acr;
+  detail::RealSchur schur;  // T, U empty unless with_vectors
+  bool with_vectors = false;
+  Index worst = 0;
+  double margin = 0.0;
+};
+
+// Closed-loop eigenvalues of Acr: a Schur form with vectors when they will be reused by the
+// condition estimate, else eigenvalues only (dgeev without vectors, about half the cost).
+ClosedLoop closed_loop_spectrum(const detail::RiccatiData& d, Matrix Acr, bool with_vectors) {
+  ClosedLoop cl;
+  cl.Acr = std::move(Acr);
+  cl.with_vectors = with_vectors;
+  if (with_vectors) {
+    cl.schur = detail::real_schur(cl.Acr);
+  } else {
+    cl.schur.eigenvalues = detail::eigenvalues_only(cl.Acr, cl.schur.info);
+  }
+  cl.margin = std::numeric_limits<double>::infinity();
+  for (Index i = 0; i < d.n; ++i) {
+    const Complex z = cl.schur.eigenvalues(i);
+    const double mi = d.discrete ? 1.0 - std::abs(z) : -z.real();
+    if (mi < cl.margin) {
+      cl.margin = mi;
+      cl.worst = i;
+    }
+  }
+  return cl;
 }
 
-// The certificate of X: K, residual, symmetry, closed-loop margin, condition and error bound.
-void certify(const detail::RiccatiData& d, Matrix X, const RiccatiOptions& options,
-             RiccatiResult& r) {
+// Byers (1985) / Sun (1998) condition estimate and first-order forward-error bound of X in
+// the reduced form for Y = E'XE, with Ac = U T U' (the closed loop's Schur form):
+//   Omega(Z) = Ac'Z + Z Ac (CARE) or Ac'Z Ac - Z (DARE),
+//   Theta(Z) = Omega^-1(Z'M + M'Z), Pi(Z) = Omega^-1(M'Z M), M = Y (CARE), Y Ac (DARE).
+// Byers' number is (||Qt|| ||Omega^-1|| + ||At|| ||Theta|| + ||Gt|| ||Pi||) / ||Y||. Three
+// separate 1-norm estimates cost about 15 Lyapunov solves; instead one estimate of the joint
+// operator L(Z1, Z2, Z3) = (||Qt|| Omega^-1(Z1) + ||At|| Theta(Z2) + ||Gt|| Pi(Z3)) / ||Y||
+// costs about 5, since each application of L or L' is one solve. In the 1-norm of the
+// stacked (Z1, Z2, Z3), ||L||_1 is the largest of the three terms, so Byers' sum lies
+// between ||L||_1 and 3 ||L||_1: the reported condition is 3 ||L||_1 (rcond errs low, never
+// claims a better-conditioned X than Byers' number by more than the estimator's own factor).
+void estimate_condition(const detail::RiccatiData& d, const Matrix& X, ClosedLoop& cl,
+                        RiccatiResult& r) {
+  const Index n = d.n;
+  if (!cl.with_vectors) {
+    cl.schur = detail::real_schur(cl.Acr);
+    cl.with_vectors = true;
+  }
+  const Matrix Y = detail::reduced_from_x(d, X);
+  const double y_norm = Y.norm();
+  if (!(y_norm > 0.0)) {
+    r.rcond = 1.0;
+    r.forward_error_bound = 0.0;
+    return;
+  }
+  const Matrix& T = cl.schur.T;
+  const Matrix& U = cl.schur.U;
+  bool perturbed = false;
+  Matrix C;
+  // V <- Omega^-1(V) (adjoint false) or Omega^-T(V) (adjoint true).
+  auto omega_inverse = [&](Matrix& V, bool adjoint) {
+    detail::gemm(1.0, U, true, detail::product(V, false, U, false), false, 0.0, C);  // U'VU
+    if (!d.discrete) {
+      int info = 0;
+      const double scale =
+          detail::triangular_sylvester(adjoint ? 'N' : 'T', adjoint ? 'T' : 'N', T, T, C, info);
+      perturbed = perturbed || info != 0;
+      C /= scale;
+    } else {
+      const bool ok = adjoint ? detail::triangular_stein_standard(T, C)
+                              : detail::triangular_stein_transposed(T, T, C);
+      perturbed = perturbed || !ok;
+    }
+    detail::gemm(1.0, U, false, detail::product(C, false, U, true), false, 0.0, V);  // U C U'
+  };
+  const Matrix M = d.discrete ? detail::product(Y, false, cl.Acr, false) : Y;
+  const double q = d.Qt.norm() / y_norm, a = d.At.norm() / y_norm, g = d.Gt.norm() / y_norm;
+  // V is 3n x n: the blocks Z1, Z2, Z3 stacked; L maps them into the first block.
+  Matrix W;
+  const double joint = detail::estimate_operator_norm1(3 * n, n, [&](Matrix& V, bool adjoint) {
+    if (!adjoint) {
+      W = q * V.topRows(n);
+      const Matrix Z2M = detail::product(V.middleRows(n, n), true, M, false);  // Z2'M
+      W += a * (Z2M + Z2M.transpose());
+      detail::gemm(g, M, true, detail::product(V.bottomRows(n), false, M, false), false, 1.0, W);
+      omega_inverse(W, false);
+      V.setZero();
+      V.topRows(n) = W;
+    } else {
+      W = V.topRows(n);
+      omega_inverse(W, true);
+      V.topRows(n) = q * W;
+      V.middleRows(n, n) = a * detail::product(M, false, Matrix(W + W.transpose()), false);
+      V.bottomRows(n) = g * detail::product(M, false, detail::product(W, false, M, true), false);
+    }
+  });
+  const double cond = 3.0 * joint;
+  r.rcond = cond > 0.0 ? 1.0 / cond : kNaN;
+  // First-order error: the Newton correction N = Omega^-1(-Res(Y)), plus the rounding
+  // floor eps * cond.
+  Matrix N = -detail::reduced_residual(d, Y);
+  omega_inverse(N, false);
+  r.forward_error_bound = N.norm() / y_norm + kEps * cond;
+  if (perturbed) r.rcond = std::min(r.rcond, kEps);
+}
+
+// The status of a certified X from its residual, closed-loop margin and rcond.
+void certificate_status(const detail::RiccatiData& d, const ClosedLoop& cl, RiccatiResult& r) {
+  // The CARE residual contains R^-1 (B'XE + S'): it cannot be evaluated to better than
+  // eps / rcond(R) relative, whatever the accuracy of X (gschur with ill-conditioned R).
+  const double residual_limit =
+      d.discrete ? kResidualLimit : std::max(kResidualLimit, 1e3 * kEps / d.r_rcond);
+  const double margin_tol = 1e3 * kEps * std::max(1.0, cl.Acr.norm());
+  if (d.n > 0 && !(cl.margin > margin_tol)) {
+    const Complex z = cl.schur.eigenvalues(cl.worst);
+    r.status = Status::no_stabilizing_solution;
+    r.message = std::string("X is not stabilizing: closed-loop eigenvalue ") + format_complex(z) +
+                (d.discrete ? " has |lambda| = " + num(std::abs(z)) : " has Re = " + num(z.real())) +
+                " (closed_loop_margin " + num(cl.margin) + ")";
+  } else if (!(r.relative_residual <= residual_limit)) {
+    r.status = Status::ill_conditioned;
+    r.message = "relative residual " + num(r.relative_residual) + " > " + num(residual_limit) +
+                ": X does not solve the equation to working accuracy (rcond " + num(r.rcond) + ")";
+  } else if (r.rcond < kEps) {
+    r.status = Status::ill_conditioned;
+    r.message = "estimated rcond " + num(r.rcond) + " < eps: no digit of X is reliable";
+  } else {
+    r.status = Status::ok;
+    r.message.clear();
+  }
+}
+
+// The certificate of X without the condition estimate: K, residual, symmetry, closed-loop
+// margin. with_vectors keeps the closed loop's Schur form for a later estimate_condition.
+ClosedLoop certify_residual(const detail::RiccatiData& d, Matrix X, bool with_vectors,
+                            RiccatiResult& r) {
+  using detail::gemm;
+  using detail::product;
   const Index n = d.n;
   const double x_norm = X.norm();
   r.symmetry_defect = x_norm > 0.0 ? (X - X.transpose()).norm() / x_norm : 0.0;
@@ -166,143 +305,64 @@ void certify(const detail::RiccatiData& d, Matrix X, const RiccatiOptions& optio
   const double e_norm = d.has_e ? E.norm() : 1.0;
   Matrix res, Ac;
   double denominator = 0.0;
+  // X E (or X when E = I) and the products with it.
+  const Matrix XE = d.has_e ? product(X, false, E, false) : X;
   if (!d.discrete) {
-    const Matrix AXE = A.transpose() * X * E;
+    const Matrix AXE = product(A, true, XE, false);  // A'XE
+    res = AXE + AXE.transpose();
+    res += d.Q;
     if (d.g_form) {
-      const Matrix XE = X * E;
-      res = d.Q + AXE + AXE.transpose() - XE.transpose() * d.G * XE;
-      Ac = A - d.G * XE;
+      const Matrix GXE = product(d.G, false, XE, false);
+      gemm(-1.0, XE, true, GXE, false, 1.0, res);  // - E'X G X E
+      Ac = A - GXE;
       r.K = Matrix::Zero(0, n);
       denominator = d.Q.norm() + 2.0 * A.norm() * e_norm * X.norm() + X.squaredNorm() * d.G.norm();
     } else {
-      const Matrix F = B.transpose() * X * E + d.S.transpose();  // B'XE + S'
+      Matrix F = product(B, true, XE, false);  // B'XE + S'
+      F += d.S.transpose();
       r.K = d.R.partialPivLu().solve(F);
-      res = d.Q + AXE + AXE.transpose() - F.transpose() * r.K;
-      Ac = A - B * r.K;
+      gemm(-1.0, F, true, r.K, false, 1.0, res);
+      Ac = A;
+      gemm(-1.0, B, false, r.K, false, 1.0, Ac);
       // ||G||_F with G = B R^-1 B' where R^-1 is usable, else the quadratic term itself.
-      const double quad =
-          d.has_reduced ? X.squaredNorm() * (B * d.R.partialPivLu().solve(B.transpose())).norm()
-                        : (F.transpose() * r.K).norm();
+      double quad = 0.0;
+      if (!d.has_reduced) {
+        quad = product(F, true, r.K, false).norm();
+      } else if (!d.has_e) {
+        quad = X.squaredNorm() * d.Gt.norm();  // Gt = B R^-1 B' when E = I
+      } else {
+        quad = X.squaredNorm() * product(B, false, d.R.partialPivLu().solve(B.transpose()), false).norm();
+      }
       denominator = d.Q.norm() + 2.0 * A.norm() * e_norm * X.norm() + quad;
     }
   } else {
-    const Matrix XB = X * B;
-    const Matrix F = B.transpose() * X * A + d.S.transpose();  // B'XA + S'
-    r.K = (d.R + B.transpose() * XB).partialPivLu().solve(F);
-    const Matrix AXA = A.transpose() * X * A;
-    const Matrix EXE = E.transpose() * X * E;
-    const Matrix quad = F.transpose() * r.K;
+    const Matrix XB = product(X, false, B, false);
+    Matrix F = product(XB, true, A, false);  // B'XA + S'
+    F += d.S.transpose();
+    Matrix RBXB = d.R;
+    gemm(1.0, B, true, XB, false, 1.0, RBXB);
+    r.K = RBXB.partialPivLu().solve(F);
+    const Matrix AXA = product(A, true, product(X, false, A, false), false);
+    const Matrix EXE = d.has_e ? product(E, true, XE, false) : X;
+    const Matrix quad = product(F, true, r.K, false);
     res = AXA - EXE - quad + d.Q;
-    Ac = A - B * r.K;
+    Ac = A;
+    gemm(-1.0, B, false, r.K, false, 1.0, Ac);
     denominator = d.Q.norm() + AXA.norm() + EXE.norm() + quad.norm();
   }
   res = detail::symmetric_part(res);
   r.relative_residual = res.norm() / std::max(denominator, 1e-300);
-  r.X = X;
-
-  // Closed loop in reduced coordinates: E^-1 Ac.
-  const Matrix Acr = d.E_lu.solve(Ac);
-  const detail::RealSchur schur = detail::real_schur(Acr);
-  Index worst = 0;
-  double margin = std::numeric_limits<double>::infinity();
-  for (Index i = 0; i < n; ++i) {
-    const Complex z = schur.eigenvalues(i);
-    const double mi = d.discrete ? 1.0 - std::abs(z) : -z.real();
-    if (mi < margin) {
-      margin = mi;
-      worst = i;
-    }
-  }
-  r.closed_loop_margin = n > 0 ? margin : std::numeric_limits<double>::infinity();
-
+  r.X = std::move(X);
   r.rcond = kNaN;
   r.forward_error_bound = kNaN;
-  const bool stabilizing = n == 0 || (schur.info == 0 && margin > 0.0);
-  if (options.estimate_condition && d.has_reduced && stabilizing && n > 0) {
-    // Byers (1985) / Sun (1998) in the reduced form for Y = E'XE, with Ac = U T U':
-    //   Omega(Z) = Ac'Z + Z Ac (CARE) or Ac'Z Ac - Z (DARE),
-    //   Theta(Z) = Omega^-1(Z'M + M'Z), Pi(Z) = Omega^-1(M'Z M), M = Y (CARE), Y Ac (DARE),
-    //   cond = (||At|| ||Theta|| + ||Qt|| ||Omega^-1|| + ||Gt|| ||Pi||) / ||Y||.
-    const Matrix Y = detail::reduced_from_x(d, X);
-    const Matrix& T = schur.T;
-    const Matrix& U = schur.U;
-    bool perturbed = false;
-    // V <- Omega^-1(V) (adjoint false) or Omega^-T(V) (adjoint true).
-    auto omega_inverse = [&](Matrix& V, bool adjoint) {
-      Matrix C = U.transpose() * V * U;
-      if (!d.discrete) {
-        int info = 0;
-        const double scale =
-            detail::triangular_sylvester(adjoint ? 'N' : 'T', adjoint ? 'T' : 'N', T, T, C, info);
-        perturbed = perturbed || info != 0;
-        C /= scale;
-      } else {
-        const bool ok = adjoint ? detail::triangular_stein_standard(T, C)
-                                : detail::triangular_stein_transposed(T, T, C);
-        perturbed = perturbed || !ok;
-      }
-      V = U * C * U.transpose();
-    };
-    const Matrix M = d.discrete ? Matrix(Y * Acr) : Y;
-    const double omega_inv = op_norm(n, omega_inverse);
-    const double theta = op_norm(n, [&](Matrix& V, bool adjoint) {
-      if (!adjoint) {
-        V = V.transpose() * M + M.transpose() * V;
-        omega_inverse(V, false);
-      } else {
-        omega_inverse(V, true);
-        V = M * (V + V.transpose());
-      }
-    });
-    const double pi = op_norm(n, [&](Matrix& V, bool adjoint) {
-      if (!adjoint) {
-        V = M.transpose() * V * M;
-        omega_inverse(V, false);
-      } else {
-        omega_inverse(V, true);
-        V = M * V * M.transpose();
-      }
-    });
-    const double y_norm = Y.norm();
-    if (y_norm > 0.0) {
-      const double cond =
-          (d.At.norm() * theta + d.Qt.norm() * omega_inv + d.Gt.norm() * pi) / y_norm;
-      r.rcond = cond > 0.0 ? 1.0 / cond : kNaN;
-      // First-order error: the Newton correction N = Omega^-1(-Res(Y)), plus the
-      // rounding floor eps * cond.
-      Matrix N = -detail::reduced_residual(d, Y);
-      omega_inverse(N, false);
-      r.forward_error_bound = N.norm() / y_norm + kEps * cond;
-    } else {
-      r.rcond = 1.0;
-      r.forward_error_bound = 0.0;
-    }
-    if (perturbed) r.rcond = std::min(r.rcond, kEps);
-  }
+  // Closed loop in reduced coordinates: E^-1 Ac.
+  ClosedLoop cl = closed_loop_spectrum(d, d.has_e ? Matrix(d.E_lu.solve(Ac)) : Ac, with_vectors);
+  r.closed_loop_margin = n > 0 ? cl.margin : std::numeric_limits<double>::infinity();
+  return cl;
+}
 
-  // Status from the certificate (the backend's own failure takes precedence upstream).
-  // The CARE residual contains R^-1 (B'XE + S'): it cannot be evaluated to better than
-  // eps / rcond(R) relative, whatever the accuracy of X (gschur with ill-conditioned R).
-  const double residual_limit =
-      d.discrete ? kResidualLimit : std::max(kResidualLimit, 1e3 * kEps / d.r_rcond);
-  const double margin_tol = 1e3 * kEps * std::max(1.0, Acr.norm());
-  if (n > 0 && !(margin > margin_tol)) {
-    r.status = Status::no_stabilizing_solution;
-    r.message = std::string("X is not stabilizing: closed-loop eigenvalue ") +
-                format_complex(schur.eigenvalues(worst)) +
-                (d.discrete ? " has |lambda| = " + num(std::abs(schur.eigenvalues(worst)))
-                            : " has Re = " + num(schur.eigenvalues(worst).real())) +
-                " (closed_loop_margin " + num(margin) + ")";
-  } else if (!(r.relative_residual <= residual_limit)) {
-    r.status = Status::ill_conditioned;
-    r.message = "relative residual " + num(r.relative_residual) + " > " + num(residual_limit) +
-                ": X does not solve the equation to working accuracy (rcond " + num(r.rcond) + ")";
-  } else if (r.rcond < kEps) {
-    r.status = Status::ill_conditioned;
-    r.message = "estimated rcond " + num(r.rcond) + " < eps: no digit of X is reliable";
-  } else {
-    r.status = Status::ok;
-  }
+bool is_stabilizing(const detail::RiccatiData& d, const ClosedLoop& cl) {
+  return d.n == 0 || (cl.schur.info == 0 && cl.margin > 0.0);
 }
 
 detail::BackendOutput run_backend(const detail::RiccatiData& d, const RiccatiOptions& options,
@@ -324,40 +384,119 @@ detail::BackendOutput run_backend(const detail::RiccatiData& d, const RiccatiOpt
   return {Status::invalid_input, "options.method: automatic has no backend", {}, 0};
 }
 
-// Backend output -> certified result; a backend failure keeps its status and message.
-RiccatiResult finish(const detail::RiccatiData& d, const detail::BackendOutput& out,
-                     const RiccatiOptions& options, std::string method) {
-  RiccatiResult r;
+// A certified X before its condition estimate: the auto path compares several of these by
+// residual and margin, and estimates the condition of the one it returns only.
+struct Candidate {
+  RiccatiResult result;
+  ClosedLoop closed_loop;
+  bool has_x = false;
+  bool backend_failed = false;  // the backend's status and message take precedence
+  std::string backend_message;  // a backend's note on success, appended to the message
+};
+
+// Backend output -> candidate with residual and margin; a backend failure keeps its status.
+Candidate finish(const detail::RiccatiData& d, const detail::BackendOutput& out,
+                 const RiccatiOptions& options, std::string method) {
+  Candidate c;
+  RiccatiResult& r = c.result;
   r.method = std::move(method);
   r.iterations = out.iterations;
-  if (out.X.rows() == d.n && out.X.cols() == d.n && out.X.allFinite()) {
-    certify(d, out.X, options, r);
+  c.has_x = out.X.rows() == d.n && out.X.cols() == d.n && out.X.allFinite();
+  if (c.has_x) {
+    const bool vectors = options.estimate_condition && d.has_reduced && d.n > 0;
+    c.closed_loop = certify_residual(d, out.X, vectors, r);
+    certificate_status(d, c.closed_loop, r);
   } else {
     r.status = out.status == Status::ok ? Status::not_converged : out.status;
   }
-  if (out.status != Status::ok) {
+  c.backend_failed = out.status != Status::ok;
+  c.backend_message = out.message;
+  if (c.backend_failed) {
     r.status = out.status;
     r.message = out.message;
-  } else if (!out.message.empty()) {
-    r.message = r.message.empty() ? out.message : r.message + "; " + out.message;
   }
-  return r;
+  return c;
+}
+
+// The condition estimate (when asked for) and the final status and message of a candidate.
+RiccatiResult complete(const detail::RiccatiData& d, Candidate c, const RiccatiOptions& options) {
+  RiccatiResult& r = c.result;
+  if (c.has_x) {
+    if (options.estimate_condition && d.has_reduced && d.n > 0 &&
+        is_stabilizing(d, c.closed_loop))
+      estimate_condition(d, r.X, c.closed_loop, r);
+    if (!c.backend_failed) certificate_status(d, c.closed_loop, r);
+  }
+  if (!c.backend_failed && !c.backend_message.empty())
+    r.message = r.message.empty() ? c.backend_message : r.message + "; " + c.backend_message;
+  return std::move(c.result);
 }
 
 // Newton steps on a backend's X when the reduced form is available.
-RiccatiResult refine(const detail::RiccatiData& d, const RiccatiResult& r,
-                     const RiccatiOptions& options, int max_steps, double target) {
-  if (!d.has_reduced || !r.ok()) return r;
-  detail::BackendOutput out = detail::riccati_newton_from(d, r.X, max_steps, target);
-  if (out.status != Status::ok) return r;
-  out.iterations += r.iterations;
-  RiccatiResult refined = finish(d, out, options, r.method + "+newton");
+Candidate refine(const detail::RiccatiData& d, const Candidate& c, const RiccatiOptions& options,
+                 int max_steps, double target) {
+  if (!d.has_reduced || !c.result.ok()) return c;
+  detail::BackendOutput out = detail::riccati_newton_from(d, c.result.X, max_steps, target);
+  if (out.status != Status::ok || out.iterations == 0) return c;
+  out.iterations += c.result.iterations;
+  Candidate refined = finish(d, out, options, c.result.method + "+newton");
   // Keep the refinement (and its "+newton" label) only when it lowered the residual.
-  if (!refined.ok() || refined.relative_residual >= r.relative_residual) return r;
+  if (!refined.result.ok() || refined.result.relative_residual >= c.result.relative_residual)
+    return c;
   return refined;
 }
 
 std::string_view backend_name(RiccatiMethod method) { return to_string(method); }
+
+// The automatic path: sda and up to two Newton steps, accepted when it meets the target
+// residual with a stabilizing X; otherwise the generalized Schur method, which needs no R^-1;
+// last the Hamiltonian Schur method. Candidates are compared by residual; the condition is
+// estimated once, for the one returned.
+Candidate solve_automatic(const detail::RiccatiData& d, const RiccatiOptions& options) {
+  // The target, but no lower than the 10 n eps that a backward-stable 2n-dimensional
+  // Schur/QZ method reaches: below that the fallback cannot do better, only slower.
+  const double accept = std::max(options.target_residual, 10.0 * double(d.n) * kEps);
+  auto good = [&](const Candidate& c) {
+    return c.result.ok() && c.result.relative_residual <= accept;
+  };
+  std::string path;
+  Candidate first, best;
+  bool have_best = false;
+  if (d.has_reduced) {
+    first = finish(d, detail::riccati_sda(d, options), options, "sda");
+    first = refine(d, first, options, 2, options.target_residual);
+    path = first.result.method;
+    if (good(first)) return first;
+  }
+  {
+    Candidate second = finish(d, detail::riccati_generalized_schur(d, options), options, "gschur");
+    if (options.refine) second = refine(d, second, options, options.max_iterations, 0.0);
+    const bool keep_first =
+        first.result.ok() &&
+        (!second.result.ok() || first.result.relative_residual <= second.result.relative_residual);
+    best = keep_first ? first : second;
+    best.result.method = path.empty() ? second.result.method : path + "->" + second.result.method;
+    if (keep_first) best.result.method += " (kept " + path + ")";
+    best.result.iterations = first.result.iterations + second.result.iterations;
+    have_best = true;
+  }
+  // Last resort when R^-1 is usable: the Hamiltonian Schur method, which stays accurate on
+  // examples where both doubling and the pencil lose digits (CAREX 2.6).
+  if (have_best && !good(best) && d.has_reduced) {
+    Candidate third = finish(d, detail::riccati_schur(d, options), options, "schur");
+    third = refine(d, third, options, 2, options.target_residual);
+    const bool better =
+        third.result.ok() &&
+        (!best.result.ok() || third.result.relative_residual < best.result.relative_residual);
+    const std::string previous = best.result.method;
+    const std::string tried = previous + "->" + third.result.method;
+    const int iterations = best.result.iterations + third.result.iterations;
+    if (better) best = third;
+    best.result.method = better ? tried : tried + " (kept " + previous + ")";
+    best.result.iterations = iterations;
+  }
+  return best;
+}
 
 RiccatiResult solve(const RiccatiProblem& problem, const RiccatiOptions& options, bool discrete) {
   const double start = detail::now_seconds();
@@ -376,46 +515,11 @@ RiccatiResult solve(const RiccatiProblem& problem, const RiccatiOptions& options
     r.method = std::string(backend_name(options.method));
   } else if (options.method != RiccatiMethod::automatic) {
     const detail::BackendOutput out = run_backend(d, options, options.method);
-    r = finish(d, out, options, std::string(backend_name(options.method)));
-    if (options.refine) r = refine(d, r, options, options.max_iterations, 0.0);
+    Candidate c = finish(d, out, options, std::string(backend_name(options.method)));
+    if (options.refine) c = refine(d, c, options, options.max_iterations, 0.0);
+    r = complete(d, std::move(c), options);
   } else {
-    // sda, up to two Newton steps, accepted when it meets the target residual with a
-    // stabilizing X; otherwise the generalized Schur method, which needs no R^-1.
-    std::string path;
-    RiccatiResult first;
-    // The target, but no lower than the 10 n eps that a backward-stable 2n-dimensional
-    // Schur/QZ method reaches: below that the fallback cannot do better, only slower.
-    const double accept = std::max(options.target_residual, 10.0 * double(d.n) * kEps);
-    if (d.has_reduced) {
-      first = finish(d, detail::riccati_sda(d, options), options, "sda");
-      first = refine(d, first, options, 2, options.target_residual);
-      path = first.method;
-      if (first.ok() && first.relative_residual <= accept) r = first;
-    }
-    if (r.method.empty()) {
-      RiccatiResult second =
-          finish(d, detail::riccati_generalized_schur(d, options), options, "gschur");
-      if (options.refine) second = refine(d, second, options, options.max_iterations, 0.0);
-      const bool keep_first =
-          first.ok() && (!second.ok() || first.relative_residual <= second.relative_residual);
-      r = keep_first ? first : second;
-      r.method = path.empty() ? second.method : path + "->" + second.method;
-      if (keep_first) r.method += " (kept " + path + ")";
-      r.iterations = first.iterations + second.iterations;
-    }
-    // Last resort when R^-1 is usable: the Hamiltonian Schur method, which stays accurate on
-    // examples where both doubling and the pencil lose digits (CAREX 2.6).
-    if ((!r.ok() || r.relative_residual > accept) && d.has_reduced) {
-      RiccatiResult third = finish(d, detail::riccati_schur(d, options), options, "schur");
-      third = refine(d, third, options, 2, options.target_residual);
-      const bool better = third.ok() && (!r.ok() || third.relative_residual < r.relative_residual);
-      const std::string previous = r.method;
-      const std::string tried = previous + "->" + third.method;
-      const int iterations = r.iterations + third.iterations;
-      if (better) r = third;
-      r.method = better ? tried : tried + " (kept " + previous + ")";
-      r.iterations = iterations;
-    }
+    r = complete(d, solve_automatic(d, options), options);
   }
   r.seconds = detail::now_seconds() - start;
   return r;
@@ -440,8 +544,10 @@ Matrix reduced_from_x(const RiccatiData& data, const Matrix& X) {
 Matrix reduced_residual(const RiccatiData& d, const Matrix& Y) {
   Matrix res;
   if (!d.discrete) {
-    const Matrix AY = d.At.transpose() * Y;
-    res = d.Qt + AY + AY.transpose() - Y * d.Gt * Y;
+    const Matrix AY = product(d.At, true, Y, false);
+    res = AY + AY.transpose();
+    res += d.Qt;
+    gemm(-1.0, Y, false, product(d.Gt, false, Y, false), false, 1.0, res);  // - Y Gt Y
   } else {
     const Index n = d.n;
     const Matrix W = (Matrix::Identity(n, n) + d.Gt * Y).partialPivLu().solve(d.At);

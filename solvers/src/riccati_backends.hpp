@@ -24,7 +24,7 @@ struct RiccatiData {
   bool has_e = false;
   Index n = 0, m = 0;
   Matrix A, B, Q, R, S, E, G;
-  Eigen::PartialPivLU<Matrix> E_lu, Et_lu;  // of E and E'
+  Eigen::PartialPivLU<Matrix> E_lu, Et_lu;  // of E and E'; not computed when !has_e
   double r_rcond = 1.0;  // estimated reciprocal 1-norm condition number of R (1 in G form)
   bool has_reduced = false;
   std::string no_reduced_reason;  // why has_reduced is false: R singular to working precision

@@ -9,7 +9,9 @@
 #include <sstream>
 
 #include "kestrel/solvers/lyapunov.hpp"
+#include "dense_kernels.hpp"
 #include "riccati_backends.hpp"
+#include "schur_kernels.hpp"
 
 namespace kestrel::solvers::detail {
 namespace {
@@ -47,15 +49,26 @@ double line_search(double a, double b, double c) {
   return best;
 }
 
+// Eigenvalues by dgeev; a failed QR algorithm reads as an unstable eigenvalue (NaN).
+ComplexVector closed_loop_eigenvalues(const Matrix& A) {
+  int info = 0;
+  ComplexVector lambda = eigenvalues_only(A, info);
+  if (info != 0) lambda.setConstant(Complex(std::numeric_limits<double>::quiet_NaN(), 0.0));
+  return lambda;
+}
+
 // Closed-loop matrix of the reduced form at Y.
 Matrix closed_loop(const RiccatiData& d, const Matrix& Y) {
-  if (!d.discrete) return d.At - d.Gt * Y;
+  if (!d.discrete) {
+    Matrix Ac = d.At;
+    gemm(-1.0, d.Gt, false, Y, false, 1.0, Ac);
+    return Ac;
+  }
   return (Matrix::Identity(d.n, d.n) + d.Gt * Y).partialPivLu().solve(d.At);
 }
 
-// The eigenvalue of Ac farthest from stability, and whether all are stable.
-bool is_stable(const Matrix& Ac, bool discrete, Complex& worst) {
-  const Eigen::VectorXcd lambda = Ac.eigenvalues();
+// The eigenvalue farthest from stability among lambda, and whether all are stable.
+bool is_stable(const ComplexVector& lambda, bool discrete, Complex& worst) {
   bool stable = true;
   double margin = std::numeric_limits<double>::infinity();
   for (Index i = 0; i < lambda.size(); ++i) {
@@ -69,42 +82,81 @@ bool is_stable(const Matrix& Ac, bool discrete, Complex& worst) {
   return stable;
 }
 
+// The Newton correction N: Ac'N + N Ac = -res (CARE) or Ac'N Ac - N = -res (DARE), with
+// the closed loop's eigenvalues for the stability check. CARE: one real Schur form of Ac and
+// a blocked triangular Sylvester solve (dtrsyl3), products in BLAS.
+struct NewtonStep {
+  Matrix N;
+  ComplexVector eigenvalues;
+  bool ok = false;
+  std::string failure;
+};
+
+NewtonStep newton_correction(const RiccatiData& d, const Matrix& Ac, const Matrix& res) {
+  NewtonStep step;
+  if (!d.discrete) {
+    const RealSchur schur = real_schur(Ac);
+    step.eigenvalues = schur.eigenvalues;
+    if (schur.info != 0) {
+      step.failure = "real Schur factorization of the closed loop failed (dgees INFO " +
+                     std::to_string(schur.info) + ")";
+      return step;
+    }
+    Matrix C = product(schur.U, true, product(res, false, schur.U, false), false);
+    C = -symmetric_part(C);
+    int info = 0;
+    const double scale = triangular_sylvester('T', 'N', schur.T, schur.T, C, info);
+    if (info != 0) return step;  // Ac has eigenvalues nearly opposite: Ac lost stability
+    step.N = product(schur.U, false, product(C, false, schur.U, true), false);
+    step.N /= scale;
+    step.N = symmetric_part(step.N);
+    step.ok = true;
+    return step;
+  }
+  LyapunovOptions lyap;
+  lyap.form = LyapunovForm::transposed;
+  lyap.estimate_separation = false;
+  try {
+    const LyapunovResult r = solve_discrete_lyapunov(Ac, res, lyap);
+    step.eigenvalues = r.eigenvalues;
+    step.ok = r.status == Status::ok;
+    step.N = r.X;
+  } catch (const InvalidInput& e) {
+    step.failure = e.what();
+  }
+  return step;
+}
+
 }  // namespace
 
 BackendOutput riccati_newton_from(const RiccatiData& d, const Matrix& X0, int max_steps,
                                   double target) {
   BackendOutput out;
-  Matrix Y = reduced_from_x(d, 0.5 * (X0 + X0.transpose()));
+  Matrix Y = reduced_from_x(d, symmetric_part(X0));
   Matrix res = reduced_residual(d, Y);
   double rr = reduced_relative_residual(d, Y, res);
-  LyapunovOptions lyap;
-  lyap.form = LyapunovForm::transposed;
-  lyap.estimate_separation = false;
   for (int k = 0; k < max_steps && rr > target; ++k) {
     const Matrix Ac = closed_loop(d, Y);
+    const NewtonStep step = newton_correction(d, Ac, res);
+    if (!step.failure.empty()) {
+      out.status = Status::not_converged;
+      out.message = "newton: Lyapunov step failed: " + step.failure;
+      break;
+    }
     if (k == 0) {
       Complex worst;
-      if (!is_stable(Ac, d.discrete, worst)) {
+      if (!is_stable(step.eigenvalues, d.discrete, worst)) {
         out.status = Status::invalid_input;
         out.message = "newton: the starting point is not stabilizing (closed-loop eigenvalue " +
                       format_complex(worst) + "); give a stabilizing options.initial_gain";
         return out;
       }
     }
-    LyapunovResult step;
-    try {
-      step = d.discrete ? solve_discrete_lyapunov(Ac, res, lyap)
-                        : solve_continuous_lyapunov(Ac, res, lyap);
-    } catch (const InvalidInput& e) {
-      out.status = Status::not_converged;
-      out.message = std::string("newton: Lyapunov step failed: ") + e.what();
-      break;
-    }
-    if (step.status != Status::ok) break;  // Ac lost stability to rounding: keep Y
-    const Matrix& N = step.X;
+    if (!step.ok) break;  // Ac lost stability to rounding: keep Y
+    const Matrix& N = step.N;
     double t = 1.0;
     if (!d.discrete) {
-      const Matrix V = N * d.Gt * N;
+      const Matrix V = product(N, false, product(d.Gt, false, N, false), false);
       t = line_search(res.squaredNorm(), (res.array() * V.array()).sum(), V.squaredNorm());
     }
     Matrix Ynew = Y + t * N;
@@ -129,9 +181,10 @@ BackendOutput riccati_newton(const RiccatiData& d, const RiccatiOptions& options
     // Y0 from the closed loop of K0: Ac'Y + Y Ac + Qk = 0 (CARE) or Ac'Y Ac - Y + Qk = 0
     // (DARE) with Ac = E^-1 (A - B K0), Qk = Q - S K0 - K0'S' + K0'R K0.
     const Matrix& K0 = options.initial_gain;
-    const Matrix Ac = d.E_lu.solve(d.A - d.B * K0);
+    const Matrix ABK = d.A - d.B * K0;
+    const Matrix Ac = d.has_e ? Matrix(d.E_lu.solve(ABK)) : ABK;
     Complex worst;
-    if (!is_stable(Ac, d.discrete, worst)) {
+    if (!is_stable(closed_loop_eigenvalues(Ac), d.discrete, worst)) {
       BackendOutput out;
       out.status = Status::invalid_input;
       out.message = "options.initial_gain: A - B K0 is not stabilizing (closed-loop eigenvalue " +
@@ -148,7 +201,7 @@ BackendOutput riccati_newton(const RiccatiData& d, const RiccatiOptions& options
     X0 = x_from_reduced(d, first.X);
   } else {
     Complex worst;
-    if (!is_stable(d.At, d.discrete, worst)) {
+    if (!is_stable(closed_loop_eigenvalues(d.At), d.discrete, worst)) {
       BackendOutput out;
       out.status = Status::invalid_input;
       out.message =

@@ -63,8 +63,10 @@ double triangular_sylvester(char trans_a, char trans_b, const Matrix& TA, const 
   if (C.size() == 0) return scale;
   const lapack_int m = static_cast<lapack_int>(TA.rows());
   const lapack_int n = static_cast<lapack_int>(TB.rows());
-  info = LAPACKE_dtrsyl(LAPACK_COL_MAJOR, trans_a, trans_b, 1, m, n, TA.data(), m, TB.data(), n,
-                        C.data(), m, &scale);
+  // dtrsyl3 (LAPACK 3.11, blocked, level-3 BLAS) is 2-5x faster than dtrsyl at n >= 200;
+  // both return the same scale / INFO contract.
+  info = LAPACKE_dtrsyl3(LAPACK_COL_MAJOR, trans_a, trans_b, 1, m, n, TA.data(), m, TB.data(), n,
+                         C.data(), m, &scale);
   return scale;
 }
 

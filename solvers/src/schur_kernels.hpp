@@ -29,7 +29,7 @@ ComplexSchur complex_schur(const Matrix& A);
 // Start index of each diagonal block of an upper quasi-triangular T, plus n at the end.
 std::vector<Index> diagonal_blocks(const Matrix& T);
 
-// dtrsyl: op(TA) Y + Y op(TB) = scale C for quasi-triangular TA, TB; Y overwrites C.
+// dtrsyl3: op(TA) Y + Y op(TB) = scale C for quasi-triangular TA, TB; Y overwrites C.
 // trans_a/trans_b are 'N' or 'T'. Returns scale (<= 1); info = 1 when LAPACK had to
 // perturb nearly common eigenvalues of -op(TA) and op(TB).
 double triangular_sylvester(char trans_a, char trans_b, const Matrix& TA, const Matrix& TB,

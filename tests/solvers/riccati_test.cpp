@@ -585,8 +585,10 @@ TEST(RiccatiCertificate, ConditionEstimateMatchesKroneckerForm) {
       const RiccatiResult r = solve(p, discrete, RiccatiMethod::generalized_schur);
       ASSERT_TRUE(r.ok()) << r.message;
       const double exact_rcond = 1.0 / exact_condition(p, r.X, discrete);
-      // Each of the three norm estimates is a lower bound within a factor ~3 (Higham 1988).
-      EXPECT_GE(r.rcond, exact_rcond * (1.0 - 1e-8)) << "seed " << seed;
+      // The certificate reports 3 ||L||_1 for the joint operator L (riccati.cpp), which lies
+      // in [Byers' sum / k, 3 Byers' sum] for a 1-norm estimator within a factor k <= 3 of
+      // the exact norm (Higham 1988).
+      EXPECT_GE(r.rcond, exact_rcond / 3.0 * (1.0 - 1e-8)) << "seed " << seed;
       EXPECT_LE(r.rcond, 3.0 * exact_rcond) << "seed " << seed;
     }
   }

@@ -62,9 +62,11 @@ struct RiccatiResult {
   // the quadratic term itself). DARE: ||Res||_F / (||Q||_F + ||A'XA||_F + ||E'XE||_F +
   // ||(A'XB + S) K||_F), the sum of the norms of its terms.
   double relative_residual = 0.0;
-  // Reciprocal condition estimate (Byers 1985 / Sun 1998, operator norms by the 1-norm
-  // estimator), for the equivalent equation in E'XE, S eliminated; NaN when not estimated
-  // (options.estimate_condition off, rcond(R) < 1e-12, or X not stabilizing).
+  // Reciprocal condition estimate (Byers 1985 / Sun 1998) for the equivalent equation in
+  // E'XE, S eliminated: 1 / (3 ||L||_1) for the joint perturbation operator L, estimated by
+  // the 1-norm estimator with about five Lyapunov solves; within [1/3, 3] of the reciprocal
+  // of Byers' sum of three norms. NaN when not estimated (options.estimate_condition off,
+  // rcond(R) < 1e-12, or X not stabilizing).
   double rcond = 0.0;
   // First-order estimate of ||X - X*||_F / ||X||_F: the Newton correction
   // ||Omega^-1(Res)||_F / ||X||_F plus the rounding floor eps / rcond (NaN with rcond).

@@ -1,0 +1,113 @@
+#include "dense_kernels.hpp"
+
+#include <cmath>
+#include <complex>
+
+#define lapack_complex_float std::complex<float>
+#define lapack_complex_double std::complex<double>
+#include <lapacke.h>
+
+extern "C" {
+// Fortran BLAS (every BLAS provides it; CBLAS is not guaranteed to be linked).
+void dgemm_(const char* transa, const char* transb, const int* m, const int* n, const int* k,
+            const double* alpha, const double* a, const int* lda, const double* b, const int* ldb,
+            const double* beta, double* c, const int* ldc);
+}
+
+namespace kestrel::solvers::detail {
+
+void gemm(double alpha, const Matrix& A, bool trans_a, const Matrix& B, bool trans_b, double beta,
+          Matrix& C) {
+  const Index m = trans_a ? A.cols() : A.rows();
+  const Index k = trans_a ? A.rows() : A.cols();
+  const Index n = trans_b ? B.rows() : B.cols();
+  if (beta == 0.0 && (C.rows() != m || C.cols() != n)) C.resize(m, n);
+  if (m == 0 || n == 0) return;
+  if (k == 0) {
+    if (beta == 0.0)
+      C.setZero();
+    else
+      C *= beta;
+    return;
+  }
+  const int im = static_cast<int>(m), in = static_cast<int>(n), ik = static_cast<int>(k);
+  const int lda = static_cast<int>(std::max<Index>(1, A.rows()));
+  const int ldb = static_cast<int>(std::max<Index>(1, B.rows()));
+  const int ldc = static_cast<int>(std::max<Index>(1, C.rows()));
+  const char ta = trans_a ? 'T' : 'N', tb = trans_b ? 'T' : 'N';
+  dgemm_(&ta, &tb, &im, &in, &ik, &alpha, A.data(), &lda, B.data(), &ldb, &beta, C.data(), &ldc);
+}
+
+Matrix product(const Matrix& A, bool trans_a, const Matrix& B, bool trans_b) {
+  Matrix C;
+  gemm(1.0, A, trans_a, B, trans_b, 0.0, C);
+  return C;
+}
+
+void DenseLU::compute(const Matrix& A) {
+  lu_ = A;
+  const lapack_int n = static_cast<lapack_int>(A.rows());
+  pivots_.assign(static_cast<std::size_t>(n), 0);
+  singular_ = false;
+  norm1_ = 0.0;
+  if (n == 0) return;
+  norm1_ = A.cwiseAbs().colwise().sum().maxCoeff();
+  if (!A.allFinite()) {
+    singular_ = true;
+    return;
+  }
+  const lapack_int info = LAPACKE_dgetrf_work(LAPACK_COL_MAJOR, n, n, lu_.data(), n, pivots_.data());
+  singular_ = info != 0;
+}
+
+double DenseLU::rcond() const {
+  const lapack_int n = static_cast<lapack_int>(lu_.rows());
+  if (n == 0) return 1.0;
+  if (singular_ || !(norm1_ > 0.0)) return 0.0;
+  double rc = 0.0;
+  std::vector<double> work(static_cast<std::size_t>(4 * n));
+  std::vector<lapack_int> iwork(static_cast<std::size_t>(n));
+  const lapack_int info = LAPACKE_dgecon_work(LAPACK_COL_MAJOR, '1', n, lu_.data(), n, norm1_, &rc,
+                                              work.data(), iwork.data());
+  return info == 0 && std::isfinite(rc) ? rc : 0.0;
+}
+
+void DenseLU::solve_in_place(Matrix& B, bool transpose) const {
+  const lapack_int n = static_cast<lapack_int>(lu_.rows());
+  if (n == 0 || B.cols() == 0) return;
+  LAPACKE_dgetrs_work(LAPACK_COL_MAJOR, transpose ? 'T' : 'N', n,
+                      static_cast<lapack_int>(B.cols()), lu_.data(), n, pivots_.data(), B.data(),
+                      n);
+}
+
+Matrix DenseLU::solve(const Matrix& B, bool transpose) const {
+  Matrix X = B;
+  solve_in_place(X, transpose);
+  return X;
+}
+
+Matrix DenseLU::inverse() const {
+  Matrix inv = lu_;
+  const lapack_int n = static_cast<lapack_int>(lu_.rows());
+  if (n == 0) return inv;
+  std::vector<int> pivots = pivots_;
+  LAPACKE_dgetri(LAPACK_COL_MAJOR, n, inv.data(), n, pivots.data());
+  return inv;
+}
+
+ComplexVector eigenvalues_only(const Matrix& A, int& info) {
+  const Index n = A.rows();
+  ComplexVector lambda(n);
+  info = 0;
+  if (n == 0) return lambda;
+  Matrix work = A;
+  Vector wr(n), wi(n);
+  const lapack_int ln = static_cast<lapack_int>(n);
+  double dummy = 0.0;
+  info = LAPACKE_dgeev(LAPACK_COL_MAJOR, 'N', 'N', ln, work.data(), ln, wr.data(), wi.data(),
+                       &dummy, 1, &dummy, 1);
+  for (Index i = 0; i < n; ++i) lambda(i) = Complex(wr(i), wi(i));
+  return lambda;
+}
+
+}  // namespace kestrel::solvers::detail

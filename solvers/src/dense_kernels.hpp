@@ -1,0 +1,48 @@
+// Private to kestrel_solvers: level-3 BLAS / LAPACK kernels for the dense iterations
+// (SDA, Newton, the Riccati certificate). Eigen's own products are built without
+// -march flags and run single-threaded; OpenBLAS's dgemm / dgetrf are 3-10x faster at
+// n = 400 on two cores, which is what the Riccati speed target is measured against.
+#pragma once
+
+#include <vector>
+
+#include "kestrel/solvers/common.hpp"
+
+namespace kestrel::solvers::detail {
+
+// C = alpha op(A) op(B) + beta C (dgemm); C is resized when beta == 0.
+// trans_a / trans_b: false for op(M) = M, true for M'.
+void gemm(double alpha, const Matrix& A, bool trans_a, const Matrix& B, bool trans_b, double beta,
+          Matrix& C);
+
+// op(A) op(B) as a new matrix.
+Matrix product(const Matrix& A, bool trans_a, const Matrix& B, bool trans_b);
+
+// LU with partial pivoting of a square matrix (dgetrf), solves (dgetrs) and the reciprocal
+// 1-norm condition estimate (dgecon).
+class DenseLU {
+ public:
+  DenseLU() = default;
+  explicit DenseLU(const Matrix& A) { compute(A); }
+  void compute(const Matrix& A);
+  // Reciprocal condition number in the 1-norm (LAPACK dgecon); 0 for an exactly singular or
+  // non-finite factor, 1 for an empty matrix.
+  double rcond() const;
+  // B <- op(A)^-1 B (transpose: A'); B must have rows() rows.
+  void solve_in_place(Matrix& B, bool transpose = false) const;
+  Matrix solve(const Matrix& B, bool transpose = false) const;
+  // A^-1 (dgetri).
+  Matrix inverse() const;
+  Index rows() const { return lu_.rows(); }
+
+ private:
+  Matrix lu_;
+  std::vector<int> pivots_;
+  double norm1_ = 0.0;
+  bool singular_ = false;
+};
+
+// Eigenvalues only (dgeev without vectors): cheaper than a Schur form with vectors.
+ComplexVector eigenvalues_only(const Matrix& A, int& info);
+
+}  // namespace kestrel::solvers::detail
