@@ -160,12 +160,25 @@ struct ClosedLoop {
   Matrix Acr;
   detail::RealSchur schur;  // T, U empty unless with_vectors
   bool with_vectors = false;
-  Index worst = 0;
+  Complex worst;  // the eigenvalue nearest the boundary (or the first within its bound)
   double margin = 0.0;
+  // Every eigenvalue lies inside by more than its error bound (see closed_loop_spectrum);
+  // margin_bound is the largest bound examined (0 when none was near the boundary).
+  bool inside = true;
+  double margin_bound = 0.0;
 };
+
+// Distance of each eigenvalue from the stability boundary: -Re (CARE), 1 - |.| (DARE).
+double boundary_distance(const Complex& z, bool discrete) {
+  return discrete ? 1.0 - std::abs(z) : -z.real();
+}
 
 // Closed-loop eigenvalues of Acr: a Schur form with vectors when they will be reused by the
 // condition estimate, else eigenvalues only (dgeev without vectors, about half the cost).
+// X is stabilizing when every eigenvalue is farther inside than its first-order error bound
+// eps ||Acr||_1 / s (dtrsna, LAPACK Users' Guide 4.8.1): rounding of that size cannot move it
+// across the boundary. The bounds are computed only for eigenvalues within sqrt(eps)
+// ||Acr||_1 of it (CAREX 2.8: margin 5e-13 with s = 1, well above its bound 7e-16).
 ClosedLoop closed_loop_spectrum(const detail::RiccatiData& d, Matrix Acr, bool with_vectors) {
   ClosedLoop cl;
   cl.Acr = std::move(Acr);
@@ -177,12 +190,38 @@ ClosedLoop closed_loop_spectrum(const detail::RiccatiData& d, Matrix Acr, bool w
   }
   cl.margin = std::numeric_limits<double>::infinity();
   for (Index i = 0; i < d.n; ++i) {
-    const Complex z = cl.schur.eigenvalues(i);
-    const double mi = d.discrete ? 1.0 - std::abs(z) : -z.real();
+    const double mi = boundary_distance(cl.schur.eigenvalues(i), d.discrete);
     if (mi < cl.margin) {
       cl.margin = mi;
-      cl.worst = i;
+      cl.worst = cl.schur.eigenvalues(i);
     }
+  }
+  if (d.n == 0 || cl.schur.info != 0 || !(cl.margin > 0.0)) {
+    cl.inside = d.n == 0;
+    return cl;
+  }
+  // Near the boundary: the error bounds, on the balanced closed loop D^-1 Acr D (dgebal),
+  // whose QR backward error is what rounding commits (CAREX 4.4: ||Acr|| ~ 1e12).
+  Matrix balanced = cl.Acr;
+  const double norm1 = detail::balance_in_place(balanced);
+  const double near = std::sqrt(kEps) * std::max(norm1, 1e-300);
+  if (cl.margin > near) return cl;
+  const detail::RealSchur schur = detail::real_schur(balanced);
+  if (schur.info != 0) return cl;
+  std::vector<bool> select(static_cast<std::size_t>(d.n));
+  for (Index i = 0; i < d.n; ++i)
+    select[i] = boundary_distance(schur.eigenvalues(i), d.discrete) <= near;
+  const Vector bound = detail::eigenvalue_error_bounds(schur.T, select, norm1);
+  for (Index i = 0; i < d.n; ++i) {
+    if (!select[i]) continue;
+    const double mi = boundary_distance(schur.eigenvalues(i), d.discrete);
+    if (!(mi > bound(i))) {
+      cl.inside = false;
+      cl.worst = schur.eigenvalues(i);  // its own error bound cannot keep it inside
+      cl.margin_bound = std::min(bound(i), 1e300);
+      break;
+    }
+    cl.margin_bound = std::max(cl.margin_bound, std::min(bound(i), 1e300));
   }
   return cl;
 }
@@ -269,13 +308,13 @@ void certificate_status(const detail::RiccatiData& d, const ClosedLoop& cl, Ricc
   // eps / rcond(R) relative, whatever the accuracy of X (gschur with ill-conditioned R).
   const double residual_limit =
       d.discrete ? kResidualLimit : std::max(kResidualLimit, 1e3 * kEps / d.r_rcond);
-  const double margin_tol = 1e3 * kEps * std::max(1.0, cl.Acr.norm());
-  if (d.n > 0 && !(cl.margin > margin_tol)) {
-    const Complex z = cl.schur.eigenvalues(cl.worst);
+  if (d.n > 0 && (cl.schur.info != 0 || !cl.inside)) {
+    const Complex z = cl.worst;
     r.status = Status::no_stabilizing_solution;
     r.message = std::string("X is not stabilizing: closed-loop eigenvalue ") + format_complex(z) +
                 (d.discrete ? " has |lambda| = " + num(std::abs(z)) : " has Re = " + num(z.real())) +
-                " (closed_loop_margin " + num(cl.margin) + ")";
+                " (closed_loop_margin " + num(cl.margin) +
+                (cl.margin > 0.0 ? ", within its error bound " + num(cl.margin_bound) : "") + ")";
   } else if (!(r.relative_residual <= residual_limit)) {
     r.status = Status::ill_conditioned;
     r.message = "relative residual " + num(r.relative_residual) + " > " + num(residual_limit) +

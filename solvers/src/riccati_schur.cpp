@@ -11,16 +11,15 @@
 #include <lapacke.h>
 
 #include "riccati_backends.hpp"
+#include "schur_kernels.hpp"
 
 namespace kestrel::solvers::detail {
 namespace {
 
 constexpr double kEps = std::numeric_limits<double>::epsilon();
-// Eigenvalues with |Re lambda| (CARE) or ||lambda| - 1| (DARE) below this, relative to the
-// scale of the matrix, count as on the axis / circle. A semisimple pair on the axis moves by
-// O(eps ||H||) under rounding, a Jordan pair by O(sqrt(eps ||H||)); 1e-10 catches the former
-// and most of the latter, the closed-loop margin check in the certificate catches the rest.
-constexpr double kAxisTolerance = 1e-10;
+// DARE: eigenvalues of the symplectic pencil with ||lambda| - 1| below this, relative to the
+// scale of the pencil, count as on the circle (the CARE uses per-eigenvalue error bounds).
+constexpr double kCircleTolerance = 1e-10;
 // U11 with a reciprocal condition number below this gives no digit of X.
 constexpr double kU11Rcond = 1e3 * kEps;
 
@@ -64,10 +63,17 @@ BackendOutput riccati_schur(const RiccatiData& d, const RiccatiOptions&) {
   lapack_int sdim = 0, info = 0;
   double scale = 0.0;
   Vector beta = Vector::Ones(2 * n);
+  Vector balance = Vector::Ones(2 * n);
+  Matrix H;  // CARE: the balanced Hamiltonian, then its Schur form
   if (!d.discrete) {
-    Matrix H(2 * n, 2 * n);
+    H.resize(2 * n, 2 * n);
     H << d.At, -Gs, -Qs, -d.At.transpose();
-    scale = H.norm();
+    // Diagonal balancing D^-1 H D (dgebal, scaling only): the QR algorithm's backward error is
+    // eps ||D^-1 H D||, which on badly scaled data (CAREX 4.4: ||H||_F = 9e11, balanced 2e6)
+    // is what separates eigenvalues near the axis from it. The basis is mapped back by D.
+    lapack_int ilo = 1, ihi = n2;
+    LAPACKE_dgebal(LAPACK_COL_MAJOR, 'S', n2, H.data(), n2, &ilo, &ihi, balance.data());
+    scale = H.cwiseAbs().colwise().sum().maxCoeff();  // ||D^-1 H D||_1
     info = LAPACKE_dgees(LAPACK_COL_MAJOR, 'V', 'S', select_left_half, n2, H.data(), n2, &sdim,
                          wr.data(), wi.data(), Z.data(), n2);
   } else {
@@ -86,18 +92,36 @@ BackendOutput riccati_schur(const RiccatiData& d, const RiccatiOptions&) {
     out.message = "schur: the QR/QZ algorithm failed (LAPACK info " + std::to_string(info) + ")";
     return out;
   }
-  for (Index i = 0; i < 2 * n; ++i) {
-    if (!d.discrete) {
-      if (std::abs(wr(i)) <= kAxisTolerance * scale) {
-        out.status = Status::eigenvalues_on_axis;
-        out.message = "schur: Hamiltonian eigenvalue " + format_complex(Complex(wr(i), wi(i))) +
-                      " lies on the imaginary axis (|Re| <= " + message_number(kAxisTolerance) +
-                      " ||H||_F): no stabilizing solution";
-        return out;
+  if (!d.discrete) {
+    // An eigenvalue is on the axis to working precision when |Re lambda| does not exceed its
+    // first-order error bound eps ||H||_1 / s (LAPACK Users' Guide 4.8.1, s = |y'x| from
+    // dtrsna): a backward error of that size can move it across. Only eigenvalues within
+    // sqrt(eps) ||H||_1 of the axis are examined (eigenvectors of those only). CAREX 2.8
+    // (Re = 5e-13, s = 1) is off the axis; CAREX 2.5 at eps = 0 (a Jordan pair at +-i,
+    // s = 6e-9) is on it.
+    std::vector<bool> near(static_cast<std::size_t>(2 * n), false);
+    bool any = false;
+    for (Index i = 0; i < 2 * n; ++i) {
+      near[i] = std::abs(wr(i)) <= std::sqrt(kEps) * scale;
+      any = any || near[i];
+    }
+    if (any) {
+      const Vector bound = eigenvalue_error_bounds(H, near, scale);
+      for (Index i = 0; i < 2 * n; ++i) {
+        if (near[i] && std::abs(wr(i)) <= bound(i)) {
+          out.status = Status::eigenvalues_on_axis;
+          out.message = "schur: Hamiltonian eigenvalue " + format_complex(Complex(wr(i), wi(i))) +
+                        " lies on the imaginary axis to working precision (|Re| <= " +
+                        message_number(bound(i)) +
+                        ", its error bound eps ||H||_1 / s): no stabilizing solution";
+          return out;
+        }
       }
-    } else {
+    }
+  } else {
+    for (Index i = 0; i < 2 * n; ++i) {
       const double modulus = std::hypot(wr(i), wi(i));
-      if (std::abs(modulus - beta(i)) <= kAxisTolerance * std::max(beta(i), modulus)) {
+      if (std::abs(modulus - beta(i)) <= kCircleTolerance * std::max(beta(i), modulus)) {
         const Complex z = Complex(wr(i), wi(i)) / beta(i);
         out.status = Status::eigenvalues_on_axis;
         out.message = "schur: symplectic pencil eigenvalue " + format_complex(z) +
@@ -112,8 +136,14 @@ BackendOutput riccati_schur(const RiccatiData& d, const RiccatiOptions&) {
                   std::to_string(n) + " (LAPACK info " + std::to_string(info) + ")";
     return out;
   }
+  // In balanced coordinates (orthonormal basis, the classical U11 test) Xb = Z21 Z11^-1; the
+  // basis of H is D [Z11; Z21], so X = D2 Xb D1^-1 with D = diag(D1, D2).
   out = solution_from_basis(Z.topLeftCorner(n, n), Z.bottomLeftCorner(n, n), "schur");
-  if (out.status == Status::ok) out.X = x_from_reduced(d, rho * out.X);
+  if (out.status == Status::ok) {
+    const Vector d1 = balance.head(n), d2 = balance.tail(n);
+    Matrix X = d2.asDiagonal() * out.X * d1.cwiseInverse().asDiagonal();
+    out.X = x_from_reduced(d, rho * symmetric_part(X));
+  }
   return out;
 }
 

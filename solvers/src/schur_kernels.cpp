@@ -44,6 +44,59 @@ ComplexSchur complex_schur(const Matrix& A) {
   return schur;
 }
 
+Vector eigenvalue_error_bounds(const Matrix& T, const std::vector<bool>& select, double norm1) {
+  const Index n = T.rows();
+  const double inf = std::numeric_limits<double>::infinity();
+  Vector bound = Vector::Constant(n, inf);
+  // dtrevc / dtrsna want both members of a complex pair selected consistently: select the
+  // pair when either member is.
+  std::vector<lapack_int> sel(static_cast<std::size_t>(n), 0);
+  Index count = 0;
+  for (Index i = 0; i < n; ++i) {
+    const bool pair_start = i + 1 < n && T(i + 1, i) != 0.0;
+    if (pair_start) {
+      const bool chosen = select[i] || select[i + 1];
+      sel[i] = sel[i + 1] = chosen ? 1 : 0;
+      count += chosen ? 2 : 0;
+      ++i;
+    } else {
+      sel[i] = select[i] ? 1 : 0;
+      count += select[i] ? 1 : 0;
+    }
+  }
+  if (count == 0) return bound;
+  const std::vector<lapack_int> chosen = sel;  // dtrevc rewrites sel for complex pairs
+  const lapack_int ln = static_cast<lapack_int>(n), lm = static_cast<lapack_int>(count);
+  Matrix VL(n, count), VR(n, count);
+  lapack_int m = 0;
+  if (LAPACKE_dtrevc(LAPACK_COL_MAJOR, 'B', 'S', sel.data(), ln, T.data(), ln, VL.data(), ln,
+                     VR.data(), ln, lm, &m) != 0)
+    return bound;
+  sel = chosen;
+  Vector s(count), sep(count);
+  if (LAPACKE_dtrsna(LAPACK_COL_MAJOR, 'E', 'S', sel.data(), ln, T.data(), ln, VL.data(), ln,
+                     VR.data(), ln, s.data(), sep.data(), lm, &m) != 0)
+    return bound;
+  constexpr double kEps = std::numeric_limits<double>::epsilon();
+  Index k = 0;
+  for (Index i = 0; i < n; ++i)
+    if (chosen[i] != 0) {
+      bound(i) = s(k) > 0.0 ? kEps * norm1 / s(k) : inf;
+      ++k;
+    }
+  return bound;
+}
+
+double balance_in_place(Matrix& A) {
+  const Index n = A.rows();
+  if (n == 0) return 0.0;
+  const lapack_int ln = static_cast<lapack_int>(n);
+  lapack_int ilo = 1, ihi = ln;
+  Vector scale(n);
+  LAPACKE_dgebal(LAPACK_COL_MAJOR, 'S', ln, A.data(), ln, &ilo, &ihi, scale.data());
+  return A.cwiseAbs().colwise().sum().maxCoeff();
+}
+
 std::vector<Index> diagonal_blocks(const Matrix& T) {
   const Index n = T.rows();
   std::vector<Index> starts;

@@ -26,6 +26,17 @@ struct ComplexSchur {
 };
 ComplexSchur complex_schur(const Matrix& A);
 
+// First-order error bounds of selected eigenvalues of an upper quasi-triangular (Schur form)
+// T: eps ||A||_1 / s_i with s_i = |y_i' x_i| (unit left/right eigenvectors) from dtrevc +
+// dtrsna; LAPACK Users' Guide section 4.8.1 (EERRBD), norm1 = ||A||_1 of the matrix whose
+// Schur form T is. Entries not selected are +inf; complex pairs take the bound of the pair
+// (select either member). An eigenvalue with s_i = 0 gets +inf.
+Vector eigenvalue_error_bounds(const Matrix& T, const std::vector<bool>& select, double norm1);
+
+// Diagonal balancing A <- D^-1 A D (dgebal, scaling only, no permutation); returns ||A||_1
+// of the balanced matrix.
+double balance_in_place(Matrix& A);
+
 // Start index of each diagonal block of an upper quasi-triangular T, plus n at the end.
 std::vector<Index> diagonal_blocks(const Matrix& T);
 
