@@ -488,9 +488,10 @@ Candidate refine(const detail::RiccatiData& d, const Candidate& c, const Riccati
 std::string_view backend_name(RiccatiMethod method) { return to_string(method); }
 
 // The automatic path: sda and up to two Newton steps, accepted when it meets the target
-// residual with a stabilizing X; otherwise the generalized Schur method, which needs no R^-1;
-// last the Hamiltonian Schur method. Candidates are compared by residual; the condition is
-// estimated once, for the one returned.
+// residual with a stabilizing X; otherwise a Schur method: the Hamiltonian one (balanced,
+// accurate where doubling and the pencil lose digits: CAREX 2.1, 2.4, 2.6) when R^-1 is
+// usable, then the generalized Schur method on the extended pencil, which needs no R^-1.
+// Candidates are compared by residual; the condition is estimated once, for the one returned.
 Candidate solve_automatic(const detail::RiccatiData& d, const RiccatiOptions& options) {
   // The target, but no lower than the 10 n eps that a backward-stable 2n-dimensional
   // Schur/QZ method reaches: below that the fallback cannot do better, only slower.
@@ -498,42 +499,36 @@ Candidate solve_automatic(const detail::RiccatiData& d, const RiccatiOptions& op
   auto good = [&](const Candidate& c) {
     return c.result.ok() && c.result.relative_residual <= accept;
   };
-  std::string path;
-  Candidate first, best;
+  Candidate best;
   bool have_best = false;
-  if (d.has_reduced) {
-    first = finish(d, detail::riccati_sda(d, options), options, "sda");
-    first = refine(d, first, options, 2, options.target_residual);
-    path = first.result.method;
-    if (good(first)) return first;
-  }
-  {
-    Candidate second = finish(d, detail::riccati_generalized_schur(d, options), options, "gschur");
-    if (options.refine) second = refine(d, second, options, options.max_iterations, 0.0);
-    const bool keep_first =
-        first.result.ok() &&
-        (!second.result.ok() || first.result.relative_residual <= second.result.relative_residual);
-    best = keep_first ? first : second;
-    best.result.method = path.empty() ? second.result.method : path + "->" + second.result.method;
-    if (keep_first) best.result.method += " (kept " + path + ")";
-    best.result.iterations = first.result.iterations + second.result.iterations;
-    have_best = true;
-  }
-  // Last resort when R^-1 is usable: the Hamiltonian Schur method, which stays accurate on
-  // examples where both doubling and the pencil lose digits (CAREX 2.6).
-  if (have_best && !good(best) && d.has_reduced) {
-    Candidate third = finish(d, detail::riccati_schur(d, options), options, "schur");
-    third = refine(d, third, options, 2, options.target_residual);
-    const bool better =
-        third.result.ok() &&
-        (!best.result.ok() || third.result.relative_residual < best.result.relative_residual);
+  // Tries one more backend after the previous ones; keeps the better of the two by status
+  // and residual, and records the path ("sda->schur", "... (kept sda)").
+  auto attempt = [&](Candidate next) {
+    if (!have_best) {
+      best = std::move(next);
+      have_best = true;
+      return;
+    }
+    const bool better = next.result.ok() && (!best.result.ok() || next.result.relative_residual <
+                                                                      best.result.relative_residual);
     const std::string previous = best.result.method;
-    const std::string tried = previous + "->" + third.result.method;
-    const int iterations = best.result.iterations + third.result.iterations;
-    if (better) best = third;
+    const std::string tried = previous + "->" + next.result.method;
+    const int iterations = best.result.iterations + next.result.iterations;
+    if (better) best = std::move(next);
     best.result.method = better ? tried : tried + " (kept " + previous + ")";
     best.result.iterations = iterations;
+  };
+  if (d.has_reduced) {
+    Candidate first = finish(d, detail::riccati_sda(d, options), options, "sda");
+    attempt(refine(d, first, options, 2, options.target_residual));
+    if (good(best)) return best;
+    Candidate schur = finish(d, detail::riccati_schur(d, options), options, "schur");
+    attempt(refine(d, schur, options, 2, options.target_residual));
+    if (good(best)) return best;
   }
+  Candidate pencil = finish(d, detail::riccati_generalized_schur(d, options), options, "gschur");
+  if (options.refine) pencil = refine(d, pencil, options, options.max_iterations, 0.0);
+  attempt(std::move(pencil));
   return best;
 }
 
