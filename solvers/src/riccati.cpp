@@ -509,8 +509,12 @@ Candidate solve_automatic(const detail::RiccatiData& d, const RiccatiOptions& op
       have_best = true;
       return;
     }
-    const bool better = next.result.ok() && (!best.result.ok() || next.result.relative_residual <
-                                                                      best.result.relative_residual);
+    // When both fail, the later backend's diagnosis stands: the Schur methods name the
+    // eigenvalue or the singular basis where doubling only reports non-convergence.
+    const bool better =
+        next.result.ok() ? !best.result.ok() ||
+                               next.result.relative_residual < best.result.relative_residual
+                         : !best.result.ok();
     const std::string previous = best.result.method;
     const std::string tried = previous + "->" + next.result.method;
     const int iterations = best.result.iterations + next.result.iterations;

@@ -25,7 +25,7 @@ const std::map<std::pair<int, int>, std::pair<Index, Index>> kCarexSizes = {
     {{1, 1}, {2, 1}},  {{1, 2}, {2, 1}},   {{1, 3}, {4, 2}},   {{1, 4}, {8, 2}},
     {{1, 5}, {9, 3}},  {{1, 6}, {30, 3}},  {{2, 1}, {2, 1}},   {{2, 2}, {2, 2}},
     {{2, 3}, {2, 1}},  {{2, 4}, {2, 2}},   {{2, 5}, {2, 1}},   {{2, 6}, {3, 3}},
-    {{2, 7}, {4, 1}},  {{2, 8}, {4, 1}},   {{3, 1}, {39, 20}}, {{3, 2}, {64, 64}},
+    {{2, 7}, {4, 1}},  {{2, 8}, {4, 1}},   {{2, 9}, {55, 2}},  {{3, 1}, {39, 20}}, {{3, 2}, {64, 64}},
     {{4, 1}, {21, 1}}, {{4, 2}, {100, 1}}, {{4, 3}, {60, 2}},  {{4, 4}, {421, 211}}};
 const std::map<std::pair<int, int>, std::pair<Index, Index>> kDarexSizes = {
     {{1, 1}, {2, 1}},   {{1, 2}, {2, 2}},  {{1, 3}, {2, 1}},   {{1, 4}, {3, 2}},
@@ -155,7 +155,7 @@ TEST(Darex, ParametersKeepXExact) {
 TEST(RiccatiExamples, RejectsUnknownExamplesAndBadParameters) {
   EXPECT_THROW(carex(0, 1), InvalidInput);
   EXPECT_THROW(carex(1, 7), InvalidInput);
-  EXPECT_THROW(carex(2, 9), InvalidInput);  // not implemented: says so
+  EXPECT_THROW(carex(2, 10), InvalidInput);
   EXPECT_THROW(darex(3, 1), InvalidInput);
   EXPECT_THROW(darex(1, 14), InvalidInput);
   ExampleOptions o;

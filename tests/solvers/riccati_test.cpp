@@ -477,8 +477,9 @@ TEST(RiccatiFailure, EigenvalueOnImaginaryAxisIsNamed) {
   EXPECT_FALSE(solve_care(p, with_method(RiccatiMethod::sda)).ok());
   const RiccatiResult automatic = solve_care(p);
   EXPECT_EQ(automatic.status, Status::eigenvalues_on_axis) << automatic.message;
-  // sda failed, gschur names the axis, the last-resort schur fails too and gschur's verdict stays.
-  EXPECT_EQ(automatic.method, "sda->gschur->schur (kept sda->gschur)");
+  // sda fails, the Hamiltonian Schur method names the axis, and so does the last resort,
+  // gschur, whose verdict stands.
+  EXPECT_EQ(automatic.method, "sda->schur->gschur");
 }
 
 TEST(RiccatiFailure, InvalidInputNamesTheArgument) {

@@ -3,6 +3,7 @@
 // 1999-14 / 1999-16). Matrices are given row by row as in the papers.
 #include "kestrel/benchmarks/riccati_examples.hpp"
 
+#include <cctype>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -258,12 +259,43 @@ RiccatiExample carex_group2(int number, const ExampleOptions& options) {
       x.parameters = {e};
       return x;
     }
+    case 9: {  // IFAC benchmark 90-06: LQG design, modified Boeing B-767 at flutter condition
+      // The state-feedback CARE (the collection's default; its Kalman-filter CARE from
+      // BB012092.dat is not generated). BB012091.dat holds, in this order: the 2 x 2 diagonal
+      // blocks of A at rows 1, 3, ..., 27 and 30, 32, ..., 44 (row by row), A(:, 46:55) row
+      // by row, and C(1:6, 1:45) row by row; A(29, 29) = -5.301, the inputs enter at states
+      // 48 and 51 with gain 8e5, C(7:10) pick states 47, 46, 50, 49, and Q = C'WC with
+      // W = diag(0, 3.76e-14, 1.2e-13, 0, 0, 2.45e-12, 0, 0, 0, 0), R = diag(364.7, 14.59).
+      DataReader data(options, "BB012091.dat");
+      const Index n = 55;
+      Matrix A = Matrix::Zero(n, n);
+      auto diagonal_block = [&](Index i) { A.block(i, i, 2, 2) = data.matrix(2, 2); };
+      for (Index i = 0; i < 28; i += 2) diagonal_block(i);
+      for (Index i = 29; i < 45; i += 2) diagonal_block(i);
+      A.rightCols(10) = data.matrix(n, 10);
+      A(28, 28) = -5.301;
+      Matrix C = Matrix::Zero(10, n);
+      C.topLeftCorner(6, 45) = data.matrix(6, 45);
+      data.finish();
+      C(6, 46) = C(7, 45) = C(8, 49) = C(9, 48) = 1.0;
+      Matrix B = Matrix::Zero(n, 2);
+      B(47, 0) = B(50, 1) = 8e5;
+      Vector w = Vector::Zero(10);
+      w(1) = 0.376e-13;
+      w(2) = 0.120e-12;
+      w(5) = 0.245e-11;
+      Matrix Q = C.transpose() * w.asDiagonal() * C;
+      Q = (Q + Q.transpose()) / 2;
+      return care(2, 9,
+                  "IFAC Benchmark Problem #90-06: LQG design for modified Boeing B-767 at "
+                  "flutter condition",
+                  A, B, Vector{{364.7, 14.59}}.asDiagonal(), Q);
+    }
     default:
       break;
   }
-  throw InvalidInput(
-      "carex example: expected group 2 number 1..8 (2.9 is not implemented), got 2." +
-      std::to_string(number));
+  throw InvalidInput("carex example: expected group 2 number 1..9, got 2." +
+                     std::to_string(number));
 }
 
 RiccatiExample carex_group34(int group, int number, const ExampleOptions& options) {
@@ -688,7 +720,7 @@ std::filesystem::path default_riccati_data_dir() {
 std::vector<std::pair<int, int>> carex_examples() {
   std::vector<std::pair<int, int>> list;
   for (int k = 1; k <= 6; ++k) list.emplace_back(1, k);
-  for (int k = 1; k <= 8; ++k) list.emplace_back(2, k);
+  for (int k = 1; k <= 9; ++k) list.emplace_back(2, k);
   for (int k = 1; k <= 2; ++k) list.emplace_back(3, k);
   for (int k = 1; k <= 4; ++k) list.emplace_back(4, k);
   return list;
@@ -783,6 +815,13 @@ std::vector<double> read_data_numbers(const std::filesystem::path& file) {
   while (in >> token) {
     for (char& c : token)
       if (c == 'D' || c == 'd') c = 'e';
+    // Fortran list input also accepts an exponent without its letter: "0.12317-02".
+    if (token.find_first_of("eE") == std::string::npos) {
+      const std::size_t sign = token.find_last_of("+-");
+      if (sign != std::string::npos && sign > 0 &&
+          std::isdigit(static_cast<unsigned char>(token[sign - 1])))
+        token = token.substr(0, sign) + "e" + token.substr(sign);
+    }
     std::size_t used = 0;
     double v = 0;
     try {

@@ -5,7 +5,7 @@
 // Each generator returns the equation as a solvers::RiccatiProblem in the (A, B, Q, R, S)
 // form (G = B R^-1 B'), with the exact stabilizing solution where the collection gives one.
 // Groups: 1 fixed, 2 parameter eps, 3 scalable, 4 scalable with parameters. Examples CAREX
-// 1.3-1.6, 4.4 and DAREX 1.5-1.8, 1.10, 1.11, 1.13 read the collection's data files
+// 1.3-1.6, 2.9, 4.4 and DAREX 1.5-1.8, 1.10, 1.11, 1.13 read the collection's data files
 // (BB01xxx.dat / BB02xxx.dat, Fortran D-exponent numbers, row by row).
 #pragma once
 
@@ -47,7 +47,7 @@ struct ExampleOptions {
 std::filesystem::path default_riccati_data_dir();
 
 // (group, number) of every example, in collection order. CAREX 2.9 (IFAC B-767 flutter
-// benchmark) is not implemented and not listed.
+// benchmark) is its state-feedback CARE; the Kalman-filter variant is not generated.
 std::vector<std::pair<int, int>> carex_examples();
 std::vector<std::pair<int, int>> darex_examples();
 
