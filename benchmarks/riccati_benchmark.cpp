@@ -6,7 +6,11 @@
 //
 // Usage: kestrel_riccati_benchmark [--sizes 100,200,400,800] [--methods auto,schur,...]
 //                                  [--skip-random] [--skip-collections]
+//        kestrel_riccati_benchmark --ratios [--sizes ...] [--repeat 3]: auto / SB02MD time
+//        ratios, interleaved and repeated (random, CAREX 3.2, 4.2, 4.3 at size n).
+#include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -177,12 +181,59 @@ void run_suite(const std::string& title, const std::vector<kb::RiccatiExample>& 
             << kb::format_riccati_table(rows, with_slicot ? "SB02MD" : "auto") << "\n";
 }
 
+#ifdef KESTREL_HAVE_SLICOT
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+// The speed target of issue 3: auto (with and without the condition estimate) against SB02MD
+// on the same problem in the same process, interleaved, `repeat` times; medians and ratios.
+void run_ratios(const std::vector<Index>& sizes, int repeat) {
+  std::printf("== time ratio auto / SB02MD (median of %d interleaved runs; relres of the last)\n",
+              repeat);
+  std::printf("%-26s %5s %9s %9s %9s %8s %8s %9s %9s %9s\n", "problem", "n", "auto_s",
+              "auto-nc_s", "SB02MD_s", "auto/MD", "nc/MD", "relres", "relres_nc", "relres_MD");
+  for (Index n : sizes) {
+    std::vector<kb::RiccatiExample> problems;
+    problems.push_back(kb::random_care(n, std::max<Index>(1, n / 10), 1000 + n));
+    kb::ExampleOptions o;
+    o.scale = n;
+    problems.push_back(kb::carex(3, 2, o));
+    problems.push_back(kb::carex(4, 2, o));
+    o.scale = n / 2;  // 4.3: n = 2 l
+    problems.push_back(kb::carex(4, 3, o));
+    for (const auto& e : problems) {
+      std::vector<double> ta, tn, tm;
+      kb::BenchmarkRow a, nc, md;
+      kestrel::solvers::RiccatiOptions no_condition;
+      no_condition.estimate_condition = false;
+      for (int k = 0; k < repeat; ++k) {
+        a = kb::run_kestrel(e, kestrel::solvers::RiccatiMethod::automatic);
+        nc = kb::run_kestrel(e, kestrel::solvers::RiccatiMethod::automatic, no_condition);
+        md = run_sb02md(e);
+        ta.push_back(a.seconds);
+        tn.push_back(nc.seconds);
+        tm.push_back(md.seconds);
+      }
+      const double ma = median(ta), mn = median(tn), mm = median(tm);
+      std::string name = e.name.substr(0, 26);
+      std::printf("%-26s %5lld %9.4f %9.4f %9.4f %8.2f %8.2f %9.1e %9.1e %9.1e\n", name.c_str(),
+                  static_cast<long long>(e.problem.A.rows()), ma, mn, mm, ma / mm, mn / mm,
+                  a.relative_residual, nc.relative_residual, md.relative_residual);
+      std::fflush(stdout);
+    }
+  }
+}
+#endif
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::vector<Index> sizes = {100, 200, 400, 800};
   std::string method_list = "auto,schur,gschur,newton,sign,sda";
-  bool random = true, collections = true, slicot = true;
+  bool random = true, collections = true, slicot = true, ratios = false;
+  int repeat = 3;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--sizes" && i + 1 < argc) {
@@ -196,10 +247,14 @@ int main(int argc, char** argv) {
       collections = false;
     } else if (a == "--no-slicot") {
       slicot = false;
+    } else if (a == "--ratios") {
+      ratios = true;
+    } else if (a == "--repeat" && i + 1 < argc) {
+      repeat = std::max(1, std::atoi(argv[++i]));
     } else {
       std::cerr << "usage: " << argv[0]
                 << " [--sizes 100,200,400,800] [--methods auto,...] [--skip-random] "
-                   "[--skip-collections] [--no-slicot]\n";
+                   "[--skip-collections] [--no-slicot] [--ratios [--repeat 3]]\n";
       return 1;
     }
   }
@@ -207,6 +262,15 @@ int main(int argc, char** argv) {
   slicot = false;
   std::cout << "SLICOT not linked: Kestrel backends only\n";
 #endif
+  if (ratios) {
+#ifdef KESTREL_HAVE_SLICOT
+    run_ratios(sizes, repeat);
+    return 0;
+#else
+    std::cerr << "--ratios needs SLICOT\n";
+    return 1;
+#endif
+  }
   std::vector<kestrel::solvers::RiccatiMethod> methods;
   for (const auto& m : split(method_list))
     methods.push_back(kestrel::solvers::riccati_method_from_string(m));
