@@ -10,9 +10,9 @@
 //        ratios, interleaved and repeated (random, CAREX 3.2, 4.2, 4.3 at size n).
 #include <algorithm>
 #include <chrono>
-#include <cstdlib>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <iostream>
 #include <limits>
@@ -192,8 +192,8 @@ double median(std::vector<double> v) {
 void run_ratios(const std::vector<Index>& sizes, int repeat) {
   std::printf("== time ratio auto / SB02MD (median of %d interleaved runs; relres of the last)\n",
               repeat);
-  std::printf("%-26s %5s %9s %9s %9s %8s %8s %9s %9s %9s\n", "problem", "n", "auto_s",
-              "auto-nc_s", "SB02MD_s", "auto/MD", "nc/MD", "relres", "relres_nc", "relres_MD");
+  std::printf("%-26s %5s %9s %9s %9s %8s %8s %9s %9s %9s\n", "problem", "n", "auto_s", "auto-nc_s",
+              "SB02MD_s", "auto/MD", "nc/MD", "relres", "relres_nc", "relres_MD");
   for (Index n : sizes) {
     std::vector<kb::RiccatiExample> problems;
     problems.push_back(kb::random_care(n, std::max<Index>(1, n / 10), 1000 + n));

@@ -56,7 +56,8 @@ void DenseLU::compute(const Matrix& A) {
     singular_ = true;
     return;
   }
-  const lapack_int info = LAPACKE_dgetrf_work(LAPACK_COL_MAJOR, n, n, lu_.data(), n, pivots_.data());
+  const lapack_int info =
+      LAPACKE_dgetrf_work(LAPACK_COL_MAJOR, n, n, lu_.data(), n, pivots_.data());
   singular_ = info != 0;
 }
 
@@ -75,9 +76,8 @@ double DenseLU::rcond() const {
 void DenseLU::solve_in_place(Matrix& B, bool transpose) const {
   const lapack_int n = static_cast<lapack_int>(lu_.rows());
   if (n == 0 || B.cols() == 0) return;
-  LAPACKE_dgetrs_work(LAPACK_COL_MAJOR, transpose ? 'T' : 'N', n,
-                      static_cast<lapack_int>(B.cols()), lu_.data(), n, pivots_.data(), B.data(),
-                      n);
+  LAPACKE_dgetrs_work(LAPACK_COL_MAJOR, transpose ? 'T' : 'N', n, static_cast<lapack_int>(B.cols()),
+                      lu_.data(), n, pivots_.data(), B.data(), n);
 }
 
 Matrix DenseLU::solve(const Matrix& B, bool transpose) const {

@@ -6,8 +6,8 @@
 #include <limits>
 #include <sstream>
 
-#include "riccati_backends.hpp"
 #include "dense_kernels.hpp"
+#include "riccati_backends.hpp"
 #include "schur_kernels.hpp"
 
 namespace kestrel::solvers {
@@ -311,10 +311,11 @@ void certificate_status(const detail::RiccatiData& d, const ClosedLoop& cl, Ricc
   if (d.n > 0 && (cl.schur.info != 0 || !cl.inside)) {
     const Complex z = cl.worst;
     r.status = Status::no_stabilizing_solution;
-    r.message = std::string("X is not stabilizing: closed-loop eigenvalue ") + format_complex(z) +
-                (d.discrete ? " has |lambda| = " + num(std::abs(z)) : " has Re = " + num(z.real())) +
-                " (closed_loop_margin " + num(cl.margin) +
-                (cl.margin > 0.0 ? ", within its error bound " + num(cl.margin_bound) : "") + ")";
+    r.message =
+        std::string("X is not stabilizing: closed-loop eigenvalue ") + format_complex(z) +
+        (d.discrete ? " has |lambda| = " + num(std::abs(z)) : " has Re = " + num(z.real())) +
+        " (closed_loop_margin " + num(cl.margin) +
+        (cl.margin > 0.0 ? ", within its error bound " + num(cl.margin_bound) : "") + ")";
   } else if (!(r.relative_residual <= residual_limit)) {
     r.status = Status::ill_conditioned;
     r.message = "relative residual " + num(r.relative_residual) + " > " + num(residual_limit) +
@@ -370,7 +371,8 @@ ClosedLoop certify_residual(const detail::RiccatiData& d, Matrix X, bool with_ve
       } else if (!d.has_e) {
         quad = X.squaredNorm() * d.Gt.norm();  // Gt = B R^-1 B' when E = I
       } else {
-        quad = X.squaredNorm() * product(B, false, d.R.partialPivLu().solve(B.transpose()), false).norm();
+        quad = X.squaredNorm() *
+               product(B, false, d.R.partialPivLu().solve(B.transpose()), false).norm();
       }
       denominator = d.Q.norm() + 2.0 * A.norm() * e_norm * X.norm() + quad;
     }
@@ -461,8 +463,7 @@ Candidate finish(const detail::RiccatiData& d, const detail::BackendOutput& out,
 RiccatiResult complete(const detail::RiccatiData& d, Candidate c, const RiccatiOptions& options) {
   RiccatiResult& r = c.result;
   if (c.has_x) {
-    if (options.estimate_condition && d.has_reduced && d.n > 0 &&
-        is_stabilizing(d, c.closed_loop))
+    if (options.estimate_condition && d.has_reduced && d.n > 0 && is_stabilizing(d, c.closed_loop))
       estimate_condition(d, r.X, c.closed_loop, r);
     if (!c.backend_failed) certificate_status(d, c.closed_loop, r);
   }
@@ -511,10 +512,9 @@ Candidate solve_automatic(const detail::RiccatiData& d, const RiccatiOptions& op
     }
     // When both fail, the later backend's diagnosis stands: the Schur methods name the
     // eigenvalue or the singular basis where doubling only reports non-convergence.
-    const bool better =
-        next.result.ok() ? !best.result.ok() ||
-                               next.result.relative_residual < best.result.relative_residual
-                         : !best.result.ok();
+    const bool better = next.result.ok() ? !best.result.ok() || next.result.relative_residual <
+                                                                    best.result.relative_residual
+                                         : !best.result.ok();
     const std::string previous = best.result.method;
     const std::string tried = previous + "->" + next.result.method;
     const int iterations = best.result.iterations + next.result.iterations;

@@ -8,8 +8,8 @@
 #include <limits>
 #include <sstream>
 
-#include "kestrel/solvers/lyapunov.hpp"
 #include "dense_kernels.hpp"
+#include "kestrel/solvers/lyapunov.hpp"
 #include "riccati_backends.hpp"
 #include "schur_kernels.hpp"
 

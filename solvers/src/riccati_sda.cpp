@@ -7,7 +7,6 @@
 //   A <- A W^-1 A,  G <- G + A W^-1 G A',  H <- H + A' H W^-1 A;  H -> Y quadratically.
 // Every product and factorization is a level-3 BLAS / LAPACK call (dense_kernels.hpp).
 #include <cmath>
-#include <cstdlib>
 #include <limits>
 #include <sstream>
 
@@ -35,7 +34,7 @@ bool cayley_transform(const RiccatiData& d, double gamma, Doubling& s) {
   if (!(ag_lu.rcond() > kShiftRcond)) return false;
   Matrix V = d.Qt;
   ag_lu.solve_in_place(V, true);  // Ag^-T Qt
-  const Matrix AgtQ = V;  // Ag^-T Qt
+  const Matrix AgtQ = V;          // Ag^-T Qt
   V = Ag;
   gemm(1.0, d.Gt, false, AgtQ, false, 1.0, V);  // Ag + Gt Ag^-T Qt
   const DenseLU v_lu(V);
@@ -67,7 +66,6 @@ double initial_shift(const RiccatiData& d) {
   H << d.At, -d.Gt, -d.Qt, -d.At.transpose();
   const double h1 = H.cwiseAbs().colwise().sum().maxCoeff();
   if (!(h1 > 0.0)) return 1.0;
-  if (std::getenv("KESTREL_SDA_OLD")) return std::sqrt((d.At.squaredNorm() + d.Gt.norm() * d.Qt.norm()) / double(d.n));
   const double rc = DenseLU(H).rcond();
   return h1 * std::sqrt(std::max(rc, kEps));
 }
@@ -81,7 +79,6 @@ BackendOutput riccati_sda(const RiccatiData& d, const RiccatiOptions& options) {
   Doubling s{d.At, d.Gt, d.Qt};
   if (!d.discrete) {
     double gamma = initial_shift(d);
-    if (const char* f = std::getenv("KESTREL_SDA_GAMMA_SCALE")) gamma *= std::atof(f);
     bool found = false;
     for (int attempt = 0; attempt < 20 && !found; ++attempt, gamma *= 1.5)
       found = cayley_transform(d, gamma, s);
@@ -108,14 +105,14 @@ BackendOutput riccati_sda(const RiccatiData& d, const RiccatiOptions& options) {
                     " (rcond " + message_number(w_rcond) + ")";
       return out;
     }
-    Matrix WA = w_lu.solve(s.A);  // W^-1 A
-    Matrix WG = w_lu.solve(s.G);  // W^-1 G
-    gemm(1.0, s.H, false, WA, false, 0.0, T);       // H W^-1 A
+    Matrix WA = w_lu.solve(s.A);               // W^-1 A
+    Matrix WG = w_lu.solve(s.G);               // W^-1 G
+    gemm(1.0, s.H, false, WA, false, 0.0, T);  // H W^-1 A
     Hnew = s.H;
-    gemm(1.0, s.A, true, T, false, 1.0, Hnew);      // H + A' H W^-1 A
-    gemm(1.0, s.A, false, WG, false, 0.0, T);       // A W^-1 G
-    gemm(1.0, T, false, s.A, true, 1.0, s.G);       // G + A W^-1 G A'
-    gemm(1.0, s.A, false, WA, false, 0.0, T);       // A W^-1 A
+    gemm(1.0, s.A, true, T, false, 1.0, Hnew);  // H + A' H W^-1 A
+    gemm(1.0, s.A, false, WG, false, 0.0, T);   // A W^-1 G
+    gemm(1.0, T, false, s.A, true, 1.0, s.G);   // G + A W^-1 G A'
+    gemm(1.0, s.A, false, WA, false, 0.0, T);   // A W^-1 A
     std::swap(s.A, T);
     const double new_change = (Hnew - s.H).norm() / std::max(Hnew.norm(), 1e-300);
     std::swap(s.H, Hnew);
