@@ -477,8 +477,9 @@ TEST(RiccatiFailure, EigenvalueOnImaginaryAxisIsNamed) {
   EXPECT_FALSE(solve_care(p, with_method(RiccatiMethod::sda)).ok());
   const RiccatiResult automatic = solve_care(p);
   EXPECT_EQ(automatic.status, Status::eigenvalues_on_axis) << automatic.message;
-  // sda failed, gschur names the axis, the last-resort schur fails too and gschur's verdict stays.
-  EXPECT_EQ(automatic.method, "sda->gschur->schur (kept sda->gschur)");
+  // sda fails, the Hamiltonian Schur method names the axis, and so does the last resort,
+  // gschur, whose verdict stands.
+  EXPECT_EQ(automatic.method, "sda->schur->gschur");
 }
 
 TEST(RiccatiFailure, InvalidInputNamesTheArgument) {
@@ -585,8 +586,10 @@ TEST(RiccatiCertificate, ConditionEstimateMatchesKroneckerForm) {
       const RiccatiResult r = solve(p, discrete, RiccatiMethod::generalized_schur);
       ASSERT_TRUE(r.ok()) << r.message;
       const double exact_rcond = 1.0 / exact_condition(p, r.X, discrete);
-      // Each of the three norm estimates is a lower bound within a factor ~3 (Higham 1988).
-      EXPECT_GE(r.rcond, exact_rcond * (1.0 - 1e-8)) << "seed " << seed;
+      // The certificate reports 3 ||L||_1 for the joint operator L (riccati.cpp), which lies
+      // in [Byers' sum / k, 3 Byers' sum] for a 1-norm estimator within a factor k <= 3 of
+      // the exact norm (Higham 1988).
+      EXPECT_GE(r.rcond, exact_rcond / 3.0 * (1.0 - 1e-8)) << "seed " << seed;
       EXPECT_LE(r.rcond, 3.0 * exact_rcond) << "seed " << seed;
     }
   }
