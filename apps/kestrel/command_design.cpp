@@ -40,6 +40,7 @@ struct DesignArgs {
   int runs = 20;
   double duration = 0.0;
   bool skip_compile = false;
+  std::vector<std::string> bounds;  // Monte-Carlo factor ranges, "name=lower:upper"
 };
 
 // Runs one stage: progress line on stderr, and any failure becomes one line naming the stage.
@@ -153,6 +154,8 @@ json paper_comparison(const json& summary) {
 
 void run_design(const DesignArgs& args) {
   if (args.runs < 1) throw_invalid("--runs", "expected >= 1, got " + std::to_string(args.runs));
+  ds::MonteCarloBounds checked;  // bad --bound values fail before any stage runs
+  for (const std::string& spec : args.bounds) ds::set_bound(checked, spec);
   if (args.duration < 0.0)
     throw_invalid("--duration", "expected > 0, got " + format_double(args.duration));
   const fs::path out = args.out;
@@ -214,6 +217,7 @@ void run_design(const DesignArgs& args) {
   stage(3, "monte-carlo (" + std::to_string(args.runs) + " runs)", [&] {
     ds::MonteCarloOptions options;
     options.runs = args.runs;
+    for (const std::string& spec : args.bounds) ds::set_bound(options.bounds, spec);
     options.duration = args.duration;
     const ds::MonteCarloSummary mc = ds::run_monte_carlo(controller_for(ds::Compensation::adaptive),
                                                          report.design.nominal, options);
@@ -318,6 +322,9 @@ void register_design_pipeline(CLI::App& app) {
                       "data/dualstage/default.json)");
   command->add_option("--out,-o", args->out, "output directory (default out/design)");
   command->add_option("--runs,-n", args->runs, "Monte-Carlo draws (default 20)");
+  command->add_option("--bound", args->bounds,
+                      "Monte-Carlo factor range name=lower:upper, repeatable (as in `dualstage "
+                      "montecarlo --bound`)");
   command->add_option("--duration", args->duration,
                       "seconds per simulation and draw (default: each scenario's)");
   command->add_flag("--skip-compile", args->skip_compile,

@@ -128,6 +128,7 @@ void register_dualstage_montecarlo(CLI::App& group) {
       "mpirun (docs/scale-out.md)");
   struct Args {
     std::string design, out, case_name = "experiment", compensation = "adaptive", fail_runs;
+    std::vector<std::string> bounds;
     int runs = 100, threads = 0;
     std::int64_t stop_after = 0;
     std::uint64_t seed = 1;
@@ -148,6 +149,9 @@ void register_dualstage_montecarlo(CLI::App& group) {
   command->add_option("--duration", args->duration, "seconds per draw (default: the scenario's)");
   command->add_option("--max-error-deg", args->max_error_deg,
                       "a draw fails above this max |e| (default 0.011, the paper's AH)");
+  command->add_option("--bound", args->bounds,
+                      "name=lower:upper factor range of one parameter, repeatable (e.g. "
+                      "lens_frequency=0.9:1.1; defaults: docs/dualstage-simulation.md)");
   command->add_flag("--resume", args->resume,
                     "continue an interrupted campaign from OUT/runs.journal");
   // Test hooks (docs/scale-out.md): make runs throw, or stop a campaign part way.
@@ -170,6 +174,7 @@ void register_dualstage_montecarlo(CLI::App& group) {
     options.threads = args->threads;
     options.duration = args->duration;
     options.max_error_limit_deg = args->max_error_deg;
+    for (const std::string& spec : args->bounds) ds::set_bound(options.bounds, spec);
     ds::validate(options);
     const std::vector<std::int64_t> fail_list =
         campaign::parse_indices(args->fail_runs, "--fail-runs", options.runs);

@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "cli_fixture.hpp"
 #include "kestrel/io/atomic_file.hpp"
@@ -69,6 +70,28 @@ TEST_F(DualstageCli, MonteCarloWritesTheSummary) {
   EXPECT_EQ(std::count(rows.begin(), rows.end(), '\n'), 3) << rows;
   EXPECT_LE(summary["max_error_deg"]["p50"].get<double>(),
             summary["max_error_deg"]["max"].get<double>());
+  // --bound narrows a range: recorded in the summary's options and honoured by every row.
+  const fs::path narrow = dir_ / "mc_narrow";
+  const CliRun b =
+      run("dualstage montecarlo --runs 2 --duration 0.6 --threads 1 --bound "
+          "lens_frequency=1:1 --bound inertia=0.9:1.0 --design " +
+          design_path + " --out " + narrow.string());
+  ASSERT_EQ(b.exit_code, 0) << b.err;
+  const std::string narrow_text = io::read_file(narrow / "montecarlo.json");
+  EXPECT_NE(narrow_text.find("lens_frequency"), std::string::npos);
+  std::istringstream narrow_rows(io::read_file(narrow / "runs.jsonl"));
+  int rows_seen = 0;
+  for (std::string line; std::getline(narrow_rows, line); ++rows_seen) {
+    const auto row = io::parse_json(line);
+    EXPECT_EQ(row["parameters"]["lens_frequency"].get<double>(), 1.0) << line;
+    EXPECT_LE(row["parameters"]["inertia"].get<double>(), 1.0) << line;
+  }
+  EXPECT_EQ(rows_seen, 2);
+  expect_one_line_error(
+      run("dualstage montecarlo --runs 2 --bound lens_frequency=1.1:0.9 --design " + design_path +
+          " --out " + (dir_ / "never_mc").string()),
+      "bounds.lens_frequency: inverted range");
+  EXPECT_FALSE(fs::exists(dir_ / "never_mc"));
 }
 
 TEST_F(DualstageCli, BadArgumentsGiveOneLineAndNoOutput) {

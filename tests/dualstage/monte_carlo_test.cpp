@@ -118,6 +118,33 @@ TEST(MonteCarlo, RejectsBadOptions) {
                  "bounds.inertia: inverted range");
 }
 
+TEST(MonteCarlo, SetBoundParsesNamedRanges) {
+  MonteCarloBounds bounds;
+  set_bound(bounds, "lens_frequency=0.9:1.1");
+  set_bound(bounds, "viscous=1:1");
+  EXPECT_EQ(bounds.lens_frequency.lower, 0.9);
+  EXPECT_EQ(bounds.lens_frequency.upper, 1.1);
+  EXPECT_EQ(bounds.viscous.lower, 1.0);
+  EXPECT_EQ(bounds.viscous.upper, 1.0);
+  EXPECT_EQ(bounds.inertia.lower, 0.8);  // the others keep their defaults
+  // A draw honours the narrowed range: viscous pinned to its nominal value.
+  const TruthPlantSettings base = make_scenario(CaseId::experiment, PlantParameters{}).truth;
+  for (int i = 0; i < 20; ++i) {
+    const TruthPlantSettings truth = draw_truth(base, bounds, draw_seed(3, i));
+    EXPECT_EQ(truth.plant.gimbal.viscous, base.plant.gimbal.viscous);
+    EXPECT_GE(truth.plant.lens.natural_frequency, 0.9 * base.plant.lens.natural_frequency);
+    EXPECT_LE(truth.plant.lens.natural_frequency, 1.1 * base.plant.lens.natural_frequency);
+  }
+  const MonteCarloBounds before = bounds;
+  expect_invalid([&] { set_bound(bounds, "stiffness=0.9:1.1"); },
+                 "unknown parameter 'stiffness' (one of inertia, torque_constant");
+  expect_invalid([&] { set_bound(bounds, "inertia=0.9"); }, "expected name=lower:upper");
+  expect_invalid([&] { set_bound(bounds, "inertia=0.9:x"); }, "'x' is not a number");
+  expect_invalid([&] { set_bound(bounds, "inertia=1.2:0.8"); }, "bounds.inertia: inverted range");
+  expect_invalid([&] { set_bound(bounds, "coulomb=0:1"); }, "bounds.coulomb: expected a factor");
+  EXPECT_EQ(bounds.inertia.lower, before.inertia.lower);  // a rejected spec changes nothing
+}
+
 // The rows of a campaign (runs.jsonl) carry everything the summary needs: a draw read back from
 // its row has the same metrics, factors and truth plant, bit for bit, so a resumed campaign
 // summarizes to the same figures.

@@ -81,6 +81,49 @@ void MonteCarloBounds::validate() const {
   validate_range(resonance_damping, "bounds.resonance_damping");
 }
 
+void set_bound(MonteCarloBounds& bounds, const std::string& spec) {
+  const std::pair<const char*, FactorRange*> fields[] = {
+      {"inertia", &bounds.inertia},
+      {"torque_constant", &bounds.torque_constant},
+      {"back_emf_constant", &bounds.back_emf_constant},
+      {"viscous", &bounds.viscous},
+      {"coulomb", &bounds.coulomb},
+      {"lens_frequency", &bounds.lens_frequency},
+      {"lens_damping", &bounds.lens_damping},
+      {"lens_input_gain", &bounds.lens_input_gain},
+      {"resonance_frequency", &bounds.resonance_frequency},
+      {"resonance_damping", &bounds.resonance_damping}};
+  const std::size_t equals = spec.find('='), colon = spec.find(':', equals);
+  if (equals == std::string::npos || colon == std::string::npos)
+    throw InvalidInput("--bound '" + spec + "': expected name=lower:upper");
+  const std::string name = spec.substr(0, equals);
+  FactorRange* target = nullptr;
+  std::string names;
+  for (const auto& [field, range] : fields) {
+    if (name == field) target = range;
+    names += names.empty() ? field : std::string(", ") + field;
+  }
+  if (!target)
+    throw InvalidInput("--bound '" + spec + "': unknown parameter '" + name + "' (one of " + names +
+                       ")");
+  auto number = [&](const std::string& text) {
+    std::size_t used = 0;
+    double value = 0.0;
+    try {
+      value = std::stod(text, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != text.size())
+      throw InvalidInput("--bound '" + spec + "': '" + text + "' is not a number");
+    return value;
+  };
+  const FactorRange range{number(spec.substr(equals + 1, colon - equals - 1)),
+                          number(spec.substr(colon + 1))};
+  validate_range(range, ("bounds." + name).c_str());
+  *target = range;
+}
+
 std::uint64_t draw_seed(std::uint64_t seed, int index) {
   return mix(seed + static_cast<std::uint64_t>(index) * kGolden + kGolden);
 }

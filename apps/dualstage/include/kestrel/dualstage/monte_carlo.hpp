@@ -43,6 +43,11 @@ struct MonteCarloBounds {
   void validate() const;
 };
 
+// Sets one range from "name=lower:upper" (name as in MonteCarloBounds, e.g.
+// "lens_frequency=0.9:1.1"); throws InvalidInput naming the problem (unknown name, malformed
+// numbers, an invalid range).
+void set_bound(MonteCarloBounds& bounds, const std::string& spec);
+
 struct MonteCarloOptions {
   int runs = 100;
   std::uint64_t seed = 1;
