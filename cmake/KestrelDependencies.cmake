@@ -57,6 +57,10 @@ add_library(kestrel_suitesparse INTERFACE)
 target_include_directories(kestrel_suitesparse INTERFACE ${SUITESPARSE_INCLUDE_DIR})
 target_link_libraries(kestrel_suitesparse INTERFACE ${SUITESPARSE_LIBRARIES})
 
+# ARPACK (arpack-ng, BSD-3): shift-invert Arnoldi for the large closed-loop certificate.
+pkg_check_modules(ARPACK QUIET IMPORTED_TARGET arpack)
+kestrel_require(ARPACK_FOUND "ARPACK" libarpack2-dev)
+
 if(KESTREL_BUILD_TESTS)
   find_package(GTest QUIET)
   kestrel_require(GTest_FOUND "GoogleTest" "libgtest-dev libgmock-dev")

@@ -8,6 +8,7 @@ packages=(
   libeigen3-dev                      # dense linear algebra (MPL-2)
   libopenblas-dev liblapack-dev liblapacke-dev gfortran  # BLAS/LAPACK kernels
   libsuitesparse-dev                 # sparse factorizations (KLU, CHOLMOD, ...)
+  libarpack2-dev                     # Arnoldi eigenvalues (large closed-loop certificate, BSD-3)
   libnlopt-dev libnlopt-cxx-dev      # weight-fit polishing
   coinor-libipopt-dev                # weight-fit convex start
   libmatio-dev                       # MATLAB .mat files

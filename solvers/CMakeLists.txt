@@ -5,5 +5,5 @@ add_library(kestrel::solvers ALIAS kestrel_solvers)
 target_include_directories(kestrel_solvers PUBLIC include)
 target_link_libraries(kestrel_solvers
   PUBLIC Eigen3::Eigen
-  PRIVATE kestrel_options kestrel_lapack kestrel_suitesparse)
+  PRIVATE kestrel_options kestrel_lapack kestrel_suitesparse PkgConfig::ARPACK)
 add_subdirectory(benchmark)

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "kestrel/solvers/riccati.hpp"
+#include "sparse_riccati_detail.hpp"
 
 namespace kestrel::solvers {
 
@@ -18,6 +19,8 @@ std::string_view to_string(SparseRiccatiMethod method) {
   switch (method) {
     case SparseRiccatiMethod::radi:
       return "radi";
+    case SparseRiccatiMethod::newton_adi:
+      return "newton-adi";
     case SparseRiccatiMethod::dense:
       return "dense";
     case SparseRiccatiMethod::automatic:
@@ -28,24 +31,34 @@ std::string_view to_string(SparseRiccatiMethod method) {
 
 SparseRiccatiMethod sparse_riccati_method_from_string(std::string_view name) {
   if (name == "radi") return SparseRiccatiMethod::radi;
+  if (name == "newton-adi") return SparseRiccatiMethod::newton_adi;
   if (name == "dense") return SparseRiccatiMethod::dense;
   if (name == "auto") return SparseRiccatiMethod::automatic;
-  throw_invalid("method", "expected radi, dense or auto, got \"" + std::string(name) + "\"");
+  throw_invalid("method",
+                "expected radi, newton-adi, dense or auto, got \"" + std::string(name) + "\"");
 }
 
 std::string_view to_string(ShiftStrategy strategy) {
-  return strategy == ShiftStrategy::hamiltonian ? "hamiltonian" : "projection";
+  switch (strategy) {
+    case ShiftStrategy::hamiltonian:
+      return "hamiltonian";
+    case ShiftStrategy::projection:
+      return "projection";
+    case ShiftStrategy::heuristic:
+      return "heuristic";
+  }
+  return "?";
 }
 
 ShiftStrategy shift_strategy_from_string(std::string_view name) {
   if (name == "hamiltonian") return ShiftStrategy::hamiltonian;
   if (name == "projection") return ShiftStrategy::projection;
-  throw_invalid("shifts", "expected hamiltonian or projection, got \"" + std::string(name) + "\"");
+  if (name == "heuristic") return ShiftStrategy::heuristic;
+  throw_invalid("shifts",
+                "expected hamiltonian, projection or heuristic, got \"" + std::string(name) + "\"");
 }
 
-namespace {
-
-using Clock = std::chrono::steady_clock;
+namespace sparse_detail {
 
 std::string num(double v) {
   std::ostringstream os;
@@ -54,34 +67,20 @@ std::string num(double v) {
   return os.str();
 }
 
-// The problem with E made explicit (identity when empty) and the products RADI needs.
-struct Data {
-  const SparseRiccatiProblem& p;
-  SparseMatrix E;
-  Index n, m, q;  // q: rows of C
-  bool has_e;
-
-  explicit Data(const SparseRiccatiProblem& problem)
-      : p(problem),
-        n(problem.A.rows()),
-        m(problem.B.cols()),
-        q(problem.C.rows()),
-        has_e(problem.E.size() != 0) {
-    if (has_e) {
-      E = problem.E;
-    } else {
-      E.resize(n, n);
-      E.setIdentity();
-    }
+Data::Data(const SparseRiccatiProblem& problem)
+    : p(problem),
+      n(problem.A.rows()),
+      m(problem.B.cols()),
+      q(problem.C.rows()),
+      has_e(problem.E.size() != 0) {
+  if (has_e) {
+    E = problem.E;
+  } else {
+    E.resize(n, n);
+    E.setIdentity();
   }
-  template <typename M>
-  M e_transpose_times(const M& V) const {
-    return has_e ? M(E.transpose() * V) : V;
-  }
-};
+}
 
-// A real factor F (n x r, r <= columns of G) with F F' = G G' to a relative tolerance:
-// thin QR, then the eigendecomposition of the small R R'.
 Matrix compress(const Matrix& G, double relative_tolerance) {
   if (G.cols() == 0) return G;
   Eigen::HouseholderQR<Matrix> qr(G);
@@ -117,16 +116,16 @@ Matrix orthonormal_basis(const Matrix& G) {
 // (A^ = (U'EU)^-1 U'A_k U, B^ = (U'EU)^-1 U'B, R^ = U'R) its Hamiltonian is
 // [A^, -B^B^'; -R^R^', -A^']. hamiltonian: the stable eigenvalue whose eigenvector has the
 // largest lower half; projection: the eigenvalues of A^ (unstable ones reflected).
-std::vector<Complex> projected_shifts(const Data& d, const Matrix& U, const Matrix& K,
+std::vector<Complex> projected_shifts(const Data& d, const Matrix& U, const Matrix& Kt,
                                       const Matrix& R, ShiftStrategy strategy) {
   const Index r = U.cols();
   if (r == 0) return {};
-  const Matrix AU = d.p.A * U - d.p.B * (K.transpose() * U);
+  const Matrix AU = d.p.A * U - d.p.B * (Kt.transpose() * U);
   const Matrix EU = d.has_e ? Matrix(d.E * U) : U;
   const Eigen::PartialPivLU<Matrix> Et(U.transpose() * EU);
   const Matrix Ah = Et.solve(U.transpose() * AU);
   std::vector<Complex> shifts;
-  if (strategy == ShiftStrategy::projection) {
+  if (strategy != ShiftStrategy::hamiltonian) {
     Eigen::EigenSolver<Matrix> eig(Ah, false);
     if (eig.info() != Eigen::Success) return {};
     for (Index i = 0; i < r; ++i) {
@@ -164,6 +163,63 @@ std::vector<Complex> projected_shifts(const Data& d, const Matrix& U, const Matr
   if (choice.imag() < 0) choice = std::conj(choice);
   return {choice};
 }
+
+std::vector<Complex> penzl_selection(const std::vector<Complex>& candidates, int count) {
+  // The whole candidate set, both members of each pair.
+  std::vector<Complex> all;
+  for (const Complex z : candidates) {
+    all.push_back(z);
+    if (z.imag() != 0.0) all.push_back(std::conj(z));
+  }
+  if (all.empty()) return {};
+  // Largest |prod_{p in P} (z - p)/(z + p)| over z in all.
+  auto worst = [&](const std::vector<Complex>& P, Complex* where) {
+    double top = -1.0;
+    for (const Complex z : all) {
+      double f = 1.0;
+      for (const Complex p : P) f *= std::abs((z - p) / (z + p));
+      if (f > top) {
+        top = f;
+        if (where) *where = z;
+      }
+    }
+    return top;
+  };
+  auto with_pair = [](std::vector<Complex> P, Complex z) {
+    P.push_back(z);
+    if (z.imag() != 0.0) P.push_back(std::conj(z));
+    return P;
+  };
+  // First: the candidate (with its conjugate) whose worst ratio is smallest.
+  Complex first = candidates.front();
+  double best = std::numeric_limits<double>::infinity();
+  for (const Complex z : candidates) {
+    const double f = worst(with_pair({}, z), nullptr);
+    if (f < best) {
+      best = f;
+      first = z;
+    }
+  }
+  std::vector<Complex> chosen{first};
+  std::vector<Complex> P = with_pair({}, first);
+  // Then repeatedly the candidate where the current product is largest.
+  while (static_cast<int>(P.size()) < count && P.size() < all.size()) {
+    Complex z;
+    if (worst(P, &z) <= 0.0) break;
+    if (z.imag() < 0) z = std::conj(z);
+    if (std::find(chosen.begin(), chosen.end(), z) != chosen.end()) break;
+    chosen.push_back(z);
+    P = with_pair(P, z);
+  }
+  return chosen;
+}
+
+}  // namespace sparse_detail
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using namespace sparse_detail;
 
 // One RADI step with shift sigma on (R, K) in scalar type S (complex for complex shifts).
 // Returns the Z block (n x q), false in *ok when the shifted matrix is singular.
@@ -299,6 +355,8 @@ void solve_radi(const SparseRiccatiProblem& p, const Data& d, const SparsePencil
       std::vector<Complex> next = projected_shifts(d, basis, K, R, options.shifts);
       if (next.empty() && options.shifts == ShiftStrategy::hamiltonian)
         next = projected_shifts(d, basis, K, R, ShiftStrategy::projection);
+      if (options.shifts == ShiftStrategy::heuristic)
+        next = penzl_selection(next, options.heuristic_shifts);
       if (next.empty()) {
         fail(Status::not_converged,
              "RADI: no stable shift found in the projected closed loop (is A - BK stabilizable?)");
@@ -381,25 +439,6 @@ void solve_radi(const SparseRiccatiProblem& p, const Data& d, const SparsePencil
   }
 }
 
-// -max Re lambda(A - B K, E) by LAPACK dggev on dense copies; infinite eigenvalues (beta = 0,
-// only for singular E, which the solver rejects) are skipped.
-double closed_loop_margin(const SparseRiccatiProblem& p, const Data& d, const Matrix& K) {
-  if (d.n == 0) return std::numeric_limits<double>::infinity();
-  Matrix Ac = Matrix(p.A) - p.B * K;
-  Matrix E = d.has_e ? Matrix(p.E) : Matrix::Identity(d.n, d.n);
-  Vector alpha_re(d.n), alpha_im(d.n), beta(d.n);
-  const auto n = static_cast<lapack_int>(d.n);
-  double unused = 0.0;
-  const lapack_int info =
-      LAPACKE_dggev(LAPACK_COL_MAJOR, 'N', 'N', n, Ac.data(), n, E.data(), n, alpha_re.data(),
-                    alpha_im.data(), beta.data(), &unused, 1, &unused, 1);
-  if (info != 0) return std::numeric_limits<double>::quiet_NaN();
-  double top = -std::numeric_limits<double>::infinity();
-  for (Index i = 0; i < d.n; ++i)
-    if (beta(i) != 0.0) top = std::max(top, alpha_re(i) / beta(i));
-  return -top;
-}
-
 }  // namespace
 
 double low_rank_care_residual(const SparseRiccatiProblem& problem, const Matrix& Z) {
@@ -441,6 +480,15 @@ SparseRiccatiResult solve_sparse_care(const SparseRiccatiProblem& problem,
     if (!(options.tolerance > 0)) throw_invalid("tolerance", "expected a value > 0");
     if (options.max_iterations < 1) throw_invalid("max_iterations", "expected a value >= 1");
     if (options.shift_blocks < 1) throw_invalid("shift_blocks", "expected a value >= 1");
+    if (options.max_newton_steps < 1) throw_invalid("max_newton_steps", "expected a value >= 1");
+    if (options.heuristic_shifts < 1) throw_invalid("heuristic_shifts", "expected a value >= 1");
+    if (options.closed_loop_eigenvalues < 1)
+      throw_invalid("closed_loop_eigenvalues", "expected a value >= 1");
+    if (options.initial_feedback.size() != 0) {
+      require_shape(options.initial_feedback, problem.B.cols(), problem.A.rows(),
+                    "initial_feedback");
+      require_finite(options.initial_feedback, "initial_feedback");
+    }
   } catch (const InvalidInput& e) {
     r.status = Status::invalid_input;
     r.message = e.what();
@@ -462,6 +510,8 @@ SparseRiccatiResult solve_sparse_care(const SparseRiccatiProblem& problem,
   if (dense) {
     solve_dense(problem, d, r);
     if (!options.keep_factor && !options.verify_residual) r.Z.resize(0, 0);
+  } else if (options.method == SparseRiccatiMethod::newton_adi) {
+    solve_newton_adi(d, pencil, options, r);
   } else {
     solve_radi(problem, d, pencil, options, r);
   }
@@ -469,9 +519,10 @@ SparseRiccatiResult solve_sparse_care(const SparseRiccatiProblem& problem,
     r.verified_residual = low_rank_care_residual(problem, r.Z);
   }
   r.closed_loop_margin = std::numeric_limits<double>::quiet_NaN();
-  if (r.K.rows() == d.m && r.K.cols() == d.n && d.n <= options.stability_check_max_n) {
-    r.closed_loop_margin = closed_loop_margin(problem, d, r.K);
-    if (r.ok() && !(r.closed_loop_margin > 0)) {
+  if (!options.check_closed_loop) r.closed_loop_method = "not checked";
+  if (r.K.rows() == d.m && r.K.cols() == d.n && options.check_closed_loop) {
+    r.closed_loop_margin = closed_loop_margin(d, pencil, r.K, options, &r.closed_loop_method);
+    if (r.ok() && r.closed_loop_margin <= 0) {
       r.status = Status::no_stabilizing_solution;
       r.message = "the closed loop (A - B K, E) is not stable: max Re lambda = " +
                   num(-r.closed_loop_margin);

@@ -196,15 +196,158 @@ TEST(SparseRiccati, RadiMatchesDenseCareOnA2dConvectionDiffusionModel) {
   EXPECT_NEAR(r.closed_loop_margin, dense.closed_loop_margin, 1e-8 * dense.closed_loop_margin);
 }
 
-TEST(SparseRiccati, ClosedLoopCheckIsSkippedAboveItsSizeLimit) {
+TEST(SparseRiccati, ClosedLoopCertificateAboveTheQzLimitByArnoldi) {
   const SparseRiccatiProblem p = heat_problem(60, 1, 1, 4);
   SparseRiccatiOptions options = radi();
+  const SparseRiccatiResult qz = solve_sparse_care(p, options);
+  ASSERT_TRUE(qz.ok()) << qz.message;
+  EXPECT_EQ(qz.closed_loop_method, "qz");
   options.stability_check_max_n = 59;
+  const SparseRiccatiResult arnoldi = solve_sparse_care(p, options);
+  ASSERT_TRUE(arnoldi.ok()) << arnoldi.message;
+  EXPECT_EQ(arnoldi.closed_loop_method, "arnoldi(6 nearest 0)");
+  // The heat equation's closed loop has a real spectrum whose rightmost point is nearest 0.
+  EXPECT_NEAR(arnoldi.closed_loop_margin, qz.closed_loop_margin, 1e-9 * qz.closed_loop_margin);
+  options.check_closed_loop = false;
+  const SparseRiccatiResult unchecked = solve_sparse_care(p, options);
+  EXPECT_TRUE(std::isnan(unchecked.closed_loop_margin));
+  EXPECT_EQ(unchecked.closed_loop_method, "not checked");
+}
+
+TEST(SparseRiccati, ArnoldiCertificateFindsTheClosedLoopEigenvaluesOfANonsymmetricModel) {
+  // Nonsymmetric A, identity E: the Arnoldi eigenvalues nearest 0 of (A - B K) against QZ.
+  const SparseRiccatiProblem p = convection_diffusion_problem(12, 10.0, 2, 2, 8);
+  SparseRiccatiOptions options = radi();
+  options.stability_check_max_n = 0;
+  options.closed_loop_eigenvalues = 4;
   const SparseRiccatiResult r = solve_sparse_care(p, options);
   ASSERT_TRUE(r.ok()) << r.message;
-  EXPECT_TRUE(std::isnan(r.closed_loop_margin));
-  options.stability_check_max_n = 60;
-  EXPECT_GT(solve_sparse_care(p, options).closed_loop_margin, 0.0);
+  EXPECT_EQ(r.closed_loop_method, "arnoldi(4 nearest 0)");
+  const Eigen::VectorXcd lambda =
+      Eigen::EigenSolver<Matrix>(Matrix(p.A) - p.B * r.K, false).eigenvalues();
+  // The eigenvalue nearest 0 and the rightmost one coincide here (checked), and Arnoldi finds it.
+  Index nearest = 0, rightmost = 0;
+  for (Index i = 0; i < lambda.size(); ++i) {
+    if (std::abs(lambda(i)) < std::abs(lambda(nearest))) nearest = i;
+    if (lambda(i).real() > lambda(rightmost).real()) rightmost = i;
+  }
+  ASSERT_NEAR(lambda(nearest).real(), lambda(rightmost).real(), 1e-12);
+  EXPECT_NEAR(r.closed_loop_margin, -lambda(rightmost).real(), 1e-9 * std::abs(lambda(rightmost)));
+}
+
+SparseRiccatiOptions newton(ShiftStrategy shifts = ShiftStrategy::projection) {
+  SparseRiccatiOptions options = radi(shifts);
+  options.method = SparseRiccatiMethod::newton_adi;
+  return options;
+}
+
+TEST(SparseRiccati, NewtonAdiMatchesDenseCareAndRadiWithMassMatrix) {
+  const SparseRiccatiProblem p = heat_problem(150, 2, 3, 21);
+  const RiccatiResult dense = dense_solution(p);
+  const SparseRiccatiResult ra = solve_sparse_care(p, radi());
+  ASSERT_TRUE(ra.ok()) << ra.message;
+  for (const ShiftStrategy shifts : {ShiftStrategy::projection, ShiftStrategy::heuristic}) {
+    const SparseRiccatiResult r = solve_sparse_care(p, newton(shifts));
+    ASSERT_TRUE(r.ok()) << to_string(shifts) << ": " << r.message;
+    EXPECT_EQ(r.method, "newton-adi");
+    EXPECT_LE(r.relative_residual, 1e-12);
+    EXPECT_LE(r.verified_residual, 1e-11);
+    EXPECT_LT(relative_difference(r.K, dense.K), 1e-9) << to_string(shifts);
+    EXPECT_LT(relative_difference(r.K, ra.K), 1e-9) << to_string(shifts);
+    EXPECT_LT(relative_difference(Matrix(r.Z * r.Z.transpose()), dense.X), 1e-9);
+    // K is B'XE of the returned factor, and the closed loop certificate agrees with dense.
+    EXPECT_LT(relative_difference(r.K, Matrix((p.B.transpose() * r.Z) * (r.Z.transpose() * p.E))),
+              1e-10);
+    EXPECT_NEAR(r.closed_loop_margin, dense.closed_loop_margin, 1e-8 * dense.closed_loop_margin);
+    EXPECT_EQ(Index(r.shifts.size()), Index(r.iterations));
+    EXPECT_EQ(r.residual_history.size(), std::size_t(r.newton_steps));
+    EXPECT_EQ(r.step_sizes.size(), std::size_t(r.newton_steps));
+    EXPECT_GE(r.newton_steps, 2);  // one Newton step cannot be exact from K0 = 0
+    for (const Complex s : r.shifts) EXPECT_LT(s.real(), 0.0);
+  }
+}
+
+TEST(SparseRiccati, NewtonAdiMatchesDenseCareOnARandomSparseNonnormalSystem) {
+  // Fixed seed; complex closed-loop spectrum, so the ADI takes conjugate pairs.
+  const SparseRiccatiProblem p = oscillator_problem(120, 2, 2, 5);
+  const RiccatiResult dense = dense_solution(p);
+  const SparseRiccatiResult ra = solve_sparse_care(p, radi());
+  ASSERT_TRUE(ra.ok()) << ra.message;
+  const SparseRiccatiResult r = solve_sparse_care(p, newton());
+  ASSERT_TRUE(r.ok()) << r.message;
+  bool complex_shift = false;
+  for (const Complex s : r.shifts) complex_shift = complex_shift || s.imag() != 0.0;
+  EXPECT_TRUE(complex_shift) << "the example is meant to exercise conjugate pairs";
+  EXPECT_LE(r.verified_residual, 1e-11);
+  EXPECT_LT(relative_difference(r.K, dense.K), 1e-9);
+  EXPECT_LT(relative_difference(r.K, ra.K), 1e-9);
+  EXPECT_NEAR(r.closed_loop_margin, dense.closed_loop_margin, 1e-8 * dense.closed_loop_margin);
+}
+
+TEST(SparseRiccati, NewtonAdiLineSearchResidualIsTheTrueResidual) {
+  // A strong input (B large) makes the first Newton step from K0 = 0 overshoot: the residual
+  // rises above ||C'C|| and the exact line search takes lambda != 1.
+  SparseRiccatiProblem p = heat_problem(80, 2, 2, 13);
+  p.B *= 30.0;
+  const RiccatiResult dense = dense_solution(p);
+  SparseRiccatiOptions options = newton();
+  const SparseRiccatiResult r = solve_sparse_care(p, options);
+  ASSERT_TRUE(r.ok()) << r.message;
+  ASSERT_FALSE(r.step_sizes.empty());
+  EXPECT_NE(r.step_sizes.front(), 1.0) << "the example is meant to exercise the line search";
+  EXPECT_GT(r.step_sizes.front(), 0.0);
+  EXPECT_LE(r.step_sizes.front(), 2.0);
+  EXPECT_LT(relative_difference(r.K, dense.K), 1e-9);
+  EXPECT_LE(r.verified_residual, 1e-11);
+  // Stopped right after the line-search step: the residual the factors carry is the residual
+  // of the combined iterate (1 - lambda) X_0 + lambda X_1, recomputed from Z.
+  options.max_newton_steps = 1;
+  const SparseRiccatiResult first = solve_sparse_care(p, options);
+  EXPECT_EQ(first.status, Status::not_converged);
+  EXPECT_THAT(first.message, HasSubstr("after 1 Newton steps"));
+  EXPECT_EQ(first.step_sizes, std::vector<double>{r.step_sizes.front()});
+  EXPECT_LT(first.relative_residual, 1.0);  // decreased from ||C'C|| thanks to the line search
+  EXPECT_NEAR(first.verified_residual, first.relative_residual, 1e-8 * first.relative_residual);
+  EXPECT_LT(relative_difference(first.K,
+                                Matrix((p.B.transpose() * first.Z) * (first.Z.transpose() * p.E))),
+            1e-10);
+}
+
+TEST(SparseRiccati, NewtonAdiNeedsAStableStartAndAcceptsAStabilizingFeedback) {
+  // A + 20 E: the slowest heat modes (about -pi^2 k^2) become unstable.
+  SparseRiccatiProblem p = heat_problem(60, 2, 2, 17);
+  p.A = SparseMatrix(p.A + 20.0 * p.E);
+  const SparseRiccatiResult r = solve_sparse_care(p, newton());
+  EXPECT_EQ(r.status, Status::unstable);
+  EXPECT_THAT(r.message, HasSubstr("Newton-ADI needs a stable A - B K0 (K0 = 0: A itself): "
+                                   "max Re lambda(A - B K0, E) = "));
+  EXPECT_THAT(r.message, HasSubstr("give a stabilizing initial_feedback or use radi"));
+  // The same check above the QZ limit, by Arnoldi.
+  SparseRiccatiOptions large = newton();
+  large.stability_check_max_n = 10;
+  EXPECT_EQ(solve_sparse_care(p, large).status, Status::unstable);
+  // RADI needs no stabilizing start.
+  const SparseRiccatiResult ra = solve_sparse_care(p, radi());
+  ASSERT_TRUE(ra.ok()) << ra.message;
+  // A stabilizing but non-optimal K0: the LQR gain for the weight 4 C'C.
+  RiccatiProblem d;
+  d.A = Matrix(p.A);
+  d.E = Matrix(p.E);
+  d.B = p.B;
+  d.Q = 4.0 * p.C.transpose() * p.C;
+  d.R = Matrix::Identity(2, 2);
+  const RiccatiResult k0 = solve_care(d);
+  ASSERT_TRUE(k0.ok()) << k0.message;
+  SparseRiccatiOptions options = newton();
+  options.initial_feedback = k0.K;
+  const SparseRiccatiResult nw = solve_sparse_care(p, options);
+  ASSERT_TRUE(nw.ok()) << nw.message;
+  EXPECT_LT(relative_difference(nw.K, ra.K), 1e-9);
+  EXPECT_LT(relative_difference(nw.K, dense_solution(p).K), 1e-9);
+  EXPECT_LE(nw.verified_residual, 1e-11);
+  EXPECT_GT(nw.closed_loop_margin, 0.0);
+  options.initial_feedback = Matrix::Ones(1, 1);
+  EXPECT_EQ(solve_sparse_care(p, options).message, "initial_feedback: expected 2 x 60, got 1 x 1");
 }
 
 TEST(SparseRiccati, ReportsNonConvergenceWithinTheStepLimit) {
@@ -222,7 +365,8 @@ TEST(SparseRiccati, ReportsNonConvergenceWithinTheStepLimit) {
 TEST(SparseRiccati, RadiMatchesDenseCareWithComplexShifts) {
   const SparseRiccatiProblem p = oscillator_problem(120, 2, 2, 5);
   const RiccatiResult dense = dense_solution(p);
-  for (const ShiftStrategy shifts : {ShiftStrategy::hamiltonian, ShiftStrategy::projection}) {
+  for (const ShiftStrategy shifts :
+       {ShiftStrategy::hamiltonian, ShiftStrategy::projection, ShiftStrategy::heuristic}) {
     const SparseRiccatiResult r = solve_sparse_care(p, radi(shifts));
     ASSERT_TRUE(r.ok()) << to_string(shifts) << ": " << r.message;
     bool complex_shift = false;
@@ -307,6 +451,17 @@ TEST(SparseRiccati, RejectsBadInputNamingTheArgument) {
   bad = radi();
   bad.max_iterations = 0;
   EXPECT_EQ(solve_sparse_care(good, bad).message, "max_iterations: expected a value >= 1");
+  bad = newton();
+  bad.max_newton_steps = 0;
+  EXPECT_EQ(solve_sparse_care(good, bad).message, "max_newton_steps: expected a value >= 1");
+  bad = newton();
+  bad.initial_feedback = Matrix::Zero(1, 10);
+  bad.initial_feedback(0, 3) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THAT(solve_sparse_care(good, bad).message,
+              HasSubstr("initial_feedback: entry (0, 3) is not finite"));
+  EXPECT_EQ(sparse_riccati_method_from_string("newton-adi"), SparseRiccatiMethod::newton_adi);
+  EXPECT_THROW(sparse_riccati_method_from_string("newton"), InvalidInput);
+  EXPECT_EQ(shift_strategy_from_string("heuristic"), ShiftStrategy::heuristic);
 }
 
 }  // namespace
