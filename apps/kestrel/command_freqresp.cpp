@@ -17,6 +17,7 @@ struct FreqrespArgs {
   double w_min = 0.0, w_max = 0.0;
   Index points = 400;
   unsigned threads = 0;
+  bool no_condest = false;
 };
 
 // The explicit grid (--grid, or --wmin/--wmax), empty when neither is given.
@@ -126,6 +127,9 @@ void register_freqresp(CLI::App& app) {
       ->check(CLI::IsMember({"bode", "reim", "sigma"}));
   command->add_option("--threads", args->threads,
                       "sparse models: threads over frequencies (default: all cores)");
+  command->add_flag("--no-condest", args->no_condest,
+                    "sparse models: skip the per-frequency 1-norm condition estimate (near_pole "
+                    "then flags a KLU pivot ratio below 1e-12)");
   command->callback([args] {
     if (io::is_sparse_model_path(args->model)) {
       // Sparse descriptor model: KLU per frequency; no pole-based default grid.
@@ -135,9 +139,11 @@ void register_freqresp(CLI::App& app) {
         throw InvalidInput("--wmin: a sparse model needs --wmin and --wmax (or --grid)");
       lti::SparseFrequencyResponseOptions options;
       options.threads = args->threads;
+      options.estimate_condition = !args->no_condest;
       emit(args->out, format_response(*args, sys, lti::frequency_response(sys, w, options)));
       return;
     }
+    if (args->no_condest) throw InvalidInput("--no-condest: only for sparse models");
     const io::ModelFile file = load_model(args->model);
     const Vector w = frequency_grid(*args, file.model);
     const lti::FrequencyResponse response = lti::frequency_response(file.model, w);

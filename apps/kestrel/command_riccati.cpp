@@ -83,16 +83,19 @@ void register_riccati(CLI::App& app, bool discrete) {
   command->add_option("--method", args->method,
                       discrete ? "schur | gschur | newton | sign | sda | auto"
                                : "schur | gschur | newton | sign | sda | auto; with --sparse: "
-                                 "radi | dense | auto");
+                                 "radi | newton-adi | dense | auto");
   command->add_flag("--refine", args->refine, "Newton refinement of the backend's X");
   command->add_option("--out,-o", args->out, "result JSON file (default: stdout)");
   if (!discrete) {
     SparseCareArgs& s = args->sparse_args;
     command->add_flag("--sparse", args->sparse,
                       "low-rank CARE A'XE + E'XA - E'XBB'XE + C'C = 0 of a sparse model (X = ZZ')");
-    command->add_option("--shifts", s.shifts, "--sparse: hamiltonian | projection");
+    command->add_option("--shifts", s.shifts, "--sparse: hamiltonian | projection | heuristic");
     command->add_option("--tol", s.tolerance, "--sparse: normalized residual tolerance");
-    command->add_option("--max-iter", s.max_iterations, "--sparse: most RADI steps");
+    command->add_option("--max-iter", s.max_iterations,
+                        "--sparse: most RADI steps (newton-adi: ADI steps per Newton step)");
+    command->add_option("--max-newton", s.max_newton_steps,
+                        "--sparse newton-adi: most Newton steps");
     command->add_flag("--verify", s.verify, "--sparse: recompute the residual from Z");
     command->add_flag("--no-factor", s.no_factor, "--sparse: omit Z from the result (K only)");
   }

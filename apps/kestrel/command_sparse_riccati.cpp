@@ -19,6 +19,8 @@ nlohmann::json result_to_json(const solvers::SparseRiccatiResult& r) {
   for (const Complex& s : r.shifts) shifts.push_back(complex_to_json(s));
   nlohmann::json history = nlohmann::json::array();
   for (const double v : r.residual_history) history.push_back(number_to_json(v));
+  nlohmann::json steps = nlohmann::json::array();
+  for (const double v : r.step_sizes) steps.push_back(number_to_json(v));
   nlohmann::json document = {{"status", solvers::to_string(r.status)},
                              {"message", r.message},
                              {"K", io::matrix_to_json(r.K)},
@@ -26,8 +28,11 @@ nlohmann::json result_to_json(const solvers::SparseRiccatiResult& r) {
                              {"relative_residual", number_to_json(r.relative_residual)},
                              {"verified_residual", number_to_json(r.verified_residual)},
                              {"closed_loop_margin", number_to_json(r.closed_loop_margin)},
+                             {"closed_loop_method", r.closed_loop_method},
                              {"method", r.method},
                              {"iterations", r.iterations},
+                             {"newton_steps", r.newton_steps},
+                             {"step_sizes", steps},
                              {"shifts", shifts},
                              {"residual_history", history},
                              {"seconds", r.seconds}};
@@ -58,6 +63,7 @@ void run_sparse_care(const SparseCareArgs& args) {
   options.shifts = solvers::shift_strategy_from_string(args.shifts);
   options.tolerance = args.tolerance;
   options.max_iterations = args.max_iterations;
+  options.max_newton_steps = args.max_newton_steps;
   options.verify_residual = args.verify;
   options.keep_factor = !args.no_factor;
   const lti::SparseStateSpace model = io::read_sparse_model(args.model);
@@ -75,7 +81,8 @@ void run_rail_bench(const std::string& methods_text, const std::string& sizes_te
   std::vector<solvers::SparseRiccatiMethod> methods;
   for (const std::string& name : split(methods_text.empty() ? "radi,dense" : methods_text))
     methods.push_back(solvers::sparse_riccati_method_from_string(name));
-  if (methods.empty()) throw InvalidInput("--methods: expected at least one of radi, dense, auto");
+  if (methods.empty())
+    throw InvalidInput("--methods: expected at least one of radi, newton-adi, dense, auto");
   std::vector<Index> sizes;
   for (const std::string& item : split(sizes_text.empty() ? "371,1357" : sizes_text)) {
     std::size_t used = 0;
@@ -146,10 +153,12 @@ void run_rail_bench(const std::string& methods_text, const std::string& sizes_te
                       {"message", r.message},
                       {"relative_residual", number_to_json(r.relative_residual)},
                       {"closed_loop_margin", number_to_json(r.closed_loop_margin)},
+                      {"closed_loop_method", r.closed_loop_method},
                       {"K_relative_difference", number_to_json(k_diff)},
                       {"K_norm", r.K.norm()},
                       {"rank", r.rank},
                       {"iterations", r.iterations},
+                      {"newton_steps", r.newton_steps},
                       {"seconds", r.seconds}});
     }
   }

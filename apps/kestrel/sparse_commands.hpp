@@ -9,7 +9,7 @@ namespace kestrel::cli {
 struct SparseCareArgs {
   std::string model, out, method = "auto", shifts = "hamiltonian";
   double tolerance = 1e-10;
-  int max_iterations = 500;
+  int max_iterations = 500, max_newton_steps = 30;
   bool verify = false, no_factor = false;
 };
 
@@ -17,7 +17,8 @@ struct SparseCareArgs {
 void run_sparse_care(const SparseCareArgs& args);
 
 // kestrel bench riccati --suite rail: methods and sizes as given on the command line ("" for
-// the defaults radi,dense and 371,1357); data: the folder with rail_<n>.mat ("" for
+// the defaults radi,dense and 371,1357; methods among radi, newton-adi, dense, auto); data: the
+// folder with rail_<n>.mat ("" for
 // ../shared/rail).
 void run_rail_bench(const std::string& methods, const std::string& sizes, const std::string& data,
                     const std::string& json);

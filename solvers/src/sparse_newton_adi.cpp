@@ -126,20 +126,44 @@ Matrix combined_factor(const Matrix& Z_old, const Matrix& Z_new, double lambda) 
 }
 
 struct AdiResult {
-  std::vector<Matrix> blocks;  // Z = [blocks...]
-  Matrix Kt;                   // E' Z Z' B
-  Matrix W;                    // residual factor: the Lyapunov residual is W W'
-  double residual = 0.0;       // ||W'W||_F / ||C C'||_F
-  std::string failure;         // set when the ADI could not reach the target
+  std::deque<Matrix> blocks;  // Z = [blocks...] (only the last few unless kept)
+  Index columns = 0;          // of the whole Z
+  Matrix Kt;                  // E' Z Z' B
+  Matrix W;                   // residual factor: the Lyapunov residual is W W'
+  double residual = 0.0;      // ||W'W||_F / ||C C'||_F
+  std::string failure;        // set when the ADI could not reach the target
   Status status = Status::ok;
 };
 
-// (A_k' + p E')^-1 Y by KLU and Sherman-Morrison-Woodbury for A_k' = A' - Kt B'.
+// LU factors of A' + p E' by shift. They do not depend on the feedback (B K enters by
+// Sherman-Morrison-Woodbury), so a cycled shift set costs one numeric LU per shift for all
+// Newton steps. Oldest entries go first beyond `capacity` (memory: nnz(L + U) per entry).
+class FactorCache {
+ public:
+  FactorCache(const SparsePencil& pencil, std::size_t capacity)
+      : pencil_(pencil), capacity_(capacity) {}
+  const PencilFactorization& get(Complex p) {
+    for (const auto& [shift, factor] : entries_)
+      if (shift == p) return factor;
+    if (capacity_ == 0 || entries_.size() >= capacity_) {
+      if (!entries_.empty()) entries_.pop_front();
+    }
+    entries_.emplace_back(p, pencil_.factor(std::conj(p)));  // (A + conj(p) E)^H = A' + p E'
+    return entries_.back().second;
+  }
+
+ private:
+  const SparsePencil& pencil_;
+  std::size_t capacity_;
+  std::deque<std::pair<Complex, PencilFactorization>> entries_;
+};
+
+// (A_k' + p E')^-1 Y by the LU of A' + p E' and Sherman-Morrison-Woodbury for A_k' = A' - Kt B'.
 template <typename S>
-bool shifted_solve(const Data& d, const SparsePencil& pencil, const Matrix& Kt, Complex p,
+bool shifted_solve(const Data& d, FactorCache& factors, const Matrix& Kt, Complex p,
                    Eigen::Matrix<S, -1, -1>& Y, std::string& failure) {
   using M = Eigen::Matrix<S, -1, -1>;
-  const PencilFactorization f = pencil.factor(std::conj(p));  // (A + conj(p) E)^H = A' + p E'
+  const PencilFactorization& f = factors.get(p);
   if (!f.ok()) {
     failure = "A' + p E' with p = " + format_complex(p) + " is " + f.message();
     return false;
@@ -159,19 +183,20 @@ bool shifted_solve(const Data& d, const SparsePencil& pencil, const Matrix& Kt, 
 }
 
 // Low-rank ADI for A_k' X E + E' X A_k + W W' = 0 (Kt: the current feedback) to
-// ||residual||_F <= target ||C C'||_F. Shifts come from `queue`, refilled by projection onto
-// the last blocks (`basis` carries the projection space from one Newton step to the next).
-AdiResult lyapunov_adi(const Data& d, const SparsePencil& pencil, const Matrix& Kt, Matrix W,
+// ||residual||_F <= target ||C C'||_F. Projection: shifts from projecting onto the last blocks
+// whenever the list runs out; heuristic: the given Penzl set `cycle`, used in turn (so the
+// cached factorizations are reused). `basis` carries the projection space to the next step.
+AdiResult lyapunov_adi(const Data& d, FactorCache& factors, const Matrix& Kt, Matrix W,
                        double target, double cc_norm, const SparseRiccatiOptions& options,
-                       Matrix& basis, std::vector<Complex>& shifts_used) {
+                       std::vector<Complex>& cycle, bool keep_blocks, Matrix& basis,
+                       std::vector<Complex>& shifts_used) {
   AdiResult out;
   out.Kt = Matrix::Zero(d.n, d.m);
   const double w0 = (W.transpose() * W).norm();
   out.residual = (W.transpose() * W).norm() / cc_norm;
   std::deque<Complex> queue;
   int steps = 0;
-  const ShiftStrategy strategy =
-      options.shifts == ShiftStrategy::hamiltonian ? ShiftStrategy::projection : options.shifts;
+  double cycle_start = out.residual;
   while (out.residual > target) {
     if (steps >= options.max_iterations) {
       out.status = Status::not_converged;
@@ -180,9 +205,13 @@ AdiResult lyapunov_adi(const Data& d, const SparsePencil& pencil, const Matrix& 
       break;
     }
     if (queue.empty()) {
-      std::vector<Complex> next = projected_shifts(d, basis, Kt, W, ShiftStrategy::projection);
-      if (strategy == ShiftStrategy::heuristic)
-        next = penzl_selection(next, options.heuristic_shifts);
+      // A pass over the cycle that did not halve the residual: a new set from the latest blocks.
+      if (!cycle.empty() && steps > 0 && out.residual > 0.5 * cycle_start)
+        cycle = penzl_selection(projected_shifts(d, basis, Kt, W, ShiftStrategy::projection),
+                                options.heuristic_shifts);
+      cycle_start = out.residual;
+      const std::vector<Complex> next =
+          cycle.empty() ? projected_shifts(d, basis, Kt, W, ShiftStrategy::projection) : cycle;
       if (next.empty()) {
         out.status = Status::not_converged;
         out.failure = "no stable shift found in the projected closed loop";
@@ -196,7 +225,7 @@ AdiResult lyapunov_adi(const Data& d, const SparsePencil& pencil, const Matrix& 
     if (std::abs(p.imag()) <= 1e-12 * std::abs(p)) {
       const double s = p.real();
       Matrix V = W;
-      if (!shifted_solve<double>(d, pencil, Kt, s, V, out.failure)) break;
+      if (!shifted_solve<double>(d, factors, Kt, s, V, out.failure)) break;
       W -= 2.0 * s * d.e_transpose_times(V);
       block = std::sqrt(-2.0 * s) * V;
       shifts_used.push_back(Complex(s, 0.0));
@@ -204,7 +233,7 @@ AdiResult lyapunov_adi(const Data& d, const SparsePencil& pencil, const Matrix& 
     } else {
       // The pair p, conj(p) in one real update (Benner-Kuerschner-Saak 2013, Alg. 3).
       ComplexMatrix V = W.cast<Complex>();
-      if (!shifted_solve<Complex>(d, pencil, Kt, p, V, out.failure)) break;
+      if (!shifted_solve<Complex>(d, factors, Kt, p, V, out.failure)) break;
       const double gamma = 2.0 * std::sqrt(-p.real()), delta = p.real() / p.imag();
       const Matrix Vr = V.real() + delta * V.imag();
       W += gamma * gamma * d.e_transpose_times(Vr);
@@ -215,7 +244,11 @@ AdiResult lyapunov_adi(const Data& d, const SparsePencil& pencil, const Matrix& 
       steps += 2;
     }
     out.Kt += d.e_transpose_times(block) * (block.transpose() * d.p.B);
+    out.columns += block.cols();
     out.blocks.push_back(std::move(block));
+    // Without Z only the projection space is needed: memory O(n (p + m)) per kept block.
+    if (!keep_blocks && static_cast<int>(out.blocks.size()) > options.shift_blocks)
+      out.blocks.pop_front();
     const double w = (W.transpose() * W).norm();
     out.residual = w / cc_norm;
     if (!std::isfinite(w) || w > 1e8 * w0) {
@@ -245,7 +278,7 @@ AdiResult lyapunov_adi(const Data& d, const SparsePencil& pencil, const Matrix& 
   return out;
 }
 
-Matrix stacked(const std::vector<Matrix>& blocks, Index n) {
+Matrix stacked(const std::deque<Matrix>& blocks, Index n) {
   Index columns = 0;
   for (const Matrix& b : blocks) columns += b.cols();
   Matrix Z(n, columns);
@@ -294,6 +327,13 @@ void solve_newton_adi(const Data& d, const SparsePencil& pencil,
   Matrix Z(d.n, 0);
   Matrix basis = orthonormal_basis(Matrix(p.C.transpose()));
   bool inexact = options.inexact_newton;
+  // Heuristic shifts: a Penzl set from the projection onto the last ADI blocks, chosen at Newton
+  // steps 1 and 2 (step 1 only sees span C') and kept while each pass over it halves the ADI
+  // residual, so its factorizations are reused. Projection (the default): new Ritz values
+  // whenever they run out (measured faster on rail: the kept sets stagnate).
+  const bool heuristic = options.shifts == ShiftStrategy::heuristic;
+  FactorCache factors(pencil, heuristic ? static_cast<std::size_t>(options.heuristic_shifts) : 1);
+  std::vector<Complex> cycle;
   Index last_rank = 0;  // columns of the last Lyapunov solution (the rank when Z is not kept)
   constexpr double kForcing = 0.1, kDecrease = 1e-4;  // eta_k = 0.1 min(1, res_k); Armijo alpha
   while (residual > options.tolerance) {
@@ -311,8 +351,11 @@ void solve_newton_adi(const Data& d, const SparsePencil& pencil,
                 : 0.1 * options.tolerance;
     Matrix W(d.n, d.q + d.m);
     W << p.C.transpose(), Kt;
-    AdiResult adi =
-        lyapunov_adi(d, pencil, Kt, std::move(W), target, cc_norm, options, basis, r.shifts);
+    if (heuristic && (r.newton_steps < 2 || cycle.empty()))
+      cycle = penzl_selection(projected_shifts(d, basis, Kt, W, ShiftStrategy::projection),
+                              options.heuristic_shifts);
+    AdiResult adi = lyapunov_adi(d, factors, Kt, std::move(W), target, cc_norm, options, cycle,
+                                 need_factor, basis, r.shifts);
     ++r.newton_steps;
     r.iterations = static_cast<int>(r.shifts.size());
     if (!adi.failure.empty()) {
@@ -357,8 +400,7 @@ void solve_newton_adi(const Data& d, const SparsePencil& pencil,
     }
     r.step_sizes.push_back(lambda);
     Kt += lambda * dK;
-    last_rank = 0;
-    for (const Matrix& b : adi.blocks) last_rank += b.cols();
+    last_rank = adi.columns;
     if (need_factor) {
       Matrix Z_new = stacked(adi.blocks, d.n);
       Z = lambda == 1.0 ? std::move(Z_new) : combined_factor(Z, Z_new, lambda);
@@ -376,8 +418,9 @@ void solve_newton_adi(const Data& d, const SparsePencil& pencil,
   r.relative_residual = residual;
   r.K = Kt.transpose();
   if (need_factor) {
-    r.rank = Z.cols();
-    r.Z = std::move(Z);
+    // The ADI factor has (p + m) columns per step, more than its numerical rank: compress once.
+    r.Z = compress(Z, 1e-28);
+    r.rank = r.Z.cols();
   } else {
     r.rank = last_rank;
   }

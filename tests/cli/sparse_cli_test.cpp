@@ -103,6 +103,29 @@ TEST_F(SparseCli, CareSparseAgreesWithTheDenseCareOfTheSameEquation) {
   EXPECT_LT(relative_difference(io::matrix_from_json(k_result["K"], "K", 2, n_), K), 1e-10);
 }
 
+TEST_F(SparseCli, CareSparseNewtonAdiAgreesWithRadi) {
+  const std::string model = sparse_model();
+  const CliRun radi = run("care --sparse --in " + model + " --method radi --tol 1e-12");
+  const CliRun newton =
+      run("care --sparse --in " + model + " --method newton-adi --tol 1e-12 --verify");
+  ASSERT_EQ(radi.exit_code, 0) << radi.err;
+  ASSERT_EQ(newton.exit_code, 0) << newton.err;
+  const auto a = io::parse_json(radi.out), b = io::parse_json(newton.out);
+  EXPECT_EQ(b["method"], "newton-adi");
+  EXPECT_EQ(b["closed_loop_method"], "qz");
+  EXPECT_GE(b["newton_steps"].get<int>(), 2);
+  EXPECT_EQ(b["step_sizes"].size(), b["newton_steps"].get<std::size_t>());
+  EXPECT_LE(b["verified_residual"].get<double>(), 1e-11);
+  EXPECT_LT(relative_difference(io::matrix_from_json(b["K"], "K", 2, n_),
+                                io::matrix_from_json(a["K"], "K", 2, n_)),
+            1e-9);
+  EXPECT_NEAR(b["closed_loop_margin"].get<double>(), a["closed_loop_margin"].get<double>(),
+              1e-8 * a["closed_loop_margin"].get<double>());
+  // Too few Newton steps: exit status 2, the result file still written.
+  expect_one_line(run("care --sparse --in " + model + " --method newton-adi --max-newton 1"), 2,
+                  "not_converged: Newton-ADI: normalized residual");
+}
+
 TEST_F(SparseCli, CareSparseReportsNonConvergenceWithExitStatus2) {
   const std::string out = (dir_ / "z.json").string();
   const CliRun r =
@@ -115,9 +138,9 @@ TEST_F(SparseCli, CareSparseReportsNonConvergenceWithExitStatus2) {
 TEST_F(SparseCli, CareSparseRejectsBadInputWithOneLineAndNoFile) {
   const std::string out = (dir_ / "z.json").string();
   expect_one_line(run("care --sparse --in " + sparse_model() + " --method schur --out " + out), 1,
-                  "method: expected radi, dense or auto, got \"schur\"");
+                  "method: expected radi, newton-adi, dense or auto, got \"schur\"");
   expect_one_line(run("care --sparse --in " + sparse_model() + " --shifts ritz --out " + out), 1,
-                  "shifts: expected hamiltonian or projection, got \"ritz\"");
+                  "shifts: expected hamiltonian, projection or heuristic, got \"ritz\"");
   expect_one_line(run("care --sparse --in " + sparse_model() + " --tol 0 --out " + out), 1,
                   "tolerance: expected a value > 0");
   const std::string bad = write("bad.json", R"({"A_mtx": "a.mtx", "B": [[1]], "C": [[1]]})");
@@ -147,13 +170,22 @@ TEST_F(SparseCli, FreqrespOfASparseModelMatchesTheDenseModel) {
   EXPECT_LT(relative_difference(ts.values, td.values), 1e-10);
   expect_one_line(run("freqresp --model " + sparse), 1,
                   "--wmin: a sparse model needs --wmin and --wmax (or --grid)");
+  // Without the condition estimate the response is the same (only near_pole's basis differs).
+  const CliRun fast = run("freqresp --model " + sparse + args + " --threads 2 --no-condest");
+  ASSERT_EQ(fast.exit_code, 0) << fast.err;
+  const io::CsvTable tf = io::parse_csv_table(fast.out);
+  EXPECT_EQ(tf.header, ts.header);
+  EXPECT_EQ(tf.values, ts.values);
+  expect_one_line(
+      run("freqresp --model " + write("dense2.json", dense.dump()) + args + " --no-condest"), 1,
+      "--no-condest: only for sparse models");
 }
 
 TEST_F(SparseCli, BenchRailRejectsSizesOutsideTheSuite) {
   expect_one_line(run("bench riccati --suite rail --sizes 100"), 1,
                   "--sizes: expected rail sizes among 371, 1357, 5177, 20209, 79841, got \"100\"");
   expect_one_line(run("bench riccati --suite rail --methods newton"), 1,
-                  "method: expected radi, dense or auto, got \"newton\"");
+                  "method: expected radi, newton-adi, dense or auto, got \"newton\"");
 }
 
 // ../shared/rail: the low-rank and dense gains on rail_371 and the reference ||K||_F.

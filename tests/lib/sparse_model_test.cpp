@@ -250,6 +250,49 @@ TEST(RailModel, RadiGainAgreesWithTheDenseCare) {
   EXPECT_NEAR(top, -1.80667858e-05, 1e-12);
 }
 
+// Newton-ADI against RADI and the dense CARE on rail_371, with the independent certificates.
+TEST(RailModel, NewtonAdiGainAgreesWithRadiAndTheDenseCare) {
+  KESTREL_REQUIRE_SHARED(path, "rail/rail_371.mat");
+  const SparseStateSpace sys = io::read_sparse_model(path);
+  const solvers::SparseRiccatiProblem problem = sys.lqr_problem();
+  solvers::SparseRiccatiOptions options;
+  options.verify_residual = true;
+  options.method = solvers::SparseRiccatiMethod::radi;
+  const solvers::SparseRiccatiResult radi = solvers::solve_sparse_care(problem, options);
+  ASSERT_TRUE(radi.ok()) << radi.message;
+  options.method = solvers::SparseRiccatiMethod::newton_adi;
+  // K's error is about the residual times a condition number: at the default 1e-10 Newton-ADI
+  // stopped at 8e-11 with K 3e-8 off; 1e-11 gives the 1e-8 of the target.
+  options.tolerance = 1e-11;
+  const solvers::SparseRiccatiResult r = solvers::solve_sparse_care(problem, options);
+  ASSERT_TRUE(r.ok()) << r.message;
+  EXPECT_EQ(r.method, "newton-adi");
+  EXPECT_LE(r.relative_residual, 1e-11);
+  EXPECT_LE(r.verified_residual, 1e-11);
+
+  solvers::RiccatiProblem dense;
+  dense.A = Matrix(sys.A());
+  dense.E = Matrix(sys.E());
+  dense.B = sys.B();
+  dense.Q = sys.C().transpose() * sys.C();
+  dense.R = Matrix::Identity(7, 7);
+  const solvers::RiccatiResult x = solvers::solve_care(dense);
+  ASSERT_TRUE(x.ok()) << x.message;
+  EXPECT_LT(relative_difference(r.K, x.K), 1e-8);
+  EXPECT_LT(relative_difference(r.K, radi.K), 1e-8);
+  EXPECT_NEAR(r.K.norm(), 7.04101117e-02, 1e-9);
+  // K = B'XE of the returned factor; the closed loop as the reference, by QZ and by Arnoldi.
+  const Matrix K = (sys.B().transpose() * r.Z) * (r.Z.transpose() * sys.E());
+  EXPECT_LT(relative_difference(r.K, K), 1e-10);
+  EXPECT_EQ(r.closed_loop_method, "qz");
+  EXPECT_NEAR(r.closed_loop_margin, 1.80667858e-05, 1e-12);
+  options.stability_check_max_n = 100;
+  const solvers::SparseRiccatiResult a = solvers::solve_sparse_care(problem, options);
+  ASSERT_TRUE(a.ok()) << a.message;
+  EXPECT_EQ(a.closed_loop_method, "arnoldi(6 nearest 0)");
+  EXPECT_NEAR(a.closed_loop_margin, 1.80667858e-05, 1e-12);
+}
+
 TEST(RailModel, RadiResidualOnRail1357IsVerifiedFromTheFactor) {
   KESTREL_REQUIRE_SHARED(path, "rail/rail_1357.mat");
   const SparseStateSpace sys = io::read_sparse_model(path);

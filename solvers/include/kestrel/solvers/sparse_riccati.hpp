@@ -30,7 +30,8 @@
 // whose eigenvector weighs most in its lower half; projection shifts (Ritz values of the
 // projected closed loop, Benner-Kuerschner-Saak 2014) as the alternative; heuristic: Penzl's
 // min-max selection among those Ritz values. Newton-ADI's Lyapunov steps have no Hamiltonian
-// shifts: there hamiltonian means projection.
+// shifts: there hamiltonian means projection; heuristic cycles a Penzl set (renewed when a pass
+// does not halve the ADI residual) with one cached LU per shift.
 #pragma once
 
 #include <string>
