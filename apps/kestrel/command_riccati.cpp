@@ -144,19 +144,6 @@ std::vector<Index> parse_sizes(const std::string& text) {
   return sizes;
 }
 
-nlohmann::json row_to_json(const benchmarks::BenchmarkRow& r) {
-  return {{"example", r.example},
-          {"n", r.n},
-          {"backend", r.backend},
-          {"status", r.status},
-          {"method", r.path},
-          {"relative_residual", number_to_json(r.relative_residual)},
-          {"forward_error", number_to_json(r.forward_error)},
-          {"forward_error_bound", number_to_json(r.error_bound)},
-          {"rcond", number_to_json(r.rcond)},
-          {"seconds", number_to_json(r.seconds)}};
-}
-
 }  // namespace
 
 void register_care(CLI::App& app) { register_riccati(app, false); }
@@ -259,7 +246,7 @@ void register_bench(CLI::App& app) {
     if (!args->json.empty()) {
       nlohmann::json document = {{"suite", args->suite}, {"baseline", names.front()}};
       document["rows"] = nlohmann::json::array();
-      for (const auto& r : rows) document["rows"].push_back(row_to_json(r));
+      for (const auto& r : rows) document["rows"].push_back(benchmark_row_json(r));
       document["skipped"] = skipped;
       emit_json(args->json, document);
     }

@@ -122,6 +122,19 @@ SweepSpec parse_sweep(const std::string& text) {
   return spec;
 }
 
+nlohmann::json benchmark_row_json(const benchmarks::BenchmarkRow& r) {
+  return {{"example", r.example},
+          {"n", r.n},
+          {"backend", r.backend},
+          {"status", r.status},
+          {"method", r.path},
+          {"relative_residual", number_to_json(r.relative_residual)},
+          {"forward_error", number_to_json(r.forward_error)},
+          {"forward_error_bound", number_to_json(r.error_bound)},
+          {"rcond", number_to_json(r.rcond)},
+          {"seconds", number_to_json(r.seconds)}};
+}
+
 void run_riccati_sweep(const RiccatiSweepArgs& args) {
   if (args.out.empty()) throw InvalidInput("--out: required with --sweep (the output directory)");
   const SweepSpec spec = parse_sweep(args.sweep);
@@ -222,18 +235,9 @@ void run_riccati_sweep(const RiccatiSweepArgs& args) {
                                  : benchmarks::random_dare(problem.n, m, problem.seed);
     const benchmarks::BenchmarkRow r =
         benchmarks::run_kestrel(example, solvers::riccati_method_from_string(point.method));
-    json row = {{"index", i},
-                {"point", point_json(i)},
-                {"example", r.example},
-                {"n", r.n},
-                {"backend", r.backend},
-                {"status", r.status},
-                {"method", r.path},
-                {"relative_residual", number_to_json(r.relative_residual)},
-                {"forward_error", number_to_json(r.forward_error)},
-                {"forward_error_bound", number_to_json(r.error_bound)},
-                {"rcond", number_to_json(r.rcond)},
-                {"seconds", number_to_json(r.seconds)}};
+    json row = benchmark_row_json(r);
+    row["index"] = i;
+    row["point"] = point_json(i);
     return row.dump();
   };
   task.error_row = [&](std::int64_t i, const std::string& error) {

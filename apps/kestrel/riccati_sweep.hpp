@@ -4,10 +4,18 @@
 #pragma once
 
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
+namespace kestrel::benchmarks {
+struct BenchmarkRow;
+}
+
 namespace kestrel::cli {
+
+// One benchmark row as JSON (bench riccati --json rows and the sweep's runs.jsonl rows).
+nlohmann::json benchmark_row_json(const benchmarks::BenchmarkRow& row);
 
 struct RiccatiSweepArgs {
   std::string suite, sweep, methods, sizes, examples, data, out, fail_runs;
