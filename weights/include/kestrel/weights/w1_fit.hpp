@@ -64,9 +64,9 @@ struct W1FitOptions {
   // Ipopt with user scaling of the power-spectrum coefficients (each on the envelope's scale
   // where its basis function peaks). On a radius spanning ~150 dB (the bundled gimbal data) the
   // unscaled start stops at max_start_iterations at every order and ipopt alone is ~150 dB off;
-  // scaled it converges (order 4: 14.3 dB). Off by default: the dual-stage measured-FRF design
-  // (data/dualstage/measured-frf.json) is tuned on the unscaled fits, and the scaled ones give it
-  // a closed-loop pole too fast for its sample time.
+  // scaled it converges (order 4: 14.3 dB). Off by default: the dual-stage designs were tuned on
+  // the unscaled fits (data/dualstage/default.json's rho), and with fit_target "radius" the
+  // scaled ones gave a closed-loop pole too fast for the 10 kHz sample time.
   bool scaled_start = false;
   double min_damping = 1e-3;  // lower bound on zeta of every section, in (0, 1)
   // true: grid constraints against e_k = max(r_{k-1}, r_k, r_{k+1}), so only a dip inside an
