@@ -29,7 +29,7 @@ for stage in gimbal msl; do
   echo "== W1 for $stage (from data/frf/${stage}_run*.csv)" >&2
   "$kestrel" weights fit --frf data/frf/"$stage"_run{1,2,3,4}.csv \
     --nominal "$models/${stage}_nominal.json" --out "$out/w1_$stage.json" \
-    --report "$out/w1_$stage.report.json"
+    --report "$out/w1_$stage.report.json" --plot "$out/w1_$stage.svg"
 done
 "$kestrel" weights perf --ms 1.5 --wb 50.24 --a 0.01 --out "$out/w2.json"
 "$kestrel" hinfnorm --model "$models/msl_nominal.json" --out "$out/msl_nominal.hinf.json"
