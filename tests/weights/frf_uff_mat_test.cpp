@@ -310,11 +310,13 @@ TEST(Uff58b, BadBinaryDatasetsNameTheProblem) {
   // The declared bytes run past the end of the file.
   EXPECT_THAT(uff_message(good.substr(0, good.size() - 20)),
               HasSubstr("truncated 58b record 12: expected 48 bytes, the file has 36"));
-  // No delimiter after the bytes.
+  // No delimiter after the bytes: the message names the dataset's own line (2), which the
+  // reader must keep after re-splitting the text that follows the bytes (fuzz_uff58 found a
+  // dangling reference there).
   std::string no_end = good;
   no_end.replace(no_end.rfind("    -1"), 6, "     1");
-  EXPECT_THAT(uff_message(no_end),
-              HasSubstr("): expected the closing '    -1' right after the 48 bytes of record 12"));
+  EXPECT_THAT(uff_message(no_end), HasSubstr("58b (line 2): expected the closing '    -1' right "
+                                             "after the 48 bytes of record 12"));
   // A NaN value.
   EXPECT_THAT(uff_message(binary_dataset(
                   r7, ieee_bytes({1, 2, std::nan(""), 4, 5, 6}, false, false), 1, true)),

@@ -602,7 +602,9 @@ std::vector<UffFunction> parse_uff58(std::string_view text, std::string_view sou
     }
     ++i;
     if (i >= n) fail_at(source, end_line(), "truncated file: dataset number missing after '-1'");
-    const Line& id = lines[i];
+    // By value: a 58b record re-splits `lines` after its bytes, which would leave a reference
+    // to the old vector dangling (found by fuzz_uff58).
+    const Line id = lines[i];
     // Dataset number, I6; binary files put "58b" and the binary layout on this line.
     std::string_view number_field = trim(id.text);
     number_field = number_field.substr(0, number_field.find_first_of(" \t"));
@@ -707,9 +709,10 @@ std::vector<UffFunction> parse_uff58(std::string_view text, std::string_view sou
                     " bytes, the file has " + std::to_string(text.size() - start));
       const std::vector<double> values =
           decode_binary(text.substr(start, layout.bytes), size, layout.big_endian);
+      const std::size_t record12_line = i < n ? lines[i].number : end_line();
       for (std::size_t v = 0; v < values.size(); ++v) {
         if (!std::isfinite(values[v]))
-          fail_at(source, lines[i].number,
+          fail_at(source, record12_line,
                   "58b record 12 value " + std::to_string(v + 1) + ": expected a finite number");
       }
       // The rest of the file: optional end of line, then the closing delimiter.
@@ -718,7 +721,7 @@ std::vector<UffFunction> parse_uff58(std::string_view text, std::string_view sou
         rest += 2;
       else if (text.compare(rest, 1, "\n") == 0)
         rest += 1;
-      const std::size_t base = lines[i].number - 1 +
+      const std::size_t base = record12_line - 1 +
                                static_cast<std::size_t>(std::count(
                                    text.begin() + static_cast<std::ptrdiff_t>(start),
                                    text.begin() + static_cast<std::ptrdiff_t>(rest), '\n'));
