@@ -37,11 +37,17 @@ nlohmann::json number_to_json(double value) {
 
 nlohmann::json complex_to_json(const Complex& z) { return {{"re", z.real()}, {"im", z.imag()}}; }
 
+std::vector<std::string> split_list(const std::string& text, char separator) {
+  std::vector<std::string> items;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, separator)) items.push_back(item);
+  return items;
+}
+
 Vector parse_vector(const std::string& text, const char* option) {
   std::vector<double> values;
-  std::stringstream stream(text);
-  std::string item;
-  while (std::getline(stream, item, ',')) {
+  for (const std::string& item : split_list(text)) {
     try {
       std::size_t used = 0;
       values.push_back(std::stod(item, &used));

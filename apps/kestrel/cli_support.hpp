@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "kestrel/io/model_json.hpp"
 
@@ -54,6 +55,9 @@ void emit_json(const std::string& out_path, const nlohmann::json& document);
 
 // A double as JSON; +-inf and NaN (which JSON cannot hold) become "inf", "-inf", "nan".
 nlohmann::json number_to_json(double value);
+
+// "a,b,c" -> {"a", "b", "c"} (std::getline semantics: a trailing separator adds nothing).
+std::vector<std::string> split_list(const std::string& text, char separator = ',');
 
 // "1,2,3" -> vector; a bad entry is InvalidInput naming the option.
 Vector parse_vector(const std::string& text, const char* option);

@@ -3,7 +3,6 @@
 #include <cmath>
 #include <fstream>
 #include <iostream>
-#include <sstream>
 
 #include "cli_support.hpp"
 #include "kestrel/benchmarks/riccati_harness.hpp"
@@ -126,9 +125,7 @@ void register_riccati(CLI::App& app, bool discrete) {
 
 std::vector<Index> parse_sizes(const std::string& text) {
   std::vector<Index> sizes;
-  std::stringstream in(text);
-  std::string item;
-  while (std::getline(in, item, ',')) {
+  for (const std::string& item : split_list(text)) {
     std::size_t used = 0;
     long long v = 0;
     try {
@@ -206,15 +203,11 @@ void register_bench(CLI::App& app) {
     }
     std::vector<solvers::RiccatiMethod> methods;
     std::vector<std::string> names;
-    {
-      std::stringstream in(args->methods);
-      std::string item;
-      while (std::getline(in, item, ',')) {
-        methods.push_back(solvers::riccati_method_from_string(item));
-        names.emplace_back(solvers::to_string(methods.back()));
-      }
-      if (methods.empty()) throw InvalidInput("--methods: expected at least one backend, got \"\"");
+    for (const std::string& item : split_list(args->methods)) {
+      methods.push_back(solvers::riccati_method_from_string(item));
+      names.emplace_back(solvers::to_string(methods.back()));
     }
+    if (methods.empty()) throw InvalidInput("--methods: expected at least one backend, got \"\"");
     const std::vector<Index> sizes = parse_sizes(args->sizes);
     const std::filesystem::path data = args->data.empty() ? benchmarks::default_riccati_data_dir()
                                                           : std::filesystem::path(args->data);
@@ -223,9 +216,7 @@ void register_bench(CLI::App& app) {
         benchmarks::riccati_suite(args->suite, sizes, data, &skipped);
     if (!args->examples.empty()) {
       std::vector<benchmarks::RiccatiExample> chosen;
-      std::stringstream in(args->examples);
-      std::string item;
-      while (std::getline(in, item, ',')) {
+      for (const std::string& item : split_list(args->examples)) {
         bool found = false;
         for (const auto& e : suite)
           if (e.name.substr(e.name.find(' ') + 1) == item) {

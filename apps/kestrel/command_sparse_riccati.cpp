@@ -40,14 +40,6 @@ nlohmann::json result_to_json(const solvers::SparseRiccatiResult& r) {
   return document;
 }
 
-std::vector<std::string> split(const std::string& text) {
-  std::vector<std::string> items;
-  std::stringstream in(text);
-  std::string item;
-  while (std::getline(in, item, ',')) items.push_back(item);
-  return items;
-}
-
 std::string sci(double v) {
   if (std::isnan(v)) return "-";
   char text[32];
@@ -79,12 +71,12 @@ void run_rail_bench(const std::string& methods_text, const std::string& sizes_te
   // Dense CARE beyond this is hours and gigabytes: skipped with a note.
   constexpr Index kDenseLimit = 5177;
   std::vector<solvers::SparseRiccatiMethod> methods;
-  for (const std::string& name : split(methods_text.empty() ? "radi,dense" : methods_text))
+  for (const std::string& name : split_list(methods_text.empty() ? "radi,dense" : methods_text))
     methods.push_back(solvers::sparse_riccati_method_from_string(name));
   if (methods.empty())
     throw InvalidInput("--methods: expected at least one of radi, newton-adi, dense, auto");
   std::vector<Index> sizes;
-  for (const std::string& item : split(sizes_text.empty() ? "371,1357" : sizes_text)) {
+  for (const std::string& item : split_list(sizes_text.empty() ? "371,1357" : sizes_text)) {
     std::size_t used = 0;
     long long v = 0;
     try {

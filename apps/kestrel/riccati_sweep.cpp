@@ -4,7 +4,6 @@
 #include <cmath>
 #include <iostream>
 #include <set>
-#include <sstream>
 
 #include "cli_support.hpp"
 #include "kestrel/benchmarks/riccati_harness.hpp"
@@ -16,14 +15,6 @@ namespace kestrel::cli {
 namespace {
 
 using nlohmann::json;
-
-std::vector<std::string> split(const std::string& text, char separator) {
-  std::vector<std::string> items;
-  std::stringstream in(text);
-  std::string item;
-  while (std::getline(in, item, separator)) items.push_back(item);
-  return items;
-}
 
 // One point of the sweep: a problem (a suite example, or a random problem of size n and seed),
 // a backend and a repetition.
@@ -91,13 +82,13 @@ double median(std::vector<double> v) {
 SweepSpec parse_sweep(const std::string& text) {
   SweepSpec spec;
   std::set<std::string> seen;
-  for (const std::string& part : split(text, ';')) {
+  for (const std::string& part : split_list(text, ';')) {
     const std::size_t eq = part.find('=');
     if (eq == std::string::npos || eq == 0 || eq + 1 == part.size())
       throw InvalidInput("--sweep: expected key=value[,value...] separated by ';', got \"" + part +
                          "\"");
     const std::string key = part.substr(0, eq);
-    const std::vector<std::string> values = split(part.substr(eq + 1), ',');
+    const std::vector<std::string> values = split_list(part.substr(eq + 1), ',');
     if (!seen.insert(key).second) throw InvalidInput("--sweep: key '" + key + "' given twice");
     for (const std::string& v : values)
       if (v.empty()) throw InvalidInput("--sweep: " + key + ": empty value in \"" + part + "\"");
@@ -149,7 +140,7 @@ void run_riccati_sweep(const RiccatiSweepArgs& args) {
     throw InvalidInput("--sweep: n and seed: only for the random and random-dare suites");
 
   std::vector<std::string> method_names =
-      spec.methods.empty() ? split(args.methods, ',') : spec.methods;
+      spec.methods.empty() ? split_list(args.methods, ',') : spec.methods;
   std::vector<solvers::RiccatiMethod> methods;
   for (std::string& name : method_names) {
     methods.push_back(solvers::riccati_method_from_string(name));
@@ -162,7 +153,8 @@ void run_riccati_sweep(const RiccatiSweepArgs& args) {
   std::vector<benchmarks::RiccatiExample> examples;
   std::vector<std::string> skipped;
   if (random) {
-    const std::vector<std::string> sizes = spec.sizes.empty() ? split(args.sizes, ',') : spec.sizes;
+    const std::vector<std::string> sizes =
+        spec.sizes.empty() ? split_list(args.sizes, ',') : spec.sizes;
     for (const std::string& text : sizes) {
       std::size_t used = 0;
       long long n = 0;
@@ -186,7 +178,7 @@ void run_riccati_sweep(const RiccatiSweepArgs& args) {
                                                          : std::filesystem::path(args.data);
     examples = benchmarks::riccati_suite(args.suite, {}, data, &skipped);
     std::vector<std::string> wanted =
-        spec.examples.empty() ? split(args.examples, ',') : spec.examples;
+        spec.examples.empty() ? split_list(args.examples, ',') : spec.examples;
     for (std::size_t e = 0; e < examples.size(); ++e) {
       const std::string number = examples[e].name.substr(examples[e].name.find(' ') + 1);
       if (wanted.empty() || std::count(wanted.begin(), wanted.end(), number))

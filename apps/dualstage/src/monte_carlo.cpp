@@ -7,6 +7,7 @@
 #include <mutex>
 #include <thread>
 #include <tuple>
+#include <utility>
 
 #include "kestrel/solvers/common.hpp"
 
@@ -68,39 +69,33 @@ std::string failure_of(const SimulationMetrics& m, double limit_deg) {
 
 }  // namespace
 
+// Every range of MonteCarloBounds with its name (validate, set_bound).
+constexpr std::pair<const char*, FactorRange MonteCarloBounds::*> kBoundFields[] = {
+    {"inertia", &MonteCarloBounds::inertia},
+    {"torque_constant", &MonteCarloBounds::torque_constant},
+    {"back_emf_constant", &MonteCarloBounds::back_emf_constant},
+    {"viscous", &MonteCarloBounds::viscous},
+    {"coulomb", &MonteCarloBounds::coulomb},
+    {"lens_frequency", &MonteCarloBounds::lens_frequency},
+    {"lens_damping", &MonteCarloBounds::lens_damping},
+    {"lens_input_gain", &MonteCarloBounds::lens_input_gain},
+    {"resonance_frequency", &MonteCarloBounds::resonance_frequency},
+    {"resonance_damping", &MonteCarloBounds::resonance_damping}};
+
 void MonteCarloBounds::validate() const {
-  validate_range(inertia, "bounds.inertia");
-  validate_range(torque_constant, "bounds.torque_constant");
-  validate_range(back_emf_constant, "bounds.back_emf_constant");
-  validate_range(viscous, "bounds.viscous");
-  validate_range(coulomb, "bounds.coulomb");
-  validate_range(lens_frequency, "bounds.lens_frequency");
-  validate_range(lens_damping, "bounds.lens_damping");
-  validate_range(lens_input_gain, "bounds.lens_input_gain");
-  validate_range(resonance_frequency, "bounds.resonance_frequency");
-  validate_range(resonance_damping, "bounds.resonance_damping");
+  for (const auto& [name, range] : kBoundFields)
+    validate_range(this->*range, ("bounds." + std::string(name)).c_str());
 }
 
 void set_bound(MonteCarloBounds& bounds, const std::string& spec) {
-  const std::pair<const char*, FactorRange*> fields[] = {
-      {"inertia", &bounds.inertia},
-      {"torque_constant", &bounds.torque_constant},
-      {"back_emf_constant", &bounds.back_emf_constant},
-      {"viscous", &bounds.viscous},
-      {"coulomb", &bounds.coulomb},
-      {"lens_frequency", &bounds.lens_frequency},
-      {"lens_damping", &bounds.lens_damping},
-      {"lens_input_gain", &bounds.lens_input_gain},
-      {"resonance_frequency", &bounds.resonance_frequency},
-      {"resonance_damping", &bounds.resonance_damping}};
   const std::size_t equals = spec.find('='), colon = spec.find(':', equals);
   if (equals == std::string::npos || colon == std::string::npos)
     throw InvalidInput("--bound '" + spec + "': expected name=lower:upper");
   const std::string name = spec.substr(0, equals);
   FactorRange* target = nullptr;
   std::string names;
-  for (const auto& [field, range] : fields) {
-    if (name == field) target = range;
+  for (const auto& [field, range] : kBoundFields) {
+    if (name == field) target = &(bounds.*range);
     names += names.empty() ? field : std::string(", ") + field;
   }
   if (!target)
