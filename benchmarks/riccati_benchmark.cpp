@@ -8,6 +8,9 @@
 //                                  [--skip-random] [--skip-collections]
 //        kestrel_riccati_benchmark --ratios [--sizes ...] [--repeat 3]: auto / SB02MD time
 //        ratios, interleaved and repeated (random, CAREX 3.2, 4.2, 4.3 at size n).
+//        --default-heap: leave glibc's heap policy as it is (the kestrel executable, and by
+//        default this benchmark, keep freed memory for reuse: memory_policy.hpp); both
+//        Kestrel and SLICOT run under the same policy in the same process.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -22,6 +25,7 @@
 #include <vector>
 
 #include "kestrel/benchmarks/riccati_harness.hpp"
+#include "kestrel/solvers/memory_policy.hpp"
 
 namespace kb = kestrel::benchmarks;
 using kestrel::Index;
@@ -234,6 +238,7 @@ int main(int argc, char** argv) {
   std::string method_list = "auto,schur,gschur,newton,sign,sda";
   bool random = true, collections = true, slicot = true, ratios = false;
   int repeat = 3;
+  bool default_heap = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--sizes" && i + 1 < argc) {
@@ -251,13 +256,18 @@ int main(int argc, char** argv) {
       ratios = true;
     } else if (a == "--repeat" && i + 1 < argc) {
       repeat = std::max(1, std::atoi(argv[++i]));
+    } else if (a == "--default-heap") {
+      default_heap = true;
     } else {
       std::cerr << "usage: " << argv[0]
                 << " [--sizes 100,200,400,800] [--methods auto,...] [--skip-random] "
-                   "[--skip-collections] [--no-slicot] [--ratios [--repeat 3]]\n";
+                   "[--skip-collections] [--no-slicot] [--ratios [--repeat 3]] [--default-heap]\n";
       return 1;
     }
   }
+  const bool retained = !default_heap && kestrel::solvers::retain_freed_memory();
+  std::cout << "heap: " << (retained ? "freed memory retained for reuse" : "glibc default")
+            << "\n";
 #ifndef KESTREL_HAVE_SLICOT
   slicot = false;
   std::cout << "SLICOT not linked: Kestrel backends only\n";

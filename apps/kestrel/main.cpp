@@ -7,6 +7,7 @@
 #include <iostream>
 
 #include "cli_support.hpp"
+#include "kestrel/solvers/memory_policy.hpp"
 
 namespace {
 
@@ -19,6 +20,7 @@ std::string one_line(std::string text) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  kestrel::solvers::retain_freed_memory();  // see memory_policy.hpp: page faults at n >= 100
   CLI::App app{"Kestrel: robust-control design toolbox", "kestrel"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "kestrel 0.1.0");

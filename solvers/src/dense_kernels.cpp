@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <complex>
+#include <limits>
 
 #define lapack_complex_float std::complex<float>
 #define lapack_complex_double std::complex<double>
@@ -93,6 +94,55 @@ Matrix DenseLU::inverse() const {
   std::vector<int> pivots = pivots_;
   LAPACKE_dgetri(LAPACK_COL_MAJOR, n, inv.data(), n, pivots.data());
   return inv;
+}
+
+void symmetrize_in_place(Matrix& M) {
+  const Index n = M.rows();
+  for (Index j = 0; j < n; ++j)
+    for (Index i = 0; i < j; ++i) M(i, j) = M(j, i) = 0.5 * (M(i, j) + M(j, i));
+}
+
+Matrix SymmetricFactor::dense() const {
+  Matrix US = U * S.asDiagonal();
+  return product(US, false, U, true);
+}
+
+SymmetricFactor compress_symmetric(const Matrix& F, const Matrix& M) {
+  const Index n = F.rows(), k = F.cols();
+  SymmetricFactor g;
+  if (k == 0 || n == 0) {
+    g.U = Matrix::Zero(n, 0);
+    g.S = Vector::Zero(0);
+    return g;
+  }
+  // k may exceed n: R is then n x k upper trapezoidal and the rank at most n.
+  const Index q = std::min(n, k);
+  Matrix Q = F;
+  Vector tau(q);
+  const lapack_int ln = static_cast<lapack_int>(n), lk = static_cast<lapack_int>(k);
+  const lapack_int lq = static_cast<lapack_int>(q);
+  LAPACKE_dgeqrf(LAPACK_COL_MAJOR, ln, lk, Q.data(), ln, tau.data());
+  // F = Q R with R (q x k) upper trapezoidal: F M F' = Q (R M R') Q'.
+  const Matrix R = Q.topRows(q).triangularView<Eigen::Upper>();
+  LAPACKE_dorgqr(LAPACK_COL_MAJOR, ln, lq, lq, Q.data(), ln, tau.data());
+  Q.conservativeResize(n, q);
+  Matrix core = product(R, false, product(M, false, R, true), false);
+  symmetrize_in_place(core);
+  Vector lambda(q);
+  LAPACKE_dsyevd(LAPACK_COL_MAJOR, 'V', 'U', lq, core.data(), lq, lambda.data());
+  const double largest = lambda.cwiseAbs().maxCoeff();
+  const double cut = std::numeric_limits<double>::epsilon() * largest;
+  std::vector<Index> kept;
+  for (Index i = 0; i < q; ++i)
+    if (std::abs(lambda(i)) > cut) kept.push_back(i);
+  Matrix Z(q, static_cast<Index>(kept.size()));
+  g.S.resize(static_cast<Index>(kept.size()));
+  for (std::size_t j = 0; j < kept.size(); ++j) {
+    Z.col(static_cast<Index>(j)) = core.col(kept[j]);
+    g.S(static_cast<Index>(j)) = lambda(kept[j]);
+  }
+  g.U = product(Q, false, Z, false);
+  return g;
 }
 
 ComplexVector eigenvalues_only(const Matrix& A, int& info) {

@@ -42,6 +42,23 @@ class DenseLU {
   bool singular_ = false;
 };
 
+// M <- (M + M') / 2 without a temporary.
+void symmetrize_in_place(Matrix& M);
+
+// G = U S U' with U (n x r) orthonormal columns and S (r x r) diagonal: a symmetric matrix of
+// low rank, as the doubling iterations carry B R^-1 B' while r << n.
+struct SymmetricFactor {
+  Matrix U;
+  Vector S;
+  Index rank() const { return U.cols(); }
+  Matrix dense() const;  // U S U'
+};
+
+// The orthonormal factor of F M F' (F n x k, M k x k symmetric): QR of F (dgeqrf / dorgqr),
+// eigendecomposition of R M R' (dsyevd); eigenvalues at or below eps max |lambda| are
+// dropped, which perturbs F M F' by no more than its own rounding.
+SymmetricFactor compress_symmetric(const Matrix& F, const Matrix& M);
+
 // Eigenvalues only (dgeev without vectors): cheaper than a Schur form with vectors.
 ComplexVector eigenvalues_only(const Matrix& A, int& info);
 

@@ -6,6 +6,13 @@
 // Doubling step, W = I + G H:
 //   A <- A W^-1 A,  G <- G + A W^-1 G A',  H <- H + A' H W^-1 A;  H -> Y quadratically.
 // Every product and factorization is a level-3 BLAS / LAPACK call (dense_kernels.hpp).
+// While G has low rank (G0 has the rank m of B R^-1 B', and the rank at most doubles per
+// step) it is carried as G = U S U' (U orthonormal, S diagonal), and with
+// C = I_r + S U'HU, Z = A'HU (Woodbury on W = I + U S U'H):
+//   A <- A A - (A U) C^-1 S Z',  H <- H + A'H A - Z C^-1 S Z',
+//   G <- [U, AU] diag(S, C^-1 S) [U, AU]' (recompressed);
+// a step then costs three n x n products plus O(n^2 r) instead of an LU, two solves and six
+// products. With m = 1 or 2 (CAREX 4.2, 4.3) the first seven of 14-18 steps are of this kind.
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -20,33 +27,76 @@ constexpr double kEps = std::numeric_limits<double>::epsilon();
 // Ag and V with a reciprocal condition number below this make the transform inaccurate.
 constexpr double kShiftRcond = 1e-8;
 
-// The doubling iteration from (A, G, H); H converges to Y.
+// The doubling iteration from (A, G, H); H converges to Y. While `factored`, G is empty
+// and g holds it.
 struct Doubling {
   Matrix A, G, H;
+  SymmetricFactor g;
+  bool factored = false;
 };
 
+// Factored steps pay off while the rank r of G stays at most n / 4 (r at most doubles).
+bool keep_factored(Index rank, Index n) { return 4 * rank <= n; }
+
+// Gt = Bt R^-1 Bt' of the reduced form (Bt = E^-1 B) when m is small enough to start the
+// doubling with G factored; `usable` is false in the G form and for m > n / 4.
+struct InputFactor {
+  Matrix Bt, Rinv;
+  bool usable = false;
+};
+
+InputFactor input_factor(const RiccatiData& d) {
+  InputFactor f;
+  if (d.g_form || d.m == 0 || !keep_factored(d.m, d.n)) return f;
+  f.Bt = d.has_e ? Matrix(d.E_lu.solve(d.B)) : d.B;
+  f.Rinv = d.R.partialPivLu().solve(Matrix::Identity(d.m, d.m));
+  symmetrize_in_place(f.Rinv);
+  f.usable = true;
+  return f;
+}
+
 // The Cayley-transformed CARE with shift gamma; false when At - gamma I or V is too ill
-// conditioned for the transform to keep its digits.
-bool cayley_transform(const RiccatiData& d, double gamma, Doubling& s) {
+// conditioned for the transform to keep its digits. With a usable input factor, G0 =
+// 2 gamma (Ag^-1 Bt) R^-1 (V^-1 Bt)' is kept factored (symmetrized over the 2m columns
+// [Ag^-1 Bt, V^-1 Bt], whose span has rank m).
+bool cayley_transform(const RiccatiData& d, double gamma, const InputFactor& factor, Doubling& s) {
   Matrix Ag = d.At;
   Ag.diagonal().array() -= gamma;
   const DenseLU ag_lu(Ag);
   if (!(ag_lu.rcond() > kShiftRcond)) return false;
-  Matrix V = d.Qt;
-  ag_lu.solve_in_place(V, true);  // Ag^-T Qt
-  const Matrix AgtQ = V;          // Ag^-T Qt
-  V = Ag;
-  gemm(1.0, d.Gt, false, AgtQ, false, 1.0, V);  // Ag + Gt Ag^-T Qt
+  Matrix AgtQ = d.Qt;
+  ag_lu.solve_in_place(AgtQ, true);  // Ag^-T Qt
+  Matrix V = Ag;                     // Ag + Gt Ag^-T Qt
+  if (factor.usable) {
+    const Matrix BtAgtQ = product(factor.Bt, true, AgtQ, false);
+    gemm(1.0, factor.Bt, false, product(factor.Rinv, false, BtAgtQ, false), false, 1.0, V);
+  } else {
+    gemm(1.0, d.Gt, false, AgtQ, false, 1.0, V);
+  }
   const DenseLU v_lu(V);
   if (!(v_lu.rcond() > kShiftRcond)) return false;
   s.A = v_lu.inverse();
   s.A *= 2.0 * gamma;
   s.A.diagonal().array() += 1.0;  // I + 2 gamma V^-1
-  // G0 = 2 gamma Ag^-1 (V^-1 Gt)' and H0 = 2 gamma V^-T (Ag^-T Qt)' (Gt, Qt symmetric).
-  Matrix VG = v_lu.solve(d.Gt);
-  s.G = VG.transpose();
-  ag_lu.solve_in_place(s.G);
-  s.G *= 2.0 * gamma;
+  if (factor.usable) {
+    const Index m = d.m;
+    Matrix F(d.n, 2 * m);
+    F.leftCols(m) = ag_lu.solve(factor.Bt);
+    F.rightCols(m) = v_lu.solve(factor.Bt);
+    Matrix M = Matrix::Zero(2 * m, 2 * m);
+    M.topRightCorner(m, m) = gamma * factor.Rinv;
+    M.bottomLeftCorner(m, m) = gamma * factor.Rinv;
+    s.g = compress_symmetric(F, M);
+    s.factored = true;
+    s.G.resize(0, 0);
+  } else {
+    // G0 = 2 gamma Ag^-1 (V^-1 Gt)' (Gt symmetric).
+    s.G = v_lu.solve(d.Gt).transpose();
+    ag_lu.solve_in_place(s.G);
+    s.G *= 2.0 * gamma;
+    s.factored = false;
+  }
+  // H0 = 2 gamma V^-T (Ag^-T Qt)' (Qt symmetric).
   s.H = AgtQ.transpose();
   v_lu.solve_in_place(s.H, true);
   s.H *= 2.0 * gamma;
@@ -70,52 +120,130 @@ double initial_shift(const RiccatiData& d) {
   return h1 * std::sqrt(std::max(rc, kEps));
 }
 
+
+// Buffers of the dense doubling step, kept across steps: each fresh n x n temporary costs
+// its page faults again (about a quarter of a step at n = 400 on the machines measured).
+struct DenseStepBuffers {
+  Matrix W, WA, WG, T, Hnew;
+  DenseLU w_lu;
+};
+
+// The failure of a step: I + G H singular to working precision (rcond of W, or of C in the
+// factored form, which has the same determinant).
+BackendOutput singular_step(int step, double rcond) {
+  BackendOutput out;
+  out.status = Status::no_stabilizing_solution;
+  out.message = "sda: I + G H singular to working precision at step " + std::to_string(step) +
+                " (rcond " + message_number(rcond) + ")";
+  return out;
+}
+
+// One doubling step with G dense; Hnew receives the new H (s.H keeps the old one).
+bool dense_step(Doubling& s, DenseStepBuffers& b, double& rcond) {
+  symmetrize_in_place(s.G);
+  symmetrize_in_place(s.H);
+  gemm(1.0, s.G, false, s.H, false, 0.0, b.W);  // W = I + G H
+  b.W.diagonal().array() += 1.0;
+  b.w_lu.compute(b.W);
+  rcond = b.w_lu.rcond();
+  if (!(rcond > kEps)) return false;
+  b.WA = s.A;
+  b.w_lu.solve_in_place(b.WA);  // W^-1 A
+  b.WG = s.G;
+  b.w_lu.solve_in_place(b.WG);                   // W^-1 G
+  gemm(1.0, s.H, false, b.WA, false, 0.0, b.T);  // H W^-1 A
+  b.Hnew = s.H;
+  gemm(1.0, s.A, true, b.T, false, 1.0, b.Hnew);  // H + A' H W^-1 A
+  gemm(1.0, s.A, false, b.WG, false, 0.0, b.T);   // A W^-1 G
+  gemm(1.0, b.T, false, s.A, true, 1.0, s.G);     // G + A W^-1 G A'
+  gemm(1.0, s.A, false, b.WA, false, 0.0, b.T);   // A W^-1 A
+  std::swap(s.A, b.T);
+  return true;
+}
+
+// One doubling step with G = U S U' (see the header comment); Hnew as in dense_step.
+bool factored_step(Doubling& s, DenseStepBuffers& b, double& rcond) {
+  const Matrix& U = s.g.U;
+  const Index r = U.cols();
+  symmetrize_in_place(s.H);
+  const Matrix HU = product(s.H, false, U, false);
+  Matrix C = product(U, true, HU, false);  // U'HU
+  symmetrize_in_place(C);
+  C = s.g.S.asDiagonal() * C;
+  C.diagonal().array() += 1.0;  // I + S U'HU
+  const Eigen::PartialPivLU<Matrix> c_lu(C);
+  rcond = lu_rcond(c_lu);
+  if (!(rcond > kEps)) return false;
+  Matrix CS = c_lu.solve(Matrix(s.g.S.asDiagonal()));  // C^-1 S, symmetric in exact arithmetic
+  symmetrize_in_place(CS);
+  const Matrix Z = product(s.A, true, HU, false);  // A'HU
+  const Matrix AU = product(s.A, false, U, false);
+  const Matrix CSZ = product(CS, false, Z, true);  // C^-1 S Z'
+  gemm(1.0, s.H, false, s.A, false, 0.0, b.T);     // H A
+  b.Hnew = s.H;
+  gemm(1.0, s.A, true, b.T, false, 1.0, b.Hnew);  // H + A'H A
+  gemm(-1.0, Z, false, CSZ, false, 1.0, b.Hnew);  // - Z C^-1 S Z'
+  gemm(1.0, s.A, false, s.A, false, 0.0, b.T);    // A A
+  gemm(-1.0, AU, false, CSZ, false, 1.0, b.T);    // - A U C^-1 S Z'
+  std::swap(s.A, b.T);
+  Matrix F(U.rows(), 2 * r);
+  F.leftCols(r) = U;
+  F.rightCols(r) = AU;
+  Matrix M = Matrix::Zero(2 * r, 2 * r);
+  M.topLeftCorner(r, r) = s.g.S.asDiagonal();
+  M.bottomRightCorner(r, r) = CS;
+  s.g = compress_symmetric(F, M);
+  return true;
+}
+
 }  // namespace
 
 BackendOutput riccati_sda(const RiccatiData& d, const RiccatiOptions& options) {
   if (!d.has_reduced) return needs_reduced(d, "sda");
   BackendOutput out;
   const Index n = d.n;
-  Doubling s{d.At, d.Gt, d.Qt};
+  const InputFactor factor = input_factor(d);
+  Doubling s;
+  s.H = d.Qt;
   if (!d.discrete) {
     double gamma = initial_shift(d);
     bool found = false;
     for (int attempt = 0; attempt < 20 && !found; ++attempt, gamma *= 1.5)
-      found = cayley_transform(d, gamma, s);
+      found = cayley_transform(d, gamma, factor, s);
     if (!found) {
       out.status = Status::not_converged;
       out.message = "sda: no Cayley shift gamma with At - gamma I and V well conditioned";
       return out;
     }
+  } else {
+    s.A = d.At;
+    if (factor.usable) {
+      s.g = compress_symmetric(factor.Bt, factor.Rinv);
+      s.factored = true;
+    } else {
+      s.G = d.Gt;
+    }
+  }
+  if (s.factored && !keep_factored(s.g.rank(), n)) {
+    s.G = s.g.dense();
+    s.factored = false;
   }
   const double tolerance = 10.0 * double(n) * kEps;
   double change = std::numeric_limits<double>::infinity();
   bool converged = false;
-  Matrix W, AW, HAW, Hnew, T;
+  DenseStepBuffers buffers;
   for (int k = 0; k < options.max_iterations; ++k) {
-    s.G = symmetric_part(s.G);
-    s.H = symmetric_part(s.H);
-    gemm(1.0, s.G, false, s.H, false, 0.0, W);  // W = I + G H
-    W.diagonal().array() += 1.0;
-    const DenseLU w_lu(W);
-    const double w_rcond = w_lu.rcond();
-    if (!(w_rcond > kEps)) {
-      out.status = Status::no_stabilizing_solution;
-      out.message = "sda: I + G H singular to working precision at step " + std::to_string(k + 1) +
-                    " (rcond " + message_number(w_rcond) + ")";
-      return out;
+    double rcond = 0.0;
+    const bool stepped =
+        s.factored ? factored_step(s, buffers, rcond) : dense_step(s, buffers, rcond);
+    if (!stepped) return singular_step(k + 1, rcond);
+    if (s.factored && !keep_factored(s.g.rank(), n)) {
+      s.G = s.g.dense();
+      s.factored = false;
     }
-    Matrix WA = w_lu.solve(s.A);               // W^-1 A
-    Matrix WG = w_lu.solve(s.G);               // W^-1 G
-    gemm(1.0, s.H, false, WA, false, 0.0, T);  // H W^-1 A
-    Hnew = s.H;
-    gemm(1.0, s.A, true, T, false, 1.0, Hnew);  // H + A' H W^-1 A
-    gemm(1.0, s.A, false, WG, false, 0.0, T);   // A W^-1 G
-    gemm(1.0, T, false, s.A, true, 1.0, s.G);   // G + A W^-1 G A'
-    gemm(1.0, s.A, false, WA, false, 0.0, T);   // A W^-1 A
-    std::swap(s.A, T);
-    const double new_change = (Hnew - s.H).norm() / std::max(Hnew.norm(), 1e-300);
-    std::swap(s.H, Hnew);
+    const double new_change =
+        (buffers.Hnew - s.H).norm() / std::max(buffers.Hnew.norm(), 1e-300);
+    std::swap(s.H, buffers.Hnew);
     ++out.iterations;
     if (!std::isfinite(new_change)) break;
     if (new_change <= tolerance || (new_change >= change && change < 1e-8)) {
@@ -132,7 +260,8 @@ BackendOutput riccati_sda(const RiccatiData& d, const RiccatiOptions& options) {
                               : "; eigenvalues on or near the imaginary axis?");
     return out;
   }
-  out.X = x_from_reduced(d, symmetric_part(s.H));
+  symmetrize_in_place(s.H);
+  out.X = x_from_reduced(d, s.H);
   return out;
 }
 

@@ -358,6 +358,73 @@ TEST(RiccatiIndefinite, HinfTypeRWithSchurAndGeneralizedSchur) {
   }
 }
 
+// random_problem with A shifted left so that only a few eigenvalues are unstable: with one or
+// two inputs a 40-50 state system is then still well stabilizable (the unshifted one has about
+// half its eigenvalues unstable, beyond what one input can move in floating point).
+RiccatiProblem mostly_stable_problem(Index n, Index m, std::uint64_t seed, bool discrete) {
+  RiccatiProblem p = random_problem(n, m, seed, discrete);
+  if (discrete)
+    p.A *= 0.9;
+  else
+    p.A.diagonal().array() -= 0.8;
+  return p;
+}
+
+// SDA carries G = B R^-1 B' factored while its rank is at most n / 4 (m <= n / 4); the G form
+// has no factor and runs every step dense. Both are the same doubling in exact arithmetic:
+// same X to the condition's accuracy, same number of steps, and both agree with the
+// Hamiltonian Schur method.
+TEST(RiccatiSdaFactored, MatchesDenseDoublingAndSchur) {
+  for (const Index m : {1, 3, 12}) {
+    const Index n = 48;
+    const RiccatiProblem p = mostly_stable_problem(n, m, 500 + std::uint64_t(m), false);
+    RiccatiProblem g_form;
+    g_form.A = p.A;
+    g_form.Q = p.Q;
+    g_form.G = p.B * p.R.ldlt().solve(p.B.transpose());
+    const RiccatiResult factored = solve_care(p, with_method(RiccatiMethod::sda));
+    const RiccatiResult dense = solve_care(g_form, with_method(RiccatiMethod::sda));
+    const RiccatiResult schur = solve_care(p, with_method(RiccatiMethod::schur));
+    ASSERT_TRUE(factored.ok()) << "m = " << m << ": " << factored.message;
+    ASSERT_TRUE(dense.ok()) << dense.message;
+    ASSERT_TRUE(schur.ok()) << schur.message;
+    EXPECT_LE(factored.relative_residual, residual_tolerance(n)) << "m = " << m;
+    EXPECT_NEAR(factored.iterations, dense.iterations, 1) << "m = " << m;
+    const double tolerance = forward_tolerance(n, std::min(factored.rcond, schur.rcond));
+    EXPECT_LE(testing::relative_difference(factored.X, dense.X), tolerance) << "m = " << m;
+    EXPECT_LE(testing::relative_difference(factored.X, schur.X), tolerance) << "m = " << m;
+  }
+}
+
+// The factored G with an indefinite R (H-inf type, G = B2 B2' - B1 B1' / gamma^2), a
+// descriptor E, and the DARE, each against the generalized Schur method.
+TEST(RiccatiSdaFactored, IndefiniteDescriptorAndDiscrete) {
+  const Index n = 40;
+  RiccatiProblem hinf = mostly_stable_problem(n, 2, 71, false);
+  hinf.R = Matrix::Zero(2, 2);
+  hinf.R.diagonal() << -2500.0, 1.0;  // gamma = 50; at gamma = 32 the pencil has jw-axis eigenvalues
+  RiccatiProblem descriptor = mostly_stable_problem(n, 3, 72, false);
+  descriptor.E =
+      Matrix::Identity(n, n) + 0.3 * testing::random_matrix(n, n, 73) / std::sqrt(double(n));
+  const RiccatiProblem discrete = mostly_stable_problem(n, 2, 74, true);
+  struct Case {
+    const char* name;
+    const RiccatiProblem* problem;
+    bool discrete;
+  };
+  for (const Case c : {Case{"hinf", &hinf, false}, Case{"descriptor", &descriptor, false},
+                       Case{"dare", &discrete, true}}) {
+    const RiccatiResult r = solve(*c.problem, c.discrete, RiccatiMethod::sda);
+    const RiccatiResult ref = solve(*c.problem, c.discrete, RiccatiMethod::generalized_schur);
+    ASSERT_TRUE(r.ok()) << c.name << ": " << r.message;
+    ASSERT_TRUE(ref.ok()) << c.name << ": " << ref.message;
+    EXPECT_LE(r.relative_residual, residual_tolerance(n)) << c.name;
+    EXPECT_LE(testing::relative_difference(r.X, ref.X),
+              forward_tolerance(n, std::min(r.rcond, ref.rcond)))
+        << c.name;
+  }
+}
+
 // DARE with singular R = 0 (R + B'XB > 0): only gschur applies; schur, newton say so.
 TEST(RiccatiSingularR, DareWithZeroRByGeneralizedSchur) {
   const Index n = 5;
