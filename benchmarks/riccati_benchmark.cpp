@@ -193,11 +193,14 @@ double median(std::vector<double> v) {
 
 // The speed target of issue 3: auto (with and without the condition estimate) against SB02MD
 // on the same problem in the same process, interleaved, `repeat` times; medians and ratios.
+// SB02MD returns X and rcond(U11) only, like auto without the estimate ("nc"); SB02RD
+// (JOB = 'A') also returns Byers' condition estimate and a forward-error bound, like auto.
 void run_ratios(const std::vector<Index>& sizes, int repeat) {
   std::printf("== time ratio auto / SB02MD (median of %d interleaved runs; relres of the last)\n",
               repeat);
-  std::printf("%-26s %5s %9s %9s %9s %8s %8s %9s %9s %9s\n", "problem", "n", "auto_s", "auto-nc_s",
-              "SB02MD_s", "auto/MD", "nc/MD", "relres", "relres_nc", "relres_MD");
+  std::printf("%-26s %5s %9s %9s %9s %9s %8s %8s %8s %9s %9s %9s\n", "problem", "n", "auto_s",
+              "auto-nc_s", "SB02MD_s", "SB02RD_s", "auto/MD", "nc/MD", "auto/RD", "relres",
+              "relres_nc", "relres_MD");
   for (Index n : sizes) {
     std::vector<kb::RiccatiExample> problems;
     problems.push_back(kb::random_care(n, std::max<Index>(1, n / 10), 1000 + n));
@@ -208,23 +211,26 @@ void run_ratios(const std::vector<Index>& sizes, int repeat) {
     o.scale = n / 2;  // 4.3: n = 2 l
     problems.push_back(kb::carex(4, 3, o));
     for (const auto& e : problems) {
-      std::vector<double> ta, tn, tm;
-      kb::BenchmarkRow a, nc, md;
+      std::vector<double> ta, tn, tm, tr;
+      kb::BenchmarkRow a, nc, md, rd;
       kestrel::solvers::RiccatiOptions no_condition;
       no_condition.estimate_condition = false;
       for (int k = 0; k < repeat; ++k) {
         a = kb::run_kestrel(e, kestrel::solvers::RiccatiMethod::automatic);
         nc = kb::run_kestrel(e, kestrel::solvers::RiccatiMethod::automatic, no_condition);
         md = run_sb02md(e);
+        rd = run_sb02rd(e);
         ta.push_back(a.seconds);
         tn.push_back(nc.seconds);
         tm.push_back(md.seconds);
+        tr.push_back(rd.seconds);
       }
-      const double ma = median(ta), mn = median(tn), mm = median(tm);
+      const double ma = median(ta), mn = median(tn), mm = median(tm), mr = median(tr);
       std::string name = e.name.substr(0, 26);
-      std::printf("%-26s %5lld %9.4f %9.4f %9.4f %8.2f %8.2f %9.1e %9.1e %9.1e\n", name.c_str(),
-                  static_cast<long long>(e.problem.A.rows()), ma, mn, mm, ma / mm, mn / mm,
-                  a.relative_residual, nc.relative_residual, md.relative_residual);
+      std::printf("%-26s %5lld %9.4f %9.4f %9.4f %9.4f %8.2f %8.2f %8.2f %9.1e %9.1e %9.1e\n",
+                  name.c_str(), static_cast<long long>(e.problem.A.rows()), ma, mn, mm, mr,
+                  ma / mm, mn / mm, ma / mr, a.relative_residual, nc.relative_residual,
+                  md.relative_residual);
       std::fflush(stdout);
     }
   }

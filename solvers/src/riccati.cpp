@@ -476,6 +476,7 @@ RiccatiResult complete(const detail::RiccatiData& d, Candidate c, const RiccatiO
 Candidate refine(const detail::RiccatiData& d, const Candidate& c, const RiccatiOptions& options,
                  int max_steps, double target) {
   if (!d.has_reduced || !c.result.ok()) return c;
+  if (c.result.relative_residual <= target) return c;  // nothing to gain (auto's common case)
   detail::BackendOutput out = detail::riccati_newton_from(d, c.result.X, max_steps, target);
   if (out.status != Status::ok || out.iterations == 0) return c;
   out.iterations += c.result.iterations;

@@ -250,6 +250,15 @@ BackendOutput riccati_sda(const RiccatiData& d, const RiccatiOptions& options) {
       converged = true;
       break;
     }
+    // Quadratic convergence predicts the next change as new_change^3 / change^2; when that
+    // is below the tolerance, the step would only confirm H. A dense step costs about three
+    // residual evaluations, so the residual decides instead (a factored step costs about one).
+    if (!s.factored && std::isfinite(change) &&
+        new_change * (new_change / change) * (new_change / change) <= tolerance &&
+        reduced_relative_residual(d, s.H, reduced_residual(d, s.H)) <= options.target_residual) {
+      converged = true;
+      break;
+    }
     change = new_change;
   }
   if (!converged) {

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <cstring>
 
@@ -13,18 +14,19 @@ namespace kestrel::solvers {
 namespace {
 
 #if defined(__GLIBC__)
-// After the policy, a freed 4 MiB block (above glibc's default 128 KiB mmap threshold) stays
-// in the heap as free memory instead of going back to the kernel.
+// After the policy, a block of several MiB (far above glibc's default 128 KiB mmap threshold)
+// comes from the heap rather than its own mapping, and stays there as free memory once freed.
+// The block is larger than the heap's free memory, so it cannot just reuse a free chunk.
 TEST(MemoryPolicy, FreedLargeBlocksStayInTheHeap) {
   ASSERT_TRUE(retain_freed_memory());
-  const std::size_t size = 4u << 20;
-  const std::size_t free_before = mallinfo2().fordblks;
+  const std::size_t size = std::min<std::size_t>(mallinfo2().fordblks + (4u << 20), 30u << 20);
+  const std::size_t mapped_before = mallinfo2().hblkhd;
   void* block = std::malloc(size);
   ASSERT_NE(block, nullptr);
   std::memset(block, 1, size);  // touched: its pages are resident
-  EXPECT_GE(mallinfo2().uordblks, size);  // taken from the heap, not a separate mapping
+  EXPECT_EQ(mallinfo2().hblkhd, mapped_before);  // no separate mapping
   std::free(block);
-  EXPECT_GE(mallinfo2().fordblks, free_before + size);
+  EXPECT_GE(mallinfo2().fordblks, size);  // kept, not returned to the kernel
 }
 #else
 TEST(MemoryPolicy, NotAvailableWithoutGlibc) { EXPECT_FALSE(retain_freed_memory()); }
