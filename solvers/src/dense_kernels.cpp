@@ -46,14 +46,23 @@ Matrix product(const Matrix& A, bool trans_a, const Matrix& B, bool trans_b) {
 }
 
 void DenseLU::compute(const Matrix& A) {
-  lu_ = A;
-  const lapack_int n = static_cast<lapack_int>(A.rows());
+  lu_ = A;  // reuses lu_'s storage when the size is unchanged
+  factor();
+}
+
+void DenseLU::compute(Matrix&& A) {
+  lu_ = std::move(A);
+  factor();
+}
+
+void DenseLU::factor() {
+  const lapack_int n = static_cast<lapack_int>(lu_.rows());
   pivots_.assign(static_cast<std::size_t>(n), 0);
   singular_ = false;
   norm1_ = 0.0;
   if (n == 0) return;
-  norm1_ = A.cwiseAbs().colwise().sum().maxCoeff();
-  if (!A.allFinite()) {
+  norm1_ = lu_.cwiseAbs().colwise().sum().maxCoeff();
+  if (!lu_.allFinite()) {
     singular_ = true;
     return;
   }

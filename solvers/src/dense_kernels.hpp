@@ -4,6 +4,7 @@
 // n = 400 on two cores, which is what the Riccati speed target is measured against.
 #pragma once
 
+#include <utility>
 #include <vector>
 
 #include "kestrel/solvers/common.hpp"
@@ -24,7 +25,9 @@ class DenseLU {
  public:
   DenseLU() = default;
   explicit DenseLU(const Matrix& A) { compute(A); }
+  explicit DenseLU(Matrix&& A) { compute(std::move(A)); }
   void compute(const Matrix& A);
+  void compute(Matrix&& A);  // factors A's own storage (no copy)
   // Reciprocal condition number in the 1-norm (LAPACK dgecon); 0 for an exactly singular or
   // non-finite factor, 1 for an empty matrix.
   double rcond() const;
@@ -36,6 +39,7 @@ class DenseLU {
   Index rows() const { return lu_.rows(); }
 
  private:
+  void factor();  // dgetrf of lu_ in place
   Matrix lu_;
   std::vector<int> pivots_;
   double norm1_ = 0.0;

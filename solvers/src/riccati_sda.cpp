@@ -16,6 +16,7 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <utility>
 
 #include "dense_kernels.hpp"
 #include "riccati_backends.hpp"
@@ -60,20 +61,19 @@ InputFactor input_factor(const RiccatiData& d) {
 // 2 gamma (Ag^-1 Bt) R^-1 (V^-1 Bt)' is kept factored (symmetrized over the 2m columns
 // [Ag^-1 Bt, V^-1 Bt], whose span has rank m).
 bool cayley_transform(const RiccatiData& d, double gamma, const InputFactor& factor, Doubling& s) {
-  Matrix Ag = d.At;
-  Ag.diagonal().array() -= gamma;
-  const DenseLU ag_lu(Ag);
+  Matrix V = d.At;  // Ag = At - gamma I, then V = Ag + Gt Ag^-T Qt
+  V.diagonal().array() -= gamma;
+  const DenseLU ag_lu(V);
   if (!(ag_lu.rcond() > kShiftRcond)) return false;
   Matrix AgtQ = d.Qt;
   ag_lu.solve_in_place(AgtQ, true);  // Ag^-T Qt
-  Matrix V = Ag;                     // Ag + Gt Ag^-T Qt
   if (factor.usable) {
     const Matrix BtAgtQ = product(factor.Bt, true, AgtQ, false);
     gemm(1.0, factor.Bt, false, product(factor.Rinv, false, BtAgtQ, false), false, 1.0, V);
   } else {
     gemm(1.0, d.Gt, false, AgtQ, false, 1.0, V);
   }
-  const DenseLU v_lu(V);
+  const DenseLU v_lu(std::move(V));
   if (!(v_lu.rcond() > kShiftRcond)) return false;
   s.A = v_lu.inverse();
   s.A *= 2.0 * gamma;
@@ -116,7 +116,7 @@ double initial_shift(const RiccatiData& d) {
   H << d.At, -d.Gt, -d.Qt, -d.At.transpose();
   const double h1 = H.cwiseAbs().colwise().sum().maxCoeff();
   if (!(h1 > 0.0)) return 1.0;
-  const double rc = DenseLU(H).rcond();
+  const double rc = DenseLU(std::move(H)).rcond();
   return h1 * std::sqrt(std::max(rc, kEps));
 }
 
