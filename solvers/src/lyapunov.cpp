@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "schur_kernels.hpp"
+#include "triangular_lyapunov.hpp"
 
 namespace kestrel::solvers {
 namespace {
@@ -91,15 +92,18 @@ LyapunovResult LyapunovSolver::solve(const Matrix& Q, const LyapunovOptions& opt
   // Solves the quasi-triangular equation Omega(Y) = V in place (adjoint: Omega^T(Y) = V),
   // Omega(Y) = T Y + Y T' or T Y T' - Y (standard form), T' Y + Y T or T' Y T - Y
   // (transposed form). Returns false when the equation was singular and perturbed.
-  auto solve_schur = [&](Matrix& V, bool adjoint) {
+  // symmetric: V is symmetric (the solve itself, not the estimator's arbitrary V), which the
+  // recursive triangular Lyapunov kernel exploits.
+  auto solve_schur = [&](Matrix& V, bool adjoint, bool symmetric) {
     const bool op_standard = standard != adjoint;
     if (discrete) {
       return op_standard ? detail::triangular_stein_standard(T, V)
                          : detail::triangular_stein_transposed(T, T, V);
     }
     int info = 0;
-    const double s = op_standard ? detail::triangular_sylvester('N', 'T', T, T, V, info)
-                                 : detail::triangular_sylvester('T', 'N', T, T, V, info);
+    const double s = symmetric ? detail::triangular_lyapunov(!op_standard, T, V, info)
+                     : op_standard ? detail::triangular_sylvester('N', 'T', T, T, V, info)
+                                   : detail::triangular_sylvester('T', 'N', T, T, V, info);
     result.scale = std::min(result.scale, s);
     if (s != 1.0) V /= s;
     return info == 0;
@@ -107,7 +111,7 @@ LyapunovResult LyapunovSolver::solve(const Matrix& Q, const LyapunovOptions& opt
 
   Matrix Y = -(U_.transpose() * Q * U_);
   Y = (0.5 * (Y + Y.transpose())).eval();  // eval: transpose aliases Y
-  const bool regular = solve_schur(Y, false);
+  const bool regular = solve_schur(Y, false, true);
   const double solve_scale = result.scale;
   result.X.noalias() = U_ * Y * U_.transpose();
   result.X = (0.5 * (result.X + result.X.transpose())).eval();
@@ -119,7 +123,7 @@ LyapunovResult LyapunovSolver::solve(const Matrix& Q, const LyapunovOptions& opt
 
   if (options.estimate_separation) {
     const double inverse_norm =
-        detail::estimate_operator_norm1(n, n, [&](Matrix& V, bool adj) { solve_schur(V, adj); });
+        detail::estimate_operator_norm1(n, n, [&](Matrix& V, bool adj) { solve_schur(V, adj, false); });
     result.sep_estimate = inverse_norm > 0.0 ? 1.0 / inverse_norm : 0.0;
     result.rcond = result.sep_estimate / std::max(operator_norm, 1e-300);
   }

@@ -12,6 +12,7 @@
 #include "kestrel/solvers/lyapunov.hpp"
 #include "riccati_backends.hpp"
 #include "schur_kernels.hpp"
+#include "triangular_lyapunov.hpp"
 
 namespace kestrel::solvers::detail {
 namespace {
@@ -84,7 +85,7 @@ bool is_stable(const ComplexVector& lambda, bool discrete, Complex& worst) {
 
 // The Newton correction N: Ac'N + N Ac = -res (CARE) or Ac'N Ac - N = -res (DARE), with
 // the closed loop's eigenvalues for the stability check. CARE: one real Schur form of Ac and
-// a blocked triangular Sylvester solve (dtrsyl3), products in BLAS.
+// the recursive blocked triangular Lyapunov solve (triangular_lyapunov.hpp), products in BLAS.
 struct NewtonStep {
   Matrix N;
   ComplexVector eigenvalues;
@@ -105,7 +106,7 @@ NewtonStep newton_correction(const RiccatiData& d, const Matrix& Ac, const Matri
     Matrix C = product(schur.U, true, product(res, false, schur.U, false), false);
     C = -symmetric_part(C);
     int info = 0;
-    const double scale = triangular_sylvester('T', 'N', schur.T, schur.T, C, info);
+    const double scale = triangular_lyapunov(true, schur.T, C, info);
     if (info != 0) return step;  // Ac has eigenvalues nearly opposite: Ac lost stability
     step.N = product(schur.U, false, product(C, false, schur.U, true), false);
     step.N /= scale;

@@ -110,7 +110,9 @@ TEST_P(LyapunovRandom, ResidualAndForwardErrorOnKnownSolution) {
 
 std::vector<RandomCase> random_cases() {
   std::vector<RandomCase> cases;
-  for (Index n : {1, 2, 3, 4, 9, 25, 60, 120, 200})
+  // 65, 129 and 200 take the recursive triangular solve (leaves of order <= 64), with splits
+  // next to 2 x 2 blocks of complex pairs.
+  for (Index n : {1, 2, 3, 4, 9, 25, 60, 65, 120, 129, 200})
     for (bool discrete : {false, true})
       for (LyapunovForm form : {LyapunovForm::standard, LyapunovForm::transposed})
         cases.push_back({n, discrete, form});
@@ -158,6 +160,23 @@ TEST(ContinuousLyapunov, SingularPairIsReported) {
   Matrix R(2, 2);
   R << 0.0, 1.0, -1.0, 0.0;
   EXPECT_EQ(solve_continuous_lyapunov(R, Matrix::Identity(2, 2)).status, Status::singular);
+}
+
+// Order 100 (past the recursive solve's leaves) with the pair 1, -1 among stable eigenvalues:
+// the singular block makes the whole equation fall back to one dtrsyl3, which perturbs it.
+TEST(ContinuousLyapunov, SingularPairInALargeEquationIsReported) {
+  const Index n = 100;
+  Matrix A = testing::random_stable_matrix(n, 4242);
+  A.row(n - 1).setZero();
+  A.col(n - 1).setZero();
+  A(n - 1, n - 1) = 1.0;
+  A.row(0).setZero();
+  A.col(0).setZero();
+  A(0, 0) = -1.0;
+  const LyapunovResult r = solve_continuous_lyapunov(A, Matrix::Identity(n, n));
+  EXPECT_EQ(r.status, Status::singular) << r.message;
+  EXPECT_NE(r.message.find("lambda_i + lambda_j"), std::string::npos) << r.message;
+  EXPECT_TRUE(r.X.allFinite());
 }
 
 TEST(ContinuousLyapunov, NearlySingularIsIllConditioned) {
