@@ -3,6 +3,8 @@
 #include <cmath>
 #include <complex>
 #include <limits>
+#include <stdexcept>
+#include <string>
 
 #define lapack_complex_float std::complex<float>
 #define lapack_complex_double std::complex<double>
@@ -17,12 +19,15 @@ void dgemm_(const char* transa, const char* transb, const int* m, const int* n, 
 
 namespace kestrel::solvers::detail {
 
-void gemm(double alpha, const Matrix& A, bool trans_a, const Matrix& B, bool trans_b, double beta,
-          Matrix& C) {
+void gemm_blocks(double alpha, Eigen::Ref<const Matrix> A, bool trans_a,
+                 Eigen::Ref<const Matrix> B, bool trans_b, double beta, Eigen::Ref<Matrix> C) {
   const Index m = trans_a ? A.cols() : A.rows();
   const Index k = trans_a ? A.rows() : A.cols();
   const Index n = trans_b ? B.rows() : B.cols();
-  if (beta == 0.0 && (C.rows() != m || C.cols() != n)) C.resize(m, n);
+  if (C.rows() != m || C.cols() != n)
+    throw std::logic_error("gemm_blocks: C is " + std::to_string(C.rows()) + " x " +
+                           std::to_string(C.cols()) + ", op(A) op(B) is " + std::to_string(m) +
+                           " x " + std::to_string(n));  // a caller's bug, not bad input
   if (m == 0 || n == 0) return;
   if (k == 0) {
     if (beta == 0.0)
@@ -32,11 +37,19 @@ void gemm(double alpha, const Matrix& A, bool trans_a, const Matrix& B, bool tra
     return;
   }
   const int im = static_cast<int>(m), in = static_cast<int>(n), ik = static_cast<int>(k);
-  const int lda = static_cast<int>(std::max<Index>(1, A.rows()));
-  const int ldb = static_cast<int>(std::max<Index>(1, B.rows()));
-  const int ldc = static_cast<int>(std::max<Index>(1, C.rows()));
+  const int lda = static_cast<int>(std::max<Index>(1, A.outerStride()));
+  const int ldb = static_cast<int>(std::max<Index>(1, B.outerStride()));
+  const int ldc = static_cast<int>(std::max<Index>(1, C.outerStride()));
   const char ta = trans_a ? 'T' : 'N', tb = trans_b ? 'T' : 'N';
   dgemm_(&ta, &tb, &im, &in, &ik, &alpha, A.data(), &lda, B.data(), &ldb, &beta, C.data(), &ldc);
+}
+
+void gemm(double alpha, const Matrix& A, bool trans_a, const Matrix& B, bool trans_b, double beta,
+          Matrix& C) {
+  const Index m = trans_a ? A.cols() : A.rows();
+  const Index n = trans_b ? B.rows() : B.cols();
+  if (beta == 0.0 && (C.rows() != m || C.cols() != n)) C.resize(m, n);
+  gemm_blocks(alpha, A, trans_a, B, trans_b, beta, C);
 }
 
 Matrix product(const Matrix& A, bool trans_a, const Matrix& B, bool trans_b) {

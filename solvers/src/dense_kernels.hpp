@@ -16,6 +16,11 @@ namespace kestrel::solvers::detail {
 void gemm(double alpha, const Matrix& A, bool trans_a, const Matrix& B, bool trans_b, double beta,
           Matrix& C);
 
+// The same on column blocks of matrices (leftCols, middleCols, ...): C keeps its size and
+// must match op(A) op(B).
+void gemm_blocks(double alpha, Eigen::Ref<const Matrix> A, bool trans_a,
+                 Eigen::Ref<const Matrix> B, bool trans_b, double beta, Eigen::Ref<Matrix> C);
+
 // op(A) op(B) as a new matrix.
 Matrix product(const Matrix& A, bool trans_a, const Matrix& B, bool trans_b);
 

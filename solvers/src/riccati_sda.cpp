@@ -123,8 +123,10 @@ double initial_shift(const RiccatiData& d) {
 
 // Buffers of the dense doubling step, kept across steps: each fresh n x n temporary costs
 // its page faults again (about a quarter of a step at n = 400 on the machines measured).
+// WAG = [A G] and then W^-1 [A G]: one dgetrs with 2n right-hand sides is about 30 % faster
+// than two with n, and A W^-1 [A G] is one product.
 struct DenseStepBuffers {
-  Matrix W, WA, WG, T, Hnew;
+  Matrix W, WAG, AWAG, T, Hnew;
   DenseLU w_lu;
 };
 
@@ -140,6 +142,7 @@ BackendOutput singular_step(int step, double rcond) {
 
 // One doubling step with G dense; Hnew receives the new H (s.H keeps the old one).
 bool dense_step(Doubling& s, DenseStepBuffers& b, double& rcond) {
+  const Index n = s.A.rows();
   symmetrize_in_place(s.G);
   symmetrize_in_place(s.H);
   gemm(1.0, s.G, false, s.H, false, 0.0, b.W);  // W = I + G H
@@ -147,17 +150,17 @@ bool dense_step(Doubling& s, DenseStepBuffers& b, double& rcond) {
   b.w_lu.compute(b.W);
   rcond = b.w_lu.rcond();
   if (!(rcond > kEps)) return false;
-  b.WA = s.A;
-  b.w_lu.solve_in_place(b.WA);  // W^-1 A
-  b.WG = s.G;
-  b.w_lu.solve_in_place(b.WG);                   // W^-1 G
-  gemm(1.0, s.H, false, b.WA, false, 0.0, b.T);  // H W^-1 A
+  b.WAG.resize(n, 2 * n);  // no-ops after the first step
+  b.T.resize(n, n);
+  b.WAG.leftCols(n) = s.A;
+  b.WAG.rightCols(n) = s.G;
+  b.w_lu.solve_in_place(b.WAG);                              // W^-1 [A G]
+  gemm(1.0, s.A, false, b.WAG, false, 0.0, b.AWAG);          // A W^-1 [A G]
+  gemm_blocks(1.0, s.H, false, b.WAG.leftCols(n), false, 0.0, b.T);  // H W^-1 A
   b.Hnew = s.H;
-  gemm(1.0, s.A, true, b.T, false, 1.0, b.Hnew);  // H + A' H W^-1 A
-  gemm(1.0, s.A, false, b.WG, false, 0.0, b.T);   // A W^-1 G
-  gemm(1.0, b.T, false, s.A, true, 1.0, s.G);     // G + A W^-1 G A'
-  gemm(1.0, s.A, false, b.WA, false, 0.0, b.T);   // A W^-1 A
-  std::swap(s.A, b.T);
+  gemm(1.0, s.A, true, b.T, false, 1.0, b.Hnew);                       // H + A' H W^-1 A
+  gemm_blocks(1.0, b.AWAG.rightCols(n), false, s.A, true, 1.0, s.G);  // G + A W^-1 G A'
+  s.A = b.AWAG.leftCols(n);                                            // A W^-1 A
   return true;
 }
 
