@@ -52,6 +52,24 @@ void gemm(double alpha, const Matrix& A, bool trans_a, const Matrix& B, bool tra
   gemm_blocks(alpha, A, trans_a, B, trans_b, beta, C);
 }
 
+void add_symmetric_product(Eigen::Ref<const Matrix> A, bool trans_a, Eigen::Ref<const Matrix> B,
+                           bool trans_b, Matrix& C) {
+  const Index n = C.rows(), k = n / 2, r = n - k;
+  // Rows [0, k) of op(A) are the first k rows of A or columns of A'; the last r likewise.
+  auto rows_of_op_a = [&](Index first, Index count) {
+    return trans_a ? Eigen::Ref<const Matrix>(A.middleCols(first, count))
+                   : Eigen::Ref<const Matrix>(A.middleRows(first, count));
+  };
+  auto cols_of_op_b = [&](Index first, Index count) {
+    return trans_b ? Eigen::Ref<const Matrix>(B.middleRows(first, count))
+                   : Eigen::Ref<const Matrix>(B.middleCols(first, count));
+  };
+  gemm_blocks(1.0, rows_of_op_a(0, k), trans_a, B, trans_b, 1.0, C.topRows(k));
+  gemm_blocks(1.0, rows_of_op_a(k, r), trans_a, cols_of_op_b(k, r), trans_b, 1.0,
+              C.bottomRightCorner(r, r));
+  C.bottomLeftCorner(r, k) = C.topRightCorner(k, r).transpose();
+}
+
 Matrix product(const Matrix& A, bool trans_a, const Matrix& B, bool trans_b) {
   Matrix C;
   gemm(1.0, A, trans_a, B, trans_b, 0.0, C);

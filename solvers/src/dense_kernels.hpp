@@ -21,6 +21,12 @@ void gemm(double alpha, const Matrix& A, bool trans_a, const Matrix& B, bool tra
 void gemm_blocks(double alpha, Eigen::Ref<const Matrix> A, bool trans_a,
                  Eigen::Ref<const Matrix> B, bool trans_b, double beta, Eigen::Ref<Matrix> C);
 
+// C <- C + op(A) op(B) when C (n x n, symmetric on entry) and the product are symmetric:
+// the first n / 2 rows and the last diagonal block are multiplied (3/4 of the flops) and
+// the lower off-diagonal block mirrored from the upper one.
+void add_symmetric_product(Eigen::Ref<const Matrix> A, bool trans_a, Eigen::Ref<const Matrix> B,
+                           bool trans_b, Matrix& C);
+
 // op(A) op(B) as a new matrix.
 Matrix product(const Matrix& A, bool trans_a, const Matrix& B, bool trans_b);
 

@@ -158,8 +158,8 @@ bool dense_step(Doubling& s, DenseStepBuffers& b, double& rcond) {
   gemm(1.0, s.A, false, b.WAG, false, 0.0, b.AWAG);          // A W^-1 [A G]
   gemm_blocks(1.0, s.H, false, b.WAG.leftCols(n), false, 0.0, b.T);  // H W^-1 A
   b.Hnew = s.H;
-  gemm(1.0, s.A, true, b.T, false, 1.0, b.Hnew);                       // H + A' H W^-1 A
-  gemm_blocks(1.0, b.AWAG.rightCols(n), false, s.A, true, 1.0, s.G);  // G + A W^-1 G A'
+  add_symmetric_product(s.A, true, b.T, false, b.Hnew);                 // H + A' H W^-1 A
+  add_symmetric_product(b.AWAG.rightCols(n), false, s.A, true, s.G);  // G + A W^-1 G A'
   s.A = b.AWAG.leftCols(n);                                            // A W^-1 A
   return true;
 }
@@ -184,7 +184,7 @@ bool factored_step(Doubling& s, DenseStepBuffers& b, double& rcond) {
   const Matrix CSZ = product(CS, false, Z, true);  // C^-1 S Z'
   gemm(1.0, s.H, false, s.A, false, 0.0, b.T);     // H A
   b.Hnew = s.H;
-  gemm(1.0, s.A, true, b.T, false, 1.0, b.Hnew);  // H + A'H A
+  add_symmetric_product(s.A, true, b.T, false, b.Hnew);  // H + A'H A
   gemm(-1.0, Z, false, CSZ, false, 1.0, b.Hnew);  // - Z C^-1 S Z'
   gemm(1.0, s.A, false, s.A, false, 0.0, b.T);    // A A
   gemm(-1.0, AU, false, CSZ, false, 1.0, b.T);    // - A U C^-1 S Z'
