@@ -31,7 +31,9 @@ foreach(source ${KESTREL_BENCHMARK_SOURCES})
     target_compile_definitions(kestrel_${name} PRIVATE KESTREL_SHARED_DIR="${shared_dir}")
   endif()
 endforeach()
-# The Riccati benchmark uses the CAREX / DAREX generators and the shared harness.
-if(TARGET kestrel_riccati_benchmark)
-  target_link_libraries(kestrel_riccati_benchmark PRIVATE kestrel_riccati_benchmarks)
-endif()
+# The Riccati benchmarks use the CAREX / DAREX generators and the shared harness.
+foreach(name kestrel_riccati_benchmark kestrel_matrix_equations_benchmark)
+  if(TARGET ${name})
+    target_link_libraries(${name} PRIVATE kestrel_riccati_benchmarks)
+  endif()
+endforeach()
