@@ -4,6 +4,7 @@
 #include <limits>
 #include <sstream>
 
+#include "dense_kernels.hpp"
 #include "schur_kernels.hpp"
 #include "triangular_lyapunov.hpp"
 
@@ -16,14 +17,14 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // Relative residuals exactly as documented in LyapunovResult.
 double continuous_residual(const Matrix& A, const Matrix& X, const Matrix& Q, LyapunovForm form) {
-  const Matrix AX = form == LyapunovForm::standard ? Matrix(A * X) : Matrix(A.transpose() * X);
+  const Matrix AX = detail::product(A, form != LyapunovForm::standard, X, false);
   const Matrix R = AX + AX.transpose() + Q;
   return R.norm() / std::max(2.0 * A.norm() * X.norm() + Q.norm(), 1e-300);
 }
 
 double discrete_residual(const Matrix& A, const Matrix& X, const Matrix& Q, LyapunovForm form) {
-  const Matrix AXA = form == LyapunovForm::standard ? Matrix(A * X * A.transpose())
-                                                    : Matrix(A.transpose() * X * A);
+  const bool standard = form == LyapunovForm::standard;
+  const Matrix AXA = detail::product(detail::product(A, !standard, X, false), false, A, standard);
   const Matrix R = AXA - X + Q;
   const double norm_a = A.norm();
   return R.norm() / std::max((norm_a * norm_a + 1.0) * X.norm() + Q.norm(), 1e-300);
@@ -109,12 +110,14 @@ LyapunovResult LyapunovSolver::solve(const Matrix& Q, const LyapunovOptions& opt
     return info == 0;
   };
 
-  Matrix Y = -(U_.transpose() * Q * U_);
-  Y = (0.5 * (Y + Y.transpose())).eval();  // eval: transpose aliases Y
+  // Products in BLAS (dense_kernels.hpp): Eigen's are single-threaded without -march.
+  Matrix Y = detail::product(U_, true, detail::product(Q, false, U_, false), false);
+  Y *= -1.0;
+  detail::symmetrize_in_place(Y);
   const bool regular = solve_schur(Y, false, true);
   const double solve_scale = result.scale;
-  result.X.noalias() = U_ * Y * U_.transpose();
-  result.X = (0.5 * (result.X + result.X.transpose())).eval();
+  result.X = detail::product(detail::product(U_, false, Y, false), false, U_, true);
+  detail::symmetrize_in_place(result.X);
 
   const double norm_a = A.norm();
   const double operator_norm = discrete ? norm_a * norm_a + 1.0 : 2.0 * norm_a;
