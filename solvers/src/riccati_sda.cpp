@@ -75,8 +75,8 @@ bool cayley_transform(const RiccatiData& d, double gamma, const InputFactor& fac
   }
   const DenseLU v_lu(std::move(V));
   if (!(v_lu.rcond() > kShiftRcond)) return false;
-  s.A = v_lu.inverse();
-  s.A *= 2.0 * gamma;
+  const Matrix V_inv = v_lu.inverse();
+  s.A = (2.0 * gamma) * V_inv;
   s.A.diagonal().array() += 1.0;  // I + 2 gamma V^-1
   if (factor.usable) {
     const Index m = d.m;
@@ -96,10 +96,9 @@ bool cayley_transform(const RiccatiData& d, double gamma, const InputFactor& fac
     s.G *= 2.0 * gamma;
     s.factored = false;
   }
-  // H0 = 2 gamma V^-T (Ag^-T Qt)' (Qt symmetric).
-  s.H = AgtQ.transpose();
-  v_lu.solve_in_place(s.H, true);
-  s.H *= 2.0 * gamma;
+  // H0 = 2 gamma V^-T (Ag^-T Qt)' (Qt symmetric): a product with the inverse at hand, which
+  // is cheaper than a solve with n right-hand sides.
+  gemm(2.0 * gamma, V_inv, true, AgtQ, true, 0.0, s.H);
   return true;
 }
 
