@@ -588,9 +588,11 @@ Matrix reduced_residual(const RiccatiData& d, const Matrix& Y) {
     res += d.Qt;
     gemm(-1.0, Y, false, product(d.Gt, false, Y, false), false, 1.0, res);  // - Y Gt Y
   } else {
-    const Index n = d.n;
-    const Matrix W = (Matrix::Identity(n, n) + d.Gt * Y).partialPivLu().solve(d.At);
-    res = d.At.transpose() * Y * W + d.Qt - Y;
+    Matrix I_GY = product(d.Gt, false, Y, false);
+    I_GY.diagonal().array() += 1.0;
+    const Matrix W = DenseLU(std::move(I_GY)).solve(d.At);  // (I + Gt Y)^-1 At
+    res = d.Qt - Y;
+    gemm(1.0, d.At, true, product(Y, false, W, false), false, 1.0, res);  // + At'Y W
   }
   return 0.5 * (res + res.transpose());
 }
