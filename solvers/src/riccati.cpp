@@ -28,6 +28,9 @@ constexpr double kSingularRcond = 10.0 * kEps;
 constexpr double kReducedRcond = 1e-12;
 // A returned X whose relative residual exceeds this is not a solution to working accuracy.
 constexpr double kResidualLimit = 1e-8;
+// Above this eps * cond the forward-error floor is also computed componentwise (CARE), at
+// the cost of one more 1-norm estimate (about five Lyapunov solves).
+constexpr double kComponentwiseFloorFrom = 1e-8;
 
 std::string num(double value) {
   std::ostringstream os;
@@ -154,11 +157,16 @@ detail::RiccatiData normalize(const RiccatiProblem& p, const RiccatiOptions& opt
 }
 
 // What the certificate knows about the closed loop of X: Acr = E^-1 Ac in reduced
-// coordinates, its eigenvalues, and (when the condition is to be estimated) its real Schur
-// form, which the Lyapunov solves of the estimate reuse.
+// coordinates, the diagonal balancing D of it (dgebal) and the eigenvalues of the balanced
+// Ab = D^-1 Acr D, with (when the condition is to be estimated) its real Schur form, which
+// the Lyapunov solves of the estimate reuse. Balancing is what makes that Schur form
+// accurate on badly scaled data: its backward error is eps ||Ab||, not eps ||Acr||
+// (CAREX 4.4: ||Acr||_F = 6e11, ||Ab||_1 = 3e4).
 struct ClosedLoop {
   Matrix Acr;
-  detail::RealSchur schur;  // T, U empty unless with_vectors
+  Vector scaling;               // the diagonal of D
+  double balanced_norm1 = 0.0;  // ||Ab||_1
+  detail::RealSchur schur;      // of Ab; T, U empty unless with_vectors
   bool with_vectors = false;
   Complex worst;  // the eigenvalue nearest the boundary (or the first within its bound)
   double margin = 0.0;
@@ -173,20 +181,23 @@ double boundary_distance(const Complex& z, bool discrete) {
   return discrete ? 1.0 - std::abs(z) : -z.real();
 }
 
-// Closed-loop eigenvalues of Acr: a Schur form with vectors when they will be reused by the
-// condition estimate, else eigenvalues only (dgeev without vectors, about half the cost).
-// X is stabilizing when every eigenvalue is farther inside than its first-order error bound
-// eps ||Acr||_1 / s (dtrsna, LAPACK Users' Guide 4.8.1): rounding of that size cannot move it
-// across the boundary. The bounds are computed only for eigenvalues within sqrt(eps)
-// ||Acr||_1 of it (CAREX 2.8: margin 5e-13 with s = 1, well above its bound 7e-16).
+// Closed-loop eigenvalues of Ab = D^-1 Acr D: a Schur form with vectors when they will be
+// reused by the condition estimate, else eigenvalues only (dgeev without vectors, about half
+// the cost). X is stabilizing when every eigenvalue is farther inside than its first-order
+// error bound eps ||Ab||_1 / s (dtrsna, LAPACK Users' Guide 4.8.1): rounding of that size
+// cannot move it across the boundary. The bounds are computed only for eigenvalues within
+// sqrt(eps) ||Ab||_1 of it (CAREX 2.8: margin 5e-13 with s = 1, well above its bound 7e-16).
 ClosedLoop closed_loop_spectrum(const detail::RiccatiData& d, Matrix Acr, bool with_vectors) {
   ClosedLoop cl;
   cl.Acr = std::move(Acr);
   cl.with_vectors = with_vectors;
+  Matrix balanced = cl.Acr;
+  cl.scaling = detail::balance_scaling(balanced);
+  cl.balanced_norm1 = d.n > 0 ? balanced.cwiseAbs().colwise().sum().maxCoeff() : 0.0;
   if (with_vectors) {
-    cl.schur = detail::real_schur(cl.Acr);
+    cl.schur = detail::real_schur(balanced);
   } else {
-    cl.schur.eigenvalues = detail::eigenvalues_only(cl.Acr, cl.schur.info);
+    cl.schur.eigenvalues = detail::eigenvalues_only(balanced, cl.schur.info);
   }
   cl.margin = std::numeric_limits<double>::infinity();
   for (Index i = 0; i < d.n; ++i) {
@@ -200,13 +211,10 @@ ClosedLoop closed_loop_spectrum(const detail::RiccatiData& d, Matrix Acr, bool w
     cl.inside = d.n == 0;
     return cl;
   }
-  // Near the boundary: the error bounds, on the balanced closed loop D^-1 Acr D (dgebal),
-  // whose QR backward error is what rounding commits (CAREX 4.4: ||Acr|| ~ 1e12).
-  Matrix balanced = cl.Acr;
-  const double norm1 = detail::balance_in_place(balanced);
+  const double norm1 = cl.balanced_norm1;
   const double near = std::sqrt(kEps) * std::max(norm1, 1e-300);
   if (cl.margin > near) return cl;
-  const detail::RealSchur schur = detail::real_schur(balanced);
+  const detail::RealSchur schur = with_vectors ? cl.schur : detail::real_schur(balanced);
   if (schur.info != 0) return cl;
   std::vector<bool> select(static_cast<std::size_t>(d.n));
   for (Index i = 0; i < d.n; ++i)
@@ -240,8 +248,10 @@ ClosedLoop closed_loop_spectrum(const detail::RiccatiData& d, Matrix Acr, bool w
 void estimate_condition(const detail::RiccatiData& d, const Matrix& X, ClosedLoop& cl,
                         RiccatiResult& r) {
   const Index n = d.n;
+  const Vector& D = cl.scaling;
+  const Vector D_inv = D.cwiseInverse();
   if (!cl.with_vectors) {
-    cl.schur = detail::real_schur(cl.Acr);
+    cl.schur = detail::real_schur(D_inv.asDiagonal() * cl.Acr * D.asDiagonal());
     cl.with_vectors = true;
   }
   const Matrix Y = detail::reduced_from_x(d, X);
@@ -255,8 +265,14 @@ void estimate_condition(const detail::RiccatiData& d, const Matrix& X, ClosedLoo
   const Matrix& U = cl.schur.U;
   bool perturbed = false;
   Matrix C;
-  // V <- Omega^-1(V) (adjoint false) or Omega^-T(V) (adjoint true).
+  // V <- Omega^-1(V) (adjoint false) or Omega^-T(V) (adjoint true), through the balanced
+  // Ab = D^-1 Acr D = U T U': with Omega_b the operator of Ab, Omega^-1(V) =
+  // D^-1 Omega_b^-1(D V D) D^-1 and Omega^-T(V) = D Omega_b^-T(D^-1 V D^-1) D (exact: D is
+  // a power-of-2 diagonal), so the estimate is of the equation as given, solved accurately.
   auto omega_inverse = [&](Matrix& V, bool adjoint) {
+    const Vector& inner = adjoint ? D_inv : D;
+    const Vector& outer = adjoint ? D : D_inv;
+    V = inner.asDiagonal() * V * inner.asDiagonal();
     detail::gemm(1.0, U, true, detail::product(V, false, U, false), false, 0.0, C);  // U'VU
     if (!d.discrete) {
       int info = 0;
@@ -270,6 +286,7 @@ void estimate_condition(const detail::RiccatiData& d, const Matrix& X, ClosedLoo
       perturbed = perturbed || !ok;
     }
     detail::gemm(1.0, U, false, detail::product(C, false, U, true), false, 0.0, V);  // U C U'
+    V = outer.asDiagonal() * V * outer.asDiagonal();
   };
   const Matrix M = d.discrete ? detail::product(Y, false, cl.Acr, false) : Y;
   const double q = d.Qt.norm() / y_norm, a = d.At.norm() / y_norm, g = d.Gt.norm() / y_norm;
@@ -295,11 +312,40 @@ void estimate_condition(const detail::RiccatiData& d, const Matrix& X, ClosedLoo
   const double cond = 3.0 * joint;
   r.rcond = cond > 0.0 ? 1.0 / cond : kNaN;
   // First-order error: the Newton correction N = Omega^-1(-Res(Y)), plus the rounding
-  // floor eps * cond.
+  // floor: eps * cond, or (CARE) the componentwise floor where that is smaller.
   Matrix N = -detail::reduced_residual(d, Y);
   omega_inverse(N, false);
-  r.forward_error_bound = N.norm() / y_norm + kEps * cond;
-  if (perturbed) r.rcond = std::min(r.rcond, kEps);
+  double floor = kEps * cond;
+  if (!d.discrete && floor > kComponentwiseFloorFrom) {
+    // Rounding in forming the residual (and in storing the data) changes it entrywise by at
+    // most F = eps (4|Qt| + (n+4)(|At'||Y| + |Y||At|) + 2(n+1)|Y||Gt||Y|) (Higham 1993, the
+    // practical bound of SLICOT SB02QD), which moves Y by Omega^-1 of it: max |dY_ij| <=
+    // ||Omega^-1 diag(F)||_inf, the 1-norm of its adjoint diag(F) Omega^-T, and
+    // ||dY||_F <= n max |dY_ij|. Unlike eps * cond it is invariant under diagonal scaling:
+    // CAREX 4.4 (rcond 2e-16 for the equation as given) gets 3e-5 instead of 1.1.
+    const Matrix Ya = Y.cwiseAbs(), Aa = d.At.cwiseAbs();
+    const Matrix AY = detail::product(Aa, true, Ya, false);
+    Matrix F = 4.0 * kEps * d.Qt.cwiseAbs();
+    F += double(n + 4) * kEps * (AY + AY.transpose());
+    detail::gemm(2.0 * double(n + 1) * kEps, Ya, false,
+                 detail::product(Matrix(d.Gt.cwiseAbs()), false, Ya, false), false, 1.0, F);
+    const double entry = detail::estimate_operator_norm1(n, n, [&](Matrix& V, bool adjoint) {
+      if (!adjoint) {
+        omega_inverse(V, true);
+        V = F.cwiseProduct(V);
+      } else {
+        V = F.cwiseProduct(V);
+        omega_inverse(V, false);
+      }
+    });
+    floor = std::min(floor, double(n) * entry / y_norm);
+  }
+  r.forward_error_bound = N.norm() / y_norm + floor;
+  // A perturbed Lyapunov solve: Omega is singular to working precision even after balancing.
+  if (perturbed) {
+    r.rcond = std::min(r.rcond, kEps);
+    r.forward_error_bound = std::max(r.forward_error_bound, 1.0);
+  }
 }
 
 // The status of a certified X from its residual, closed-loop margin and rcond.
@@ -320,9 +366,12 @@ void certificate_status(const detail::RiccatiData& d, const ClosedLoop& cl, Ricc
     r.status = Status::ill_conditioned;
     r.message = "relative residual " + num(r.relative_residual) + " > " + num(residual_limit) +
                 ": X does not solve the equation to working accuracy (rcond " + num(r.rcond) + ")";
-  } else if (r.rcond < kEps) {
+  } else if (r.forward_error_bound >= 1.0) {
+    // Not rcond < eps alone: Byers' number is normwise, and on badly scaled data (CAREX 4.4,
+    // rcond 2e-16) the componentwise floor of the bound still certifies digits.
     r.status = Status::ill_conditioned;
-    r.message = "estimated rcond " + num(r.rcond) + " < eps: no digit of X is reliable";
+    r.message = "forward error bound " + num(r.forward_error_bound) +
+                " >= 1: no digit of X is reliable (estimated rcond " + num(r.rcond) + ")";
   } else {
     r.status = Status::ok;
     r.message.clear();

@@ -88,13 +88,20 @@ Vector eigenvalue_error_bounds(const Matrix& T, const std::vector<bool>& select,
 }
 
 double balance_in_place(Matrix& A) {
+  if (A.rows() == 0) return 0.0;
+  balance_scaling(A);
+  return A.cwiseAbs().colwise().sum().maxCoeff();
+}
+
+Vector balance_scaling(Matrix& A) {
   const Index n = A.rows();
-  if (n == 0) return 0.0;
+  Vector scale = Vector::Ones(n);
+  if (n == 0) return scale;
   const lapack_int ln = static_cast<lapack_int>(n);
   lapack_int ilo = 1, ihi = ln;
-  Vector scale(n);
-  LAPACKE_dgebal(LAPACK_COL_MAJOR, 'S', ln, A.data(), ln, &ilo, &ihi, scale.data());
-  return A.cwiseAbs().colwise().sum().maxCoeff();
+  if (LAPACKE_dgebal(LAPACK_COL_MAJOR, 'S', ln, A.data(), ln, &ilo, &ihi, scale.data()) != 0)
+    scale.setOnes();
+  return scale;
 }
 
 std::vector<Index> diagonal_blocks(const Matrix& T) {

@@ -37,6 +37,9 @@ Vector eigenvalue_error_bounds(const Matrix& T, const std::vector<bool>& select,
 // of the balanced matrix.
 double balance_in_place(Matrix& A);
 
+// The same balancing, returning the diagonal of D (powers of 2, so D^-1 A D is exact).
+Vector balance_scaling(Matrix& A);
+
 // Start index of each diagonal block of an upper quasi-triangular T, plus n at the end.
 std::vector<Index> diagonal_blocks(const Matrix& T);
 
