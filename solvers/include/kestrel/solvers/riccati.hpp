@@ -69,7 +69,9 @@ struct RiccatiResult {
   // rcond(R) < 1e-12, or X not stabilizing).
   double rcond = 0.0;
   // First-order estimate of ||X - X*||_F / ||X||_F: the Newton correction
-  // ||Omega^-1(Res)||_F / ||X||_F plus the rounding floor eps / rcond (NaN with rcond).
+  // ||Omega^-1(Res)||_F / ||X||_F plus the rounding floor eps / rcond or (CARE) where smaller
+  // the componentwise floor of SLICOT SB02QD's FERR, which is invariant under diagonal
+  // scaling (NaN with rcond). Status ill_conditioned when it is >= 1.
   double forward_error_bound = 0.0;
   // CARE: -max Re lambda(Ac); DARE: 1 - max |lambda(Ac)|. Positive means stabilizing.
   double closed_loop_margin = 0.0;
