@@ -8,18 +8,17 @@
 #include <cmath>
 #include <complex>
 #include <limits>
+#include <vector>
 
 #define lapack_complex_float std::complex<float>
 #define lapack_complex_double std::complex<double>
 #include <lapacke.h>
 
 #include "riccati_backends.hpp"
+#include "schur_kernels.hpp"
 
 namespace kestrel::solvers::detail {
 namespace {
-
-// As in riccati_schur.cpp: relative distance to the axis / circle that counts as on it.
-constexpr double kAxisTolerance = 1e-10;
 
 lapack_logical select_left_half(const double* ar, const double*, const double* b) {
   return *b > 0.0 && *ar < 0.0;
@@ -62,6 +61,7 @@ BackendOutput riccati_generalized_schur(const RiccatiData& d, const RiccatiOptio
   const double lm = L.norm(), mm = M.norm();
   const double sigma = (!d.discrete && lm > 0.0 && mm > 0.0) ? lm / mm : 1.0;
   L /= sigma;
+  const double pencil_norm = std::sqrt(L.squaredNorm() + M.squaredNorm());  // ||(L, M)||_F
   const lapack_int n2 = static_cast<lapack_int>(2 * n);
   Vector ar(2 * n), ai(2 * n), beta(2 * n);
   Matrix Qz(2 * n, 2 * n), Z(2 * n, 2 * n);
@@ -76,17 +76,30 @@ BackendOutput riccati_generalized_schur(const RiccatiData& d, const RiccatiOptio
     out.message = "gschur: the QZ algorithm failed (LAPACK info " + std::to_string(info) + ")";
     return out;
   }
+  // L, M now hold the generalized Schur form (S, T). An eigenvalue is on the axis / circle to
+  // working precision when its chordal distance from it does not exceed its own first-order
+  // error bound eps ||(L, M)||_F / s (dtgsna): the backward error of QZ can move it across.
+  // Only eigenvalues within sqrt(eps) of the boundary are examined (eigenvectors of those only).
+  const double eps = std::numeric_limits<double>::epsilon();
+  Vector distance(2 * n);
+  std::vector<bool> near(static_cast<std::size_t>(2 * n), false);
+  bool any = false;
   for (Index i = 0; i < 2 * n; ++i) {
-    const double modulus = std::hypot(ar(i), ai(i));
-    if (beta(i) <= kAxisTolerance * modulus) continue;  // infinite eigenvalue
-    const Complex z = Complex(ar(i), ai(i)) / beta(i);
-    const bool on = d.discrete ? std::abs(modulus - beta(i)) <= kAxisTolerance * beta(i)
-                               : std::abs(ar(i)) <= kAxisTolerance * (beta(i) + modulus);
-    if (on) {
+    distance(i) = chordal_boundary_distance(ar(i), ai(i), beta(i), d.discrete);
+    near[i] = distance(i) <= std::sqrt(eps);
+    any = any || near[i];
+  }
+  if (any) {
+    const Vector bound = generalized_eigenvalue_error_bounds(L, M, near, pencil_norm);
+    for (Index i = 0; i < 2 * n; ++i) {
+      if (!near[i] || distance(i) > bound(i)) continue;
+      const Complex z = Complex(ar(i), ai(i)) / beta(i);
       out.status = Status::eigenvalues_on_axis;
       out.message = std::string("gschur: pencil eigenvalue ") + format_complex(z * sigma) +
                     (d.discrete ? " lies on the unit circle" : " lies on the imaginary axis") +
-                    ": no stabilizing solution";
+                    " to working precision (chordal distance " + message_number(distance(i)) +
+                    " <= its error bound " + message_number(bound(i)) +
+                    "): no stabilizing solution";
       return out;
     }
   }

@@ -5,6 +5,7 @@
 #include <complex>
 #include <limits>
 #include <sstream>
+#include <vector>
 
 #define lapack_complex_float std::complex<float>
 #define lapack_complex_double std::complex<double>
@@ -17,9 +18,6 @@ namespace kestrel::solvers::detail {
 namespace {
 
 constexpr double kEps = std::numeric_limits<double>::epsilon();
-// DARE: eigenvalues of the symplectic pencil with ||lambda| - 1| below this, relative to the
-// scale of the pencil, count as on the circle (the CARE uses per-eigenvalue error bounds).
-constexpr double kCircleTolerance = 1e-10;
 // U11 with a reciprocal condition number below this gives no digit of X.
 constexpr double kU11Rcond = 1e3 * kEps;
 
@@ -64,7 +62,9 @@ BackendOutput riccati_schur(const RiccatiData& d, const RiccatiOptions&) {
   double scale = 0.0;
   Vector beta = Vector::Ones(2 * n);
   Vector balance = Vector::Ones(2 * n);
-  Matrix H;  // CARE: the balanced Hamiltonian, then its Schur form
+  Matrix H;     // CARE: the balanced Hamiltonian, then its Schur form
+  Matrix L, M;  // DARE: the symplectic pencil, then its generalized Schur form
+  double pencil_norm = 0.0;
   if (!d.discrete) {
     H.resize(2 * n, 2 * n);
     H << d.At, -Gs, -Qs, -d.At.transpose();
@@ -78,9 +78,11 @@ BackendOutput riccati_schur(const RiccatiData& d, const RiccatiOptions&) {
                          wr.data(), wi.data(), Z.data(), n2);
   } else {
     // L - z M with L = [At 0; -Qt I], M = [I Gt; 0 At'].
-    Matrix L = Matrix::Zero(2 * n, 2 * n), M = Matrix::Zero(2 * n, 2 * n);
+    L.resize(2 * n, 2 * n);
+    M.resize(2 * n, 2 * n);
     L << d.At, Matrix::Zero(n, n), -Qs, Matrix::Identity(n, n);
     M << Matrix::Identity(n, n), Gs, Matrix::Zero(n, n), d.At.transpose();
+    pencil_norm = std::sqrt(L.squaredNorm() + M.squaredNorm());
     Matrix Qz(2 * n, 2 * n);
     info = LAPACKE_dgges(LAPACK_COL_MAJOR, 'N', 'V', 'S', select_inside_circle, n2, L.data(), n2,
                          M.data(), n2, &sdim, wr.data(), wi.data(), beta.data(), Qz.data(), n2,
@@ -119,13 +121,27 @@ BackendOutput riccati_schur(const RiccatiData& d, const RiccatiOptions&) {
       }
     }
   } else {
+    // The same test on the symplectic pencil: the chordal distance of each eigenvalue from the
+    // unit circle against its error bound eps ||(L, M)||_F / s (dtgsna), for eigenvalues
+    // within sqrt(eps) of the circle.
+    Vector distance(2 * n);
+    std::vector<bool> near(static_cast<std::size_t>(2 * n), false);
+    bool any = false;
     for (Index i = 0; i < 2 * n; ++i) {
-      const double modulus = std::hypot(wr(i), wi(i));
-      if (std::abs(modulus - beta(i)) <= kCircleTolerance * std::max(beta(i), modulus)) {
+      distance(i) = chordal_boundary_distance(wr(i), wi(i), beta(i), true);
+      near[i] = distance(i) <= std::sqrt(kEps);
+      any = any || near[i];
+    }
+    if (any) {
+      const Vector bound = generalized_eigenvalue_error_bounds(L, M, near, pencil_norm);
+      for (Index i = 0; i < 2 * n; ++i) {
+        if (!near[i] || distance(i) > bound(i)) continue;
         const Complex z = Complex(wr(i), wi(i)) / beta(i);
         out.status = Status::eigenvalues_on_axis;
         out.message = "schur: symplectic pencil eigenvalue " + format_complex(z) +
-                      " lies on the unit circle: no stabilizing solution";
+                      " lies on the unit circle to working precision (chordal distance " +
+                      message_number(distance(i)) + " <= its error bound " +
+                      message_number(bound(i)) + "): no stabilizing solution";
         return out;
       }
     }

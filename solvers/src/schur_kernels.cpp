@@ -87,6 +87,69 @@ Vector eigenvalue_error_bounds(const Matrix& T, const std::vector<bool>& select,
   return bound;
 }
 
+Vector generalized_eigenvalue_error_bounds(const Matrix& S, const Matrix& T,
+                                           const std::vector<bool>& select, double pencil_norm) {
+  const Index n = S.rows();
+  const double inf = std::numeric_limits<double>::infinity();
+  Vector bound = Vector::Constant(n, inf);
+  // As in eigenvalue_error_bounds: a 2 x 2 block of S is a complex pair, selected together.
+  std::vector<lapack_int> sel(static_cast<std::size_t>(n), 0);
+  Index count = 0;
+  for (Index i = 0; i < n; ++i) {
+    const bool pair_start = i + 1 < n && S(i + 1, i) != 0.0;
+    if (pair_start) {
+      const bool chosen = select[i] || select[i + 1];
+      sel[i] = sel[i + 1] = chosen ? 1 : 0;
+      count += chosen ? 2 : 0;
+      ++i;
+    } else {
+      sel[i] = select[i] ? 1 : 0;
+      count += select[i] ? 1 : 0;
+    }
+  }
+  if (count == 0) return bound;
+  const std::vector<lapack_int> chosen = sel;
+  const lapack_int ln = static_cast<lapack_int>(n), lm = static_cast<lapack_int>(count);
+  Matrix VL(n, count), VR(n, count);
+  lapack_int m = 0;
+  if (LAPACKE_dtgevc(LAPACK_COL_MAJOR, 'B', 'S', sel.data(), ln, S.data(), ln, T.data(), ln,
+                     VL.data(), ln, VR.data(), ln, lm, &m) != 0)
+    return bound;
+  sel = chosen;
+  Vector s(count), dif(count);
+  // The _work interface with explicit workspace (LWORK >= N for JOB = 'E'): LAPACKE_dtgsna
+  // with its own workspace query segfaulted here (Debian 12 LAPACKE).
+  const lapack_int lwork = std::max<lapack_int>(1, ln);
+  std::vector<double> work(static_cast<std::size_t>(lwork));
+  std::vector<lapack_int> iwork(static_cast<std::size_t>(n + 6));
+  if (LAPACKE_dtgsna_work(LAPACK_COL_MAJOR, 'E', 'S', sel.data(), ln, S.data(), ln, T.data(), ln,
+                          VL.data(), ln, VR.data(), ln, s.data(), dif.data(), lm, &m, work.data(),
+                          lwork, iwork.data()) != 0)
+    return bound;
+  constexpr double kEps = std::numeric_limits<double>::epsilon();
+  Index k = 0;
+  for (Index i = 0; i < n; ++i)
+    if (chosen[i] != 0) {
+      bound(i) = s(k) > 0.0 ? kEps * pencil_norm / s(k) : inf;
+      ++k;
+    }
+  return bound;
+}
+
+double chordal_boundary_distance(double alpha_re, double alpha_im, double beta, bool unit_circle) {
+  // Stereographic image of z = alpha / beta on the unit sphere: (2 Re(z), 2 Im(z), |z|^2 - 1)
+  // / (|z|^2 + 1), homogeneous in (alpha, beta). The axis is the great circle x1 = 0, the unit
+  // circle the equator x3 = 0; the angle to a great circle is asin |x_k|, and the chordal
+  // metric is sin(angle / 2) (half the Euclidean chord of the unit sphere).
+  const double modulus = std::hypot(alpha_re, alpha_im);
+  const double scale = std::max(modulus, beta);
+  if (!(scale > 0.0)) return 0.0;  // 0 / 0: an indeterminate (singular) pencil
+  const double a = modulus / scale, b = beta / scale, ar = alpha_re / scale;
+  const double coordinate = unit_circle ? std::abs(a - b) * (a + b) / (a * a + b * b)
+                                        : 2.0 * std::abs(ar) * b / (a * a + b * b);
+  return std::sin(0.5 * std::asin(std::min(coordinate, 1.0)));
+}
+
 double balance_in_place(Matrix& A) {
   if (A.rows() == 0) return 0.0;
   balance_scaling(A);

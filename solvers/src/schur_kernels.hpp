@@ -33,6 +33,19 @@ ComplexSchur complex_schur(const Matrix& A);
 // (select either member). An eigenvalue with s_i = 0 gets +inf.
 Vector eigenvalue_error_bounds(const Matrix& T, const std::vector<bool>& select, double norm1);
 
+// First-order error bounds, in the chordal metric chord(a, b) = |a - b| / sqrt((1 + |a|^2)
+// (1 + |b|^2)), of selected eigenvalues of a real generalized Schur form (S, T) (dgges):
+// eps ||(A, B)||_F / s_i with s_i the reciprocal condition number of dtgsna (eigenvectors from
+// dtgevc); LAPACK Users' Guide section 4.11.1.3. pencil_norm = ||(A, B)||_F of the pencil whose
+// Schur form (S, T) is. Complex pairs as in eigenvalue_error_bounds; s_i = 0 gives +inf.
+Vector generalized_eigenvalue_error_bounds(const Matrix& S, const Matrix& T,
+                                           const std::vector<bool>& select, double pencil_norm);
+
+// Chordal distance of the eigenvalue (alpha_re + i alpha_im) / beta (beta >= 0, as dgges
+// returns it; beta = 0 is infinite) from the imaginary axis (unit_circle false) or the unit
+// circle: both are great circles of the Riemann sphere (the axis through infinity).
+double chordal_boundary_distance(double alpha_re, double alpha_im, double beta, bool unit_circle);
+
 // Diagonal balancing A <- D^-1 A D (dgebal, scaling only, no permutation); returns ||A||_1
 // of the balanced matrix.
 double balance_in_place(Matrix& A);
