@@ -67,7 +67,8 @@ Vector eigenvalue_error_bounds(const Matrix& T, const std::vector<bool>& select,
   if (count == 0) return bound;
   const std::vector<lapack_int> chosen = sel;  // dtrevc rewrites sel for complex pairs
   const lapack_int ln = static_cast<lapack_int>(n), lm = static_cast<lapack_int>(count);
-  Matrix VL(n, count), VR(n, count);
+  // Zero-initialized: LAPACKE may NaN-check VL and VR on input (see below).
+  Matrix VL = Matrix::Zero(n, count), VR = Matrix::Zero(n, count);
   lapack_int m = 0;
   if (LAPACKE_dtrevc(LAPACK_COL_MAJOR, 'B', 'S', sel.data(), ln, T.data(), ln, VL.data(), ln,
                      VR.data(), ln, lm, &m) != 0)
@@ -110,7 +111,9 @@ Vector generalized_eigenvalue_error_bounds(const Matrix& S, const Matrix& T,
   if (count == 0) return bound;
   const std::vector<lapack_int> chosen = sel;
   const lapack_int ln = static_cast<lapack_int>(n), lm = static_cast<lapack_int>(count);
-  Matrix VL(n, count), VR(n, count);
+  // Zero-initialized: LAPACKE NaN-checks VL and VR on input, and uninitialized memory made
+  // dtgevc return -12 at random (CAREX 2.9 called on the axis with an infinite bound).
+  Matrix VL = Matrix::Zero(n, count), VR = Matrix::Zero(n, count);
   lapack_int m = 0;
   if (LAPACKE_dtgevc(LAPACK_COL_MAJOR, 'B', 'S', sel.data(), ln, S.data(), ln, T.data(), ln,
                      VL.data(), ln, VR.data(), ln, lm, &m) != 0)
