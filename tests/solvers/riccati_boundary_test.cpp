@@ -67,7 +67,7 @@ TEST(RiccatiBoundary, DareUncontrollableModeOnTheCircleIsNamed) {
   EXPECT_FALSE(solve_dare(p).ok());
 }
 
-// CARE: the stable, normal, unobserved block -1e-9 +- 100i (normal: eigenvalue
+// CARE: the stable, unobserved block -1e-9 +- 100i (normal: eigenvalue
 // condition 1) is decoupled from the controllable scalar part (a = 1, b = q = r = 1): X = diag(0,
 // 0, 1 + sqrt 2), closed-loop margin 1e-9. The old gschur rule |Re alpha| <= 1e-10 (beta +
 // |alpha|) on the scaled pencil reported "-1e-09+100i lies on the imaginary axis".
