@@ -161,7 +161,7 @@ detail::RiccatiData normalize(const RiccatiProblem& p, const RiccatiOptions& opt
 // Ab = D^-1 Acr D, with (when the condition is to be estimated) its real Schur form, which
 // the Lyapunov solves of the estimate reuse. Balancing is what makes that Schur form
 // accurate on badly scaled data: its backward error is eps ||Ab||, not eps ||Acr||
-// (CAREX 4.4: ||Acr||_F = 6e11, ||Ab||_1 = 3e4).
+// (CAREX 4.4: ||Acr||_F = 6e11; unbalanced, dtrsyl3 had to perturb the estimate's solves).
 struct ClosedLoop {
   Matrix Acr;
   Vector scaling;               // the diagonal of D
@@ -214,7 +214,9 @@ ClosedLoop closed_loop_spectrum(const detail::RiccatiData& d, Matrix Acr, bool w
   const double norm1 = cl.balanced_norm1;
   const double near = std::sqrt(kEps) * std::max(norm1, 1e-300);
   if (cl.margin > near) return cl;
-  const detail::RealSchur schur = with_vectors ? cl.schur : detail::real_schur(balanced);
+  detail::RealSchur computed;  // reuses cl.schur when it has vectors
+  if (!with_vectors) computed = detail::real_schur(balanced);
+  const detail::RealSchur& schur = with_vectors ? cl.schur : computed;
   if (schur.info != 0) return cl;
   std::vector<bool> select(static_cast<std::size_t>(d.n));
   for (Index i = 0; i < d.n; ++i)
