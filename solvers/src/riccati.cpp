@@ -9,6 +9,7 @@
 #include "dense_kernels.hpp"
 #include "riccati_backends.hpp"
 #include "schur_kernels.hpp"
+#include "triangular_lyapunov.hpp"
 
 namespace kestrel::solvers {
 namespace {
@@ -29,8 +30,11 @@ constexpr double kReducedRcond = 1e-12;
 // A returned X whose relative residual exceeds this is not a solution to working accuracy.
 constexpr double kResidualLimit = 1e-8;
 // Above this eps * cond the forward-error floor is also computed componentwise (CARE), at
-// the cost of one more 1-norm estimate (about five Lyapunov solves).
-constexpr double kComponentwiseFloorFrom = 1e-8;
+// the cost of one more 1-norm estimate (about five Lyapunov solves, a quarter of the whole
+// certificate at n = 400). Below it the normwise floor already certifies six digits; every
+// CAREX default whose bound the componentwise floor tightens (1.6, 2.2, 2.7, 2.9, 4.1, 4.4)
+// has eps * cond above 1e-6.
+constexpr double kComponentwiseFloorFrom = 1e-6;
 
 std::string num(double value) {
   std::ostringstream os;
@@ -271,15 +275,22 @@ void estimate_condition(const detail::RiccatiData& d, const Matrix& X, ClosedLoo
   // Ab = D^-1 Acr D = U T U': with Omega_b the operator of Ab, Omega^-1(V) =
   // D^-1 Omega_b^-1(D V D) D^-1 and Omega^-T(V) = D Omega_b^-T(D^-1 V D^-1) D (exact: D is
   // a power-of-2 diagonal), so the estimate is of the equation as given, solved accurately.
+  // A V symmetric to rounding (the residual; the estimator's symmetric iterates) is solved
+  // as its symmetric part by the recursive triangular Lyapunov kernel, twice as fast.
   auto omega_inverse = [&](Matrix& V, bool adjoint) {
     const Vector& inner = adjoint ? D_inv : D;
     const Vector& outer = adjoint ? D : D_inv;
     V = inner.asDiagonal() * V * inner.asDiagonal();
+    const bool symmetric =
+        (V - V.transpose()).norm() <= 10.0 * double(n) * kEps * V.norm();
     detail::gemm(1.0, U, true, detail::product(V, false, U, false), false, 0.0, C);  // U'VU
     if (!d.discrete) {
       int info = 0;
+      if (symmetric) detail::symmetrize_in_place(C);
       const double scale =
-          detail::triangular_sylvester(adjoint ? 'N' : 'T', adjoint ? 'T' : 'N', T, T, C, info);
+          symmetric ? detail::triangular_lyapunov(!adjoint, T, C, info)
+                    : detail::triangular_sylvester(adjoint ? 'N' : 'T', adjoint ? 'T' : 'N', T,
+                                                   T, C, info);
       perturbed = perturbed || info != 0;
       C /= scale;
     } else {
