@@ -129,6 +129,21 @@ struct DenseStepBuffers {
   DenseLU w_lu;
 };
 
+// Whether the reduced residual at Y is below target. With the input factor (CARE) the
+// quadratic term Y Gt Y = (Y Bt) R^-1 (Y Bt)' costs O(n^2 m) instead of two products.
+bool residual_meets(const RiccatiData& d, const InputFactor& factor, const Matrix& Y,
+                    double target) {
+  if (d.discrete || !factor.usable)
+    return reduced_relative_residual(d, Y, reduced_residual(d, Y)) <= target;
+  const Matrix AY = product(d.At, true, Y, false);
+  Matrix res = AY + AY.transpose();
+  res += d.Qt;
+  const Matrix YB = product(Y, false, factor.Bt, false);
+  gemm(-1.0, YB, false, product(factor.Rinv, false, YB, true), false, 1.0, res);
+  symmetrize_in_place(res);
+  return reduced_relative_residual(d, Y, res) <= target;
+}
+
 // The failure of a step: I + G H singular to working precision (rcond of W, or of C in the
 // factored form, which has the same determinant).
 BackendOutput singular_step(int step, double rcond) {
@@ -257,7 +272,7 @@ BackendOutput riccati_sda(const RiccatiData& d, const RiccatiOptions& options) {
     // residual evaluations, so the residual decides instead (a factored step costs about one).
     if (!s.factored && std::isfinite(change) &&
         new_change * (new_change / change) * (new_change / change) <= tolerance &&
-        reduced_relative_residual(d, s.H, reduced_residual(d, s.H)) <= options.target_residual) {
+        residual_meets(d, factor, s.H, options.target_residual)) {
       converged = true;
       break;
     }
