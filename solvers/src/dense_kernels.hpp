@@ -47,6 +47,8 @@ class DenseLU {
   Matrix solve(const Matrix& B, bool transpose = false) const;
   // A^-1 (dgetri).
   Matrix inverse() const;
+  // log |det A| from the diagonal of U (-inf when singular).
+  double log_abs_det() const { return lu_.diagonal().array().abs().log().sum(); }
   Index rows() const { return lu_.rows(); }
 
  private:

@@ -4,8 +4,15 @@
 //   [W12; W22 + I] Y = -[W11 + I; W21]   (least squares, 2n x n).
 #include <cmath>
 #include <limits>
+#include <complex>
 #include <sstream>
+#include <vector>
 
+#define lapack_complex_float std::complex<float>
+#define lapack_complex_double std::complex<double>
+#include <lapacke.h>
+
+#include "dense_kernels.hpp"
 #include "riccati_backends.hpp"
 
 namespace kestrel::solvers::detail {
@@ -33,20 +40,19 @@ BackendOutput riccati_sign(const RiccatiData& d, const RiccatiOptions& options) 
   const double tolerance = 10.0 * double(n2) * kEps;
   bool converged = false;
   for (int k = 0; k < options.max_iterations; ++k) {
-    Eigen::PartialPivLU<Matrix> lu(Z);
-    if (!(lu_rcond(lu) > kEps)) {
+    const DenseLU lu(Z);  // LAPACK: Eigen's LU and inverse are 3-10x slower here
+    const double rcond = lu.rcond();
+    if (!(rcond > kEps)) {
       out.status = Status::eigenvalues_on_axis;
       out.message = "sign: iterate singular to working precision (rcond " +
-                    message_number(lu_rcond(lu)) +
+                    message_number(rcond) +
                     "): the Hamiltonian has an eigenvalue on or at the imaginary axis";
       return out;
     }
-    double c = 1.0;
-    if (scaling) {
-      const double log_det = lu.matrixLU().diagonal().array().abs().log().sum();
-      c = std::exp(-log_det / double(n2));
-    }
-    Matrix Znew = 0.5 * (c * Z + lu.inverse() / c);
+    const double c = scaling ? std::exp(-lu.log_abs_det() / double(n2)) : 1.0;
+    Matrix Znew = lu.inverse();
+    Znew *= 0.5 / c;
+    Znew += (0.5 * c) * Z;
     const double new_change = (Znew - Z).lpNorm<1>() / std::max(Znew.lpNorm<1>(), 1e-300);
     Z = std::move(Znew);
     ++out.iterations;
@@ -68,14 +74,21 @@ BackendOutput riccati_sign(const RiccatiData& d, const RiccatiOptions& options) 
   Matrix lhs(n2, n), rhs(n2, n);
   lhs << Z.topRightCorner(n, n), Z.bottomRightCorner(n, n) + I;
   rhs << -(Z.topLeftCorner(n, n) + I), -Z.bottomLeftCorner(n, n);
-  const Eigen::ColPivHouseholderQR<Matrix> qr(lhs);
-  if (qr.rank() < n) {
+  // Rank-revealing least squares (dgelsy, complete orthogonal factorization with column
+  // pivoting), rank threshold as Eigen's ColPivHouseholderQR: eps times the dimension.
+  std::vector<lapack_int> pivots(static_cast<std::size_t>(n), 0);
+  lapack_int rank = 0;
+  const lapack_int info = LAPACKE_dgelsy(
+      LAPACK_COL_MAJOR, static_cast<lapack_int>(n2), static_cast<lapack_int>(n),
+      static_cast<lapack_int>(n), lhs.data(), static_cast<lapack_int>(n2), rhs.data(),
+      static_cast<lapack_int>(n2), pivots.data(), double(n2) * kEps, &rank);
+  if (info != 0 || rank < n) {
     out.status = Status::no_stabilizing_solution;
-    out.message = "sign: [W12; W22 + I] has rank " + std::to_string(qr.rank()) + " < " +
+    out.message = "sign: [W12; W22 + I] has rank " + std::to_string(rank) + " < " +
                   std::to_string(n) + ": no stabilizing solution";
     return out;
   }
-  out.X = x_from_reduced(d, rho * qr.solve(rhs));
+  out.X = x_from_reduced(d, rho * Matrix(rhs.topRows(n)));
   return out;
 }
 
