@@ -147,7 +147,7 @@ Matrix SymmetricFactor::dense() const {
   return product(US, false, U, true);
 }
 
-SymmetricFactor compress_symmetric(const Matrix& F, const Matrix& M) {
+SymmetricFactor compress_symmetric(const Matrix& F, const Matrix& M, const Matrix* H) {
   const Index n = F.rows(), k = F.cols();
   SymmetricFactor g;
   if (k == 0 || n == 0) {
@@ -170,11 +170,18 @@ SymmetricFactor compress_symmetric(const Matrix& F, const Matrix& M) {
   symmetrize_in_place(core);
   Vector lambda(q);
   LAPACKE_dsyevd(LAPACK_COL_MAJOR, 'V', 'U', lq, core.data(), lq, lambda.data());
-  const double largest = lambda.cwiseAbs().maxCoeff();
-  const double cut = std::numeric_limits<double>::epsilon() * largest;
+  constexpr double eps = std::numeric_limits<double>::epsilon();
+  const Vector size = lambda.cwiseAbs();
+  std::vector<bool> keep(static_cast<std::size_t>(q));
+  for (Index i = 0; i < q; ++i) keep[i] = size(i) > eps * size.maxCoeff();
+  if (H) {  // |lambda_i| ||H u_i||: the term's share of G H
+    const Matrix HQZ = product(*H, false, product(Q, false, core, false), false);
+    const Vector coupling = size.cwiseProduct(HQZ.colwise().norm().transpose());
+    for (Index i = 0; i < q; ++i) keep[i] = keep[i] || coupling(i) > eps * coupling.maxCoeff();
+  }
   std::vector<Index> kept;
   for (Index i = 0; i < q; ++i)
-    if (std::abs(lambda(i)) > cut) kept.push_back(i);
+    if (keep[i]) kept.push_back(i);
   Matrix Z(q, static_cast<Index>(kept.size()));
   g.S.resize(static_cast<Index>(kept.size()));
   for (std::size_t j = 0; j < kept.size(); ++j) {

@@ -74,7 +74,11 @@ struct SymmetricFactor {
 // The orthonormal factor of F M F' (F n x k, M k x k symmetric): QR of F (dgeqrf / dorgqr),
 // eigendecomposition of R M R' (dsyevd); eigenvalues at or below eps max |lambda| are
 // dropped, which perturbs F M F' by no more than its own rounding.
-SymmetricFactor compress_symmetric(const Matrix& F, const Matrix& M);
+// With H (n x n, optional), an eigenvalue is dropped only when its term also moves G H by no
+// more than eps ||G H|| (|lambda_i| ||H u_i|| <= eps max_j |lambda_j| ||H u_j||): a small
+// eigenvalue of G in a direction where H is large still shapes I + G H (CAREX 1.6: without
+// this test the doubling loses three digits of X).
+SymmetricFactor compress_symmetric(const Matrix& F, const Matrix& M, const Matrix* H = nullptr);
 
 // Eigenvalues only (dgeev without vectors): cheaper than a Schur form with vectors.
 ComplexVector eigenvalues_only(const Matrix& A, int& info);

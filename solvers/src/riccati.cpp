@@ -32,8 +32,8 @@ constexpr double kResidualLimit = 1e-8;
 // Above this eps * cond the forward-error floor is also computed componentwise (CARE), at
 // the cost of one more 1-norm estimate (about five Lyapunov solves, a quarter of the whole
 // certificate at n = 400). Below it the normwise floor already certifies six digits; every
-// CAREX default whose bound the componentwise floor tightens (1.6, 2.2, 2.7, 2.9, 4.1, 4.4)
-// has eps * cond above 1e-6.
+// CAREX default whose bound the componentwise floor tightens (1.6, 2.7, 2.9, 4.4) has
+// eps * cond above 1e-6.
 constexpr double kComponentwiseFloorFrom = 1e-6;
 
 std::string num(double value) {

@@ -78,6 +78,9 @@ bool cayley_transform(const RiccatiData& d, double gamma, const InputFactor& fac
   const Matrix V_inv = v_lu.inverse();
   s.A = (2.0 * gamma) * V_inv;
   s.A.diagonal().array() += 1.0;  // I + 2 gamma V^-1
+  // H0 = 2 gamma V^-T (Ag^-T Qt)' (Qt symmetric): a product with the inverse at hand, which
+  // is cheaper than a solve with n right-hand sides.
+  gemm(2.0 * gamma, V_inv, true, AgtQ, true, 0.0, s.H);
   if (factor.usable) {
     const Index m = d.m;
     Matrix F(d.n, 2 * m);
@@ -86,7 +89,7 @@ bool cayley_transform(const RiccatiData& d, double gamma, const InputFactor& fac
     Matrix M = Matrix::Zero(2 * m, 2 * m);
     M.topRightCorner(m, m) = gamma * factor.Rinv;
     M.bottomLeftCorner(m, m) = gamma * factor.Rinv;
-    s.g = compress_symmetric(F, M);
+    s.g = compress_symmetric(F, M, &s.H);
     s.factored = true;
     s.G.resize(0, 0);
   } else {
@@ -96,9 +99,6 @@ bool cayley_transform(const RiccatiData& d, double gamma, const InputFactor& fac
     s.G *= 2.0 * gamma;
     s.factored = false;
   }
-  // H0 = 2 gamma V^-T (Ag^-T Qt)' (Qt symmetric): a product with the inverse at hand, which
-  // is cheaper than a solve with n right-hand sides.
-  gemm(2.0 * gamma, V_inv, true, AgtQ, true, 0.0, s.H);
   return true;
 }
 
@@ -209,7 +209,7 @@ bool factored_step(Doubling& s, DenseStepBuffers& b, double& rcond) {
   Matrix M = Matrix::Zero(2 * r, 2 * r);
   M.topLeftCorner(r, r) = s.g.S.asDiagonal();
   M.bottomRightCorner(r, r) = CS;
-  s.g = compress_symmetric(F, M);
+  s.g = compress_symmetric(F, M, &b.Hnew);
   return true;
 }
 
@@ -235,7 +235,7 @@ BackendOutput riccati_sda(const RiccatiData& d, const RiccatiOptions& options) {
   } else {
     s.A = d.At;
     if (factor.usable) {
-      s.g = compress_symmetric(factor.Bt, factor.Rinv);
+      s.g = compress_symmetric(factor.Bt, factor.Rinv, &s.H);
       s.factored = true;
     } else {
       s.G = d.Gt;

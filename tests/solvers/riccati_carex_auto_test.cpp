@@ -113,5 +113,21 @@ TEST(CarexAuto, Example29FlutterBenchmarkIsSolved) {
   EXPECT_GT(r.closed_loop_margin, 0.0);
 }
 
+// CAREX 1.6 (n = 30, m = 3, rcond 5e-11): the doubling carries G factored for its first steps.
+// Dropping the eigenvalues of G below eps max |lambda| lost three digits of X (2.6e-8 from
+// the Hamiltonian Schur method); a term is now kept while it still shapes G H. The factored
+// iteration is still less accurate than the dense one here (1.5e-9 against 1.1e-11), and the
+// bound says so.
+TEST(CarexAuto, Example16FactoredDoublingKeepsTheDigitsOfX) {
+  const auto e = carex(1, 6);
+  const RiccatiResult sda = solve_care(e.problem, with_method(RiccatiMethod::sda));
+  const RiccatiResult schur = solve_care(e.problem, with_method(RiccatiMethod::schur));
+  ASSERT_TRUE(sda.ok()) << sda.message;
+  ASSERT_TRUE(schur.ok()) << schur.message;
+  const double difference = testing::relative_difference(sda.X, schur.X);
+  EXPECT_LE(difference, 5e-9);
+  EXPECT_LE(difference, 10.0 * (sda.forward_error_bound + schur.forward_error_bound));
+}
+
 }  // namespace
 }  // namespace kestrel::solvers
