@@ -135,8 +135,8 @@ detail::RiccatiData normalize(const RiccatiProblem& p, const RiccatiOptions& opt
     d.Qt = d.Q;
     d.has_reduced = true;
   } else {
-    Eigen::PartialPivLU<Matrix> r_lu(d.R);
-    d.r_rcond = lu_rcond(r_lu);
+    const detail::DenseLU r_lu(d.R);  // LAPACK: Eigen's LU costs ~20 ms at m = 400
+    d.r_rcond = r_lu.rcond();
     // The CARE itself contains R^-1 (K = R^-1 (B'XE + S')); the DARE only (R + B'XB)^-1.
     if (!discrete && d.m > 0 && !(d.r_rcond >= kSingularRcond))
       throw_invalid("R", "expected a nonsingular matrix for the CARE, rcond(R) = " +
@@ -145,15 +145,19 @@ detail::RiccatiData normalize(const RiccatiProblem& p, const RiccatiOptions& opt
       d.no_reduced_reason = "R is singular to working precision (rcond(R) = " + num(d.r_rcond) +
                             " < " + num(kReducedRcond) + ")";
     } else {
-      const Matrix RiSt = solve_or_empty(r_lu, d.S.transpose());  // R^-1 S'
+      const bool has_s = !d.S.isZero(0.0);
       const Matrix Bt = d.has_e ? solve_or_empty(d.E_lu, d.B) : d.B;
       Matrix ABRS = d.A;
-      detail::gemm(-1.0, d.B, false, RiSt, false, 1.0, ABRS);
+      d.Qt = d.Q;
+      if (has_s) {
+        const Matrix RiSt = r_lu.solve(d.S.transpose());  // R^-1 S'
+        detail::gemm(-1.0, d.B, false, RiSt, false, 1.0, ABRS);
+        detail::gemm(-1.0, d.S, false, RiSt, false, 1.0, d.Qt);
+        d.Qt = detail::symmetric_part(d.Qt);
+      }
       d.At = d.has_e ? solve_or_empty(d.E_lu, ABRS) : ABRS;
-      d.Gt = detail::product(Bt, false, solve_or_empty(r_lu, Bt.transpose()), false);
+      d.Gt = detail::product(Bt, false, r_lu.solve(Bt.transpose()), false);
       d.Gt = detail::symmetric_part(d.Gt);
-      d.Qt = d.Q - d.S * RiSt;
-      d.Qt = detail::symmetric_part(d.Qt);
       d.has_reduced = true;
     }
   }
@@ -422,7 +426,7 @@ ClosedLoop certify_residual(const detail::RiccatiData& d, Matrix X, bool with_ve
     } else {
       Matrix F = product(B, true, XE, false);  // B'XE + S'
       F += d.S.transpose();
-      r.K = d.R.partialPivLu().solve(F);
+      r.K = detail::DenseLU(d.R).solve(F);
       gemm(-1.0, F, true, r.K, false, 1.0, res);
       Ac = A;
       gemm(-1.0, B, false, r.K, false, 1.0, Ac);
@@ -434,7 +438,7 @@ ClosedLoop certify_residual(const detail::RiccatiData& d, Matrix X, bool with_ve
         quad = X.squaredNorm() * d.Gt.norm();  // Gt = B R^-1 B' when E = I
       } else {
         quad = X.squaredNorm() *
-               product(B, false, d.R.partialPivLu().solve(B.transpose()), false).norm();
+               product(B, false, detail::DenseLU(d.R).solve(B.transpose()), false).norm();
       }
       denominator = d.Q.norm() + 2.0 * A.norm() * e_norm * X.norm() + quad;
     }
@@ -444,7 +448,7 @@ ClosedLoop certify_residual(const detail::RiccatiData& d, Matrix X, bool with_ve
     F += d.S.transpose();
     Matrix RBXB = d.R;
     gemm(1.0, B, true, XB, false, 1.0, RBXB);
-    r.K = RBXB.partialPivLu().solve(F);
+    r.K = detail::DenseLU(std::move(RBXB)).solve(F);
     const Matrix AXA = product(A, true, product(X, false, A, false), false);
     const Matrix EXE = d.has_e ? product(E, true, XE, false) : X;
     const Matrix quad = product(F, true, r.K, false);
