@@ -12,7 +12,9 @@
 //   A <- A A - (A U) C^-1 S Z',  H <- H + A'H A - Z C^-1 S Z',
 //   G <- [U, AU] diag(S, C^-1 S) [U, AU]' (recompressed);
 // a step then costs three n x n products plus O(n^2 r) instead of an LU, two solves and six
-// products. With m = 1 or 2 (CAREX 4.2, 4.3) the first seven of 14-18 steps are of this kind.
+// products. Recompression drops the numerically negligible part of G, so its rank saturates
+// on single-input chains (CAREX 4.2 at n = 400: about 30) and every step stays factored;
+// random systems with m = n / 10 take two factored steps before G fills (docs/riccati.md).
 #include <cmath>
 #include <limits>
 #include <sstream>
