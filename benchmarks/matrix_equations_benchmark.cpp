@@ -47,6 +47,15 @@ kb::RiccatiExample problem(Index n) {
   return kb::random_care(n, std::max<Index>(1, n / 10), 1000 + static_cast<std::uint64_t>(n));
 }
 
+// The Lyapunov benchmarks' stable matrix, with the problem's spectrum shape: the closed loop
+// of the CARE's stabilizing solution.
+Matrix closed_loop(const kb::RiccatiExample& e) {
+  ks::RiccatiOptions options;
+  options.estimate_condition = false;
+  const ks::RiccatiResult r = ks::solve_care(e.problem, options);
+  return e.problem.A - e.problem.B * r.K;
+}
+
 // Fails the benchmark (instead of timing a failure) when X is not certified.
 void check(benchmark::State& state, const ks::RiccatiResult& r) {
   if (!r.ok()) state.SkipWithError(("not solved: " + r.message).c_str());
@@ -81,11 +90,7 @@ void BM_CareFull(benchmark::State& s) { care(s, ks::RiccatiMethod::automatic, tr
 
 void BM_Lyapunov(benchmark::State& state) {
   const kb::RiccatiExample e = problem(state.range(0));
-  // A stable matrix with the problem's spectrum shape: the closed loop of its solution.
-  ks::RiccatiOptions options;
-  options.estimate_condition = false;
-  const ks::RiccatiResult r = ks::solve_care(e.problem, options);
-  const Matrix Ac = e.problem.A - e.problem.B * r.K;
+  const Matrix Ac = closed_loop(e);
   ks::LyapunovOptions lyap;
   lyap.estimate_separation = false;
   lyap.form = ks::LyapunovForm::transposed;
@@ -119,10 +124,7 @@ void BM_Sb02md(benchmark::State& state) {
 
 void BM_Sb03md(benchmark::State& state) {
   const kb::RiccatiExample e = problem(state.range(0));
-  ks::RiccatiOptions options;
-  options.estimate_condition = false;
-  const ks::RiccatiResult r = ks::solve_care(e.problem, options);
-  const Matrix Ac = e.problem.A - e.problem.B * r.K;
+  const Matrix Ac = closed_loop(e);
   const int n = static_cast<int>(state.range(0));
   for (auto _ : state) {
     Matrix a = Ac, u(n, n), c = -e.problem.Q;

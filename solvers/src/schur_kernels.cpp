@@ -44,17 +44,19 @@ ComplexSchur complex_schur(const Matrix& A) {
   return schur;
 }
 
-Vector eigenvalue_error_bounds(const Matrix& T, const std::vector<bool>& select, double norm1) {
-  const Index n = T.rows();
-  const double inf = std::numeric_limits<double>::infinity();
-  Vector bound = Vector::Constant(n, inf);
-  // dtrevc / dtrsna want both members of a complex pair selected consistently: select the
-  // pair when either member is.
+namespace {
+
+// LAPACK's eigenvector and condition routines (dtrevc/dtrsna, dtgevc/dtgsna) want both
+// members of a complex pair, a 2 x 2 diagonal block of the quasi-triangular Q, selected
+// consistently: the pair is selected when either member is. count receives the number of
+// selected eigenvalues.
+std::vector<lapack_int> pairwise_selection(const Matrix& Q, const std::vector<bool>& select,
+                                           Index& count) {
+  const Index n = Q.rows();
   std::vector<lapack_int> sel(static_cast<std::size_t>(n), 0);
-  Index count = 0;
+  count = 0;
   for (Index i = 0; i < n; ++i) {
-    const bool pair_start = i + 1 < n && T(i + 1, i) != 0.0;
-    if (pair_start) {
+    if (i + 1 < n && Q(i + 1, i) != 0.0) {
       const bool chosen = select[i] || select[i + 1];
       sel[i] = sel[i + 1] = chosen ? 1 : 0;
       count += chosen ? 2 : 0;
@@ -64,6 +66,29 @@ Vector eigenvalue_error_bounds(const Matrix& T, const std::vector<bool>& select,
       count += select[i] ? 1 : 0;
     }
   }
+  return sel;
+}
+
+// bound(i) = eps norm / s_k for the k-th selected eigenvalue i (+inf where s_k = 0).
+void scatter_bounds(const std::vector<lapack_int>& chosen, const Vector& s, double norm,
+                    Vector& bound) {
+  constexpr double kEps = std::numeric_limits<double>::epsilon();
+  Index k = 0;
+  for (Index i = 0; i < bound.size(); ++i)
+    if (chosen[static_cast<std::size_t>(i)] != 0) {
+      bound(i) = s(k) > 0.0 ? kEps * norm / s(k) : std::numeric_limits<double>::infinity();
+      ++k;
+    }
+}
+
+}  // namespace
+
+Vector eigenvalue_error_bounds(const Matrix& T, const std::vector<bool>& select, double norm1) {
+  const Index n = T.rows();
+  const double inf = std::numeric_limits<double>::infinity();
+  Vector bound = Vector::Constant(n, inf);
+  Index count = 0;
+  std::vector<lapack_int> sel = pairwise_selection(T, select, count);
   if (count == 0) return bound;
   const std::vector<lapack_int> chosen = sel;  // dtrevc rewrites sel for complex pairs
   const lapack_int ln = static_cast<lapack_int>(n), lm = static_cast<lapack_int>(count);
@@ -78,13 +103,7 @@ Vector eigenvalue_error_bounds(const Matrix& T, const std::vector<bool>& select,
   if (LAPACKE_dtrsna(LAPACK_COL_MAJOR, 'E', 'S', sel.data(), ln, T.data(), ln, VL.data(), ln,
                      VR.data(), ln, s.data(), sep.data(), lm, &m) != 0)
     return bound;
-  constexpr double kEps = std::numeric_limits<double>::epsilon();
-  Index k = 0;
-  for (Index i = 0; i < n; ++i)
-    if (chosen[i] != 0) {
-      bound(i) = s(k) > 0.0 ? kEps * norm1 / s(k) : inf;
-      ++k;
-    }
+  scatter_bounds(chosen, s, norm1, bound);
   return bound;
 }
 
@@ -93,21 +112,8 @@ Vector generalized_eigenvalue_error_bounds(const Matrix& S, const Matrix& T,
   const Index n = S.rows();
   const double inf = std::numeric_limits<double>::infinity();
   Vector bound = Vector::Constant(n, inf);
-  // As in eigenvalue_error_bounds: a 2 x 2 block of S is a complex pair, selected together.
-  std::vector<lapack_int> sel(static_cast<std::size_t>(n), 0);
   Index count = 0;
-  for (Index i = 0; i < n; ++i) {
-    const bool pair_start = i + 1 < n && S(i + 1, i) != 0.0;
-    if (pair_start) {
-      const bool chosen = select[i] || select[i + 1];
-      sel[i] = sel[i + 1] = chosen ? 1 : 0;
-      count += chosen ? 2 : 0;
-      ++i;
-    } else {
-      sel[i] = select[i] ? 1 : 0;
-      count += select[i] ? 1 : 0;
-    }
-  }
+  std::vector<lapack_int> sel = pairwise_selection(S, select, count);
   if (count == 0) return bound;
   const std::vector<lapack_int> chosen = sel;
   const lapack_int ln = static_cast<lapack_int>(n), lm = static_cast<lapack_int>(count);
@@ -129,13 +135,7 @@ Vector generalized_eigenvalue_error_bounds(const Matrix& S, const Matrix& T,
                           VL.data(), ln, VR.data(), ln, s.data(), dif.data(), lm, &m, work.data(),
                           lwork, iwork.data()) != 0)
     return bound;
-  constexpr double kEps = std::numeric_limits<double>::epsilon();
-  Index k = 0;
-  for (Index i = 0; i < n; ++i)
-    if (chosen[i] != 0) {
-      bound(i) = s(k) > 0.0 ? kEps * pencil_norm / s(k) : inf;
-      ++k;
-    }
+  scatter_bounds(chosen, s, pencil_norm, bound);
   return bound;
 }
 

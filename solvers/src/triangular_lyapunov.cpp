@@ -2,15 +2,15 @@
 
 #include <complex>
 #include <cstddef>
+#include <type_traits>
 
 #define lapack_complex_float std::complex<float>
 #define lapack_complex_double std::complex<double>
 #include <lapacke.h>
 
+#include "dense_kernels.hpp"
+
 extern "C" {
-void dgemm_(const char* transa, const char* transb, const int* m, const int* n, const int* k,
-            const double* alpha, const double* a, const int* lda, const double* b, const int* ldb,
-            const double* beta, double* c, const int* ldc);
 void dsyr2k_(const char* uplo, const char* trans, const int* n, const int* k, const double* alpha,
              const double* a, const int* lda, const double* b, const int* ldb, const double* beta,
              double* c, const int* ldc);
@@ -29,6 +29,11 @@ struct Block {
   int ld;
   Scalar& at(int i, int j) const { return data[i + static_cast<std::ptrdiff_t>(j) * ld]; }
   Block sub(int i, int j) const { return {&at(i, j), ld}; }
+  // The rows x cols block at this corner, for the products of dense_kernels.hpp.
+  auto view(int rows, int cols) const {
+    using Plain = std::conditional_t<std::is_const_v<Scalar>, const Matrix, Matrix>;
+    return Eigen::Map<Plain, 0, Eigen::OuterStride<>>(data, rows, cols, Eigen::OuterStride<>(ld));
+  }
 };
 using TBlock = Block<const double>;
 using CBlock = Block<double>;
@@ -67,8 +72,7 @@ bool solve_recursive(bool transposed, const TBlock& T, const CBlock& C, int n) {
   if (transposed) {
     if (!solve_recursive(true, T11, C11, k)) return false;
     // C12 <- C12 - X11 T12, then T11'X12 + X12 T22 = C12.
-    dgemm_("N", "N", &k, &r, &k, &minus_one, C11.data, &C.ld, T12.data, &T.ld, &one, C12.data,
-           &C.ld);
+    gemm_blocks(-1.0, C11.view(k, k), false, T12.view(k, r), false, 1.0, C12.view(k, r));
     if (!sylvester_block('T', 'N', T11, k, T22, r, C12)) return false;
     // C22 <- C22 - T12'X12 - X12'T12 (upper triangle), mirrored, then X22.
     dsyr2k_("U", "T", &r, &k, &minus_one, T12.data, &T.ld, C12.data, &C.ld, &one, C22.data,
@@ -78,8 +82,7 @@ bool solve_recursive(bool transposed, const TBlock& T, const CBlock& C, int n) {
   } else {
     if (!solve_recursive(false, T22, C22, r)) return false;
     // C12 <- C12 - T12 X22, then T11 X12 + X12 T22' = C12.
-    dgemm_("N", "N", &k, &r, &r, &minus_one, T12.data, &T.ld, C22.data, &C.ld, &one, C12.data,
-           &C.ld);
+    gemm_blocks(-1.0, T12.view(k, r), false, C22.view(r, r), false, 1.0, C12.view(k, r));
     if (!sylvester_block('N', 'T', T11, k, T22, r, C12)) return false;
     // C11 <- C11 - T12 X12' - X12 T12' (upper triangle), mirrored, then X11.
     dsyr2k_("U", "N", &k, &r, &minus_one, T12.data, &T.ld, C12.data, &C.ld, &one, C11.data,
