@@ -41,6 +41,14 @@ struct Doubling {
 // Factored steps pay off while the rank r of G stays at most n / 4 (r at most doubles).
 bool keep_factored(Index rank, Index n) { return 4 * rank <= n; }
 
+// G goes dense once its rank passes n / 4, where factored steps stop paying off.
+void densify_when_full(Doubling& s) {
+  if (s.factored && !keep_factored(s.g.rank(), s.A.rows())) {
+    s.G = s.g.dense();
+    s.factored = false;
+  }
+}
+
 // Gt = Bt R^-1 Bt' of the reduced form (Bt = E^-1 B) when m is small enough to start the
 // doubling with G factored; `usable` is false in the G form and for m > n / 4.
 struct InputFactor {
@@ -243,10 +251,7 @@ BackendOutput riccati_sda(const RiccatiData& d, const RiccatiOptions& options) {
       s.G = d.Gt;
     }
   }
-  if (s.factored && !keep_factored(s.g.rank(), n)) {
-    s.G = s.g.dense();
-    s.factored = false;
-  }
+  densify_when_full(s);
   const double tolerance = 10.0 * double(n) * kEps;
   double change = std::numeric_limits<double>::infinity();
   bool converged = false;
@@ -256,10 +261,7 @@ BackendOutput riccati_sda(const RiccatiData& d, const RiccatiOptions& options) {
     const bool stepped =
         s.factored ? factored_step(s, buffers, rcond) : dense_step(s, buffers, rcond);
     if (!stepped) return singular_step(k + 1, rcond);
-    if (s.factored && !keep_factored(s.g.rank(), n)) {
-      s.G = s.g.dense();
-      s.factored = false;
-    }
+    densify_when_full(s);
     const double new_change =
         (buffers.Hnew - s.H).norm() / std::max(buffers.Hnew.norm(), 1e-300);
     std::swap(s.H, buffers.Hnew);
