@@ -147,7 +147,18 @@ Matrix SymmetricFactor::dense() const {
   return product(US, false, U, true);
 }
 
-SymmetricFactor compress_symmetric(const Matrix& F, const Matrix& M, const Matrix* H) {
+Matrix SymmetricFactor::apply(const Matrix& Y) const {
+  Matrix UtY = product(U, true, Y, false);
+  UtY = S.asDiagonal() * UtY;
+  return product(U, false, UtY, false);
+}
+
+SymmetricFactor compress_symmetric(const Matrix& F, const Matrix& M, const Matrix& H) {
+  return compress_symmetric(F, M, [&H](const Matrix& Y) { return product(H, false, Y, false); });
+}
+
+SymmetricFactor compress_symmetric(const Matrix& F, const Matrix& M,
+                                   const SymmetricApply& partner) {
   const Index n = F.rows(), k = F.cols();
   SymmetricFactor g;
   if (k == 0 || n == 0) {
@@ -174,9 +185,9 @@ SymmetricFactor compress_symmetric(const Matrix& F, const Matrix& M, const Matri
   const Vector size = lambda.cwiseAbs();
   std::vector<bool> keep(static_cast<std::size_t>(q));
   for (Index i = 0; i < q; ++i) keep[i] = size(i) > eps * size.maxCoeff();
-  if (H) {  // |lambda_i| ||H u_i||: the term's share of G H
-    const Matrix HQZ = product(*H, false, product(Q, false, core, false), false);
-    const Vector coupling = size.cwiseProduct(HQZ.colwise().norm().transpose());
+  if (partner) {  // |lambda_i| ||P u_i||: the term's share of G P
+    const Matrix PQZ = partner(product(Q, false, core, false));
+    const Vector coupling = size.cwiseProduct(PQZ.colwise().norm().transpose());
     for (Index i = 0; i < q; ++i) keep[i] = keep[i] || coupling(i) > eps * coupling.maxCoeff();
   }
   std::vector<Index> kept;
@@ -190,6 +201,37 @@ SymmetricFactor compress_symmetric(const Matrix& F, const Matrix& M, const Matri
   }
   g.U = product(Q, false, Z, false);
   return g;
+}
+
+std::optional<Matrix> low_rank_psd_factor(const Matrix& Q, Index max_rank) {
+  const Index n = Q.rows();
+  if (n == 0 || !Q.allFinite()) return std::nullopt;
+  const double q_max = Q.cwiseAbs().maxCoeff();
+  if (!(q_max > 0.0)) return Matrix::Zero(n, 0);
+  constexpr double eps = std::numeric_limits<double>::epsilon();
+  Matrix work = Q;
+  std::vector<lapack_int> piv(static_cast<std::size_t>(n));
+  lapack_int rank = 0;
+  const lapack_int ln = static_cast<lapack_int>(n);
+  // dpstrf stops once every diagonal entry of the Schur complement is below tol; for a
+  // semidefinite complement that bounds every entry (|s_ij| <= sqrt(s_ii s_jj)).
+  const double tol = 4.0 * eps * q_max;
+  const lapack_int info = LAPACKE_dpstrf(LAPACK_COL_MAJOR, 'L', ln, work.data(), ln, piv.data(),
+                                         &rank, tol);
+  if (info < 0 || rank > max_rank) return std::nullopt;
+  // L in the pivoted order: P'QP = Lp Lp', so Q = (P Lp)(P Lp)'.
+  const Index r = rank;
+  const Matrix Lp = work.leftCols(r).triangularView<Eigen::Lower>();
+  Matrix L(n, r);
+  for (Index i = 0; i < n; ++i) L.row(piv[static_cast<std::size_t>(i)] - 1) = Lp.row(i);
+  // dpstrf does not detect an indefinite Q (it stops at a small or negative pivot), and it
+  // leaves the Schur complement unformed: check the whole remainder here against the
+  // backward error of a Cholesky factorization of rank r, (r + 1) eps |L||L'| <= (r + 1) eps
+  // max |Q| per entry, plus the dropped complement (below tol).
+  Matrix remainder = Q;
+  if (r > 0) gemm(-1.0, L, false, L, true, 1.0, remainder);
+  if (!(remainder.cwiseAbs().maxCoeff() <= 4.0 * double(r + 2) * eps * q_max)) return std::nullopt;
+  return L;
 }
 
 ComplexVector eigenvalues_only(const Matrix& A, int& info) {

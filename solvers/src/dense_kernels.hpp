@@ -4,6 +4,8 @@
 // n = 400 on two cores, which is what the Riccati speed target is measured against.
 #pragma once
 
+#include <functional>
+#include <optional>
 #include <utility>
 #include <vector>
 
@@ -63,22 +65,36 @@ class DenseLU {
 void symmetrize_in_place(Matrix& M);
 
 // G = U S U' with U (n x r) orthonormal columns and S (r x r) diagonal: a symmetric matrix of
-// low rank, as the doubling iterations carry B R^-1 B' while r << n.
+// low rank, as the doubling iterations carry B R^-1 B' and C'C while r << n.
 struct SymmetricFactor {
   Matrix U;
   Vector S;
   Index rank() const { return U.cols(); }
-  Matrix dense() const;  // U S U'
+  Matrix dense() const;                  // U S U'
+  Matrix apply(const Matrix& Y) const;   // U S U' Y in O(n r k)
 };
+
+// Y -> P Y for the symmetric partner P of the matrix being compressed (see below).
+using SymmetricApply = std::function<Matrix(const Matrix&)>;
 
 // The orthonormal factor of F M F' (F n x k, M k x k symmetric): QR of F (dgeqrf / dorgqr),
 // eigendecomposition of R M R' (dsyevd); eigenvalues at or below eps max |lambda| are
 // dropped, which perturbs F M F' by no more than its own rounding.
-// With H (n x n, optional), an eigenvalue is dropped only when its term also moves G H by no
-// more than eps ||G H|| (|lambda_i| ||H u_i|| <= eps max_j |lambda_j| ||H u_j||): a small
-// eigenvalue of G in a direction where H is large still shapes I + G H (CAREX 1.6: without
-// this test the doubling loses three digits of X).
-SymmetricFactor compress_symmetric(const Matrix& F, const Matrix& M, const Matrix* H = nullptr);
+// With a partner P (the other factor of the product that matters, H for G = F M F' in
+// I + G H), an eigenvalue is dropped only when its term also moves G P by no more than
+// eps ||G P|| (|lambda_i| ||P u_i|| <= eps max_j |lambda_j| ||P u_j||): a small eigenvalue
+// of G in a direction where P is large still shapes I + G H (CAREX 1.6: without this test
+// the doubling loses three digits of X).
+SymmetricFactor compress_symmetric(const Matrix& F, const Matrix& M,
+                                   const SymmetricApply& partner = {});
+// The same with a dense partner H.
+SymmetricFactor compress_symmetric(const Matrix& F, const Matrix& M, const Matrix& H);
+
+// Q = L L' (L n x r, r <= max_rank) for a symmetric positive semidefinite Q of low rank:
+// pivoted Cholesky (dpstrf), which costs O(n^2 r); nullopt when the rank exceeds max_rank
+// or the part left over is not at rounding level (|Q - L L'| above 4 (r + 2) eps max |Q| in
+// some entry: Q indefinite, or not that close to rank r).
+std::optional<Matrix> low_rank_psd_factor(const Matrix& Q, Index max_rank);
 
 // Eigenvalues only (dgeev without vectors): cheaper than a Schur form with vectors.
 ComplexVector eigenvalues_only(const Matrix& A, int& info);

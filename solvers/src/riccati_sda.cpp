@@ -12,11 +12,17 @@
 //   A <- A A - (A U) C^-1 S Z',  H <- H + A'H A - Z C^-1 S Z',
 //   G <- [U, AU] diag(S, C^-1 S) [U, AU]' (recompressed);
 // a step then costs three n x n products plus O(n^2 r) instead of an LU, two solves and six
-// products. Recompression drops the numerically negligible part of G, so its rank saturates
-// on single-input chains (CAREX 4.2 at n = 400: about 30) and every step stays factored;
-// random systems with m = n / 10 take two factored steps before G fills (docs/riccati.md).
+// products. When Qt is also semidefinite of low rank (C'C of a few outputs), H = V T V' is
+// carried the same way: with Phi = U'V, HU = V T Phi', Z = (A'V) T Phi' and
+//   H <- [V, A'V] diag(T, T - T Phi' C^-1 S Phi T) [V, A'V]' (recompressed),
+// which leaves one n x n product (A A) per step. Recompression drops the numerically
+// negligible part, so the ranks saturate on single-input chains (CAREX 4.2 at n = 400: about
+// 30) and every step stays factored; random systems with m = n / 10 take two factored steps
+// before G fills (docs/riccati.md).
+// A step is done in two halves, H first: the step that converges skips the A, G half.
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <utility>
 
@@ -30,23 +36,49 @@ constexpr double kEps = std::numeric_limits<double>::epsilon();
 // Ag and V with a reciprocal condition number below this make the transform inaccurate.
 constexpr double kShiftRcond = 1e-8;
 
-// The doubling iteration from (A, G, H); H converges to Y. While `factored`, G is empty
-// and g holds it.
+// The doubling iteration from (A, G, H); H converges to Y. While `g_factored`, G is empty
+// and g holds it; likewise H and h.
 struct Doubling {
   Matrix A, G, H;
-  SymmetricFactor g;
-  bool factored = false;
+  SymmetricFactor g, h;
+  bool g_factored = false, h_factored = false;
 };
 
-// Factored steps pay off while the rank r of G stays at most n / 4 (r at most doubles).
+// Factored steps pay off while the rank r of G (H) stays at most n / 4 (r at most doubles).
 bool keep_factored(Index rank, Index n) { return 4 * rank <= n; }
 
-// G goes dense once its rank passes n / 4, where factored steps stop paying off.
+// G goes dense once its rank passes n / 4, where factored steps stop paying off; H likewise,
+// and H also goes dense with G (a dense step needs both dense).
 void densify_when_full(Doubling& s) {
-  if (s.factored && !keep_factored(s.g.rank(), s.A.rows())) {
+  const Index n = s.A.rows();
+  if (s.g_factored && !keep_factored(s.g.rank(), n)) {
     s.G = s.g.dense();
-    s.factored = false;
+    s.g_factored = false;
   }
+  if (s.h_factored && !(s.g_factored && keep_factored(s.h.rank(), n))) {
+    s.H = s.h.dense();
+    s.h_factored = false;
+  }
+}
+
+// Y -> F M F' Y, and Y -> U S U' Y, as the partners of compress_symmetric.
+SymmetricApply apply_of(const Matrix& F, const Matrix& M) {
+  return [&F, &M](const Matrix& Y) {
+    return product(F, false, product(M, false, product(F, true, Y, false), false), false);
+  };
+}
+SymmetricApply apply_of(const SymmetricFactor& f) {
+  return [&f](const Matrix& Y) { return f.apply(Y); };
+}
+
+// ||F M F'||_F = ||R M R'||_F for F = Q R (QR of F, n x k): O(n k^2).
+double factored_norm(const Matrix& F, const Matrix& M) {
+  const Index k = F.cols();
+  if (k == 0 || F.rows() == 0) return 0.0;
+  const Eigen::HouseholderQR<Matrix> qr(F);
+  const Index q = std::min(F.rows(), k);
+  const Matrix R = qr.matrixQR().topRows(q).triangularView<Eigen::Upper>();
+  return product(R, false, product(M, false, R, true), false).norm();
 }
 
 // Gt = Bt R^-1 Bt' of the reduced form (Bt = E^-1 B) when m is small enough to start the
@@ -66,20 +98,54 @@ InputFactor input_factor(const RiccatiData& d) {
   return f;
 }
 
+// Qt = L L' when G starts factored and Qt is positive semidefinite of rank at most n / 4:
+// H then starts factored too. `usable` is false otherwise (an indefinite or high-rank Qt
+// keeps H dense).
+struct StateFactor {
+  Matrix L;
+  bool usable = false;
+};
+
+StateFactor state_factor(const RiccatiData& d, const InputFactor& input) {
+  StateFactor f;
+  if (!input.usable) return f;
+  if (std::optional<Matrix> L = low_rank_psd_factor(d.Qt, d.n / 4)) {
+    f.L = std::move(*L);
+    f.usable = true;
+  }
+  return f;
+}
+
+// [F1, F2] [0 c I; c I 0] [F1, F2]' = c (F1 F2' + F2 F1'): the symmetric part of 2 c F1 F2'
+// (F1, F2 n x k), as a factor and core for compress_symmetric.
+std::pair<Matrix, Matrix> symmetric_pair(const Matrix& F1, const Matrix& F2, const Matrix& c) {
+  const Index k = F1.cols();
+  Matrix F(F1.rows(), 2 * k);
+  F.leftCols(k) = F1;
+  F.rightCols(k) = F2;
+  Matrix M = Matrix::Zero(2 * k, 2 * k);
+  M.topRightCorner(k, k) = c;
+  M.bottomLeftCorner(k, k) = c;
+  return {std::move(F), std::move(M)};
+}
+
 // The Cayley-transformed CARE with shift gamma; false when At - gamma I or V is too ill
 // conditioned for the transform to keep its digits. With a usable input factor, G0 =
 // 2 gamma (Ag^-1 Bt) R^-1 (V^-1 Bt)' is kept factored (symmetrized over the 2m columns
-// [Ag^-1 Bt, V^-1 Bt], whose span has rank m).
-bool cayley_transform(const RiccatiData& d, double gamma, const InputFactor& factor, Doubling& s) {
+// [Ag^-1 Bt, V^-1 Bt], whose span has rank m); with a usable state factor, H0 = 2 gamma
+// (V^-T L)(Ag^-T L)' likewise.
+bool cayley_transform(const RiccatiData& d, double gamma, const InputFactor& input,
+                      const StateFactor& state, Doubling& s) {
   Matrix V = d.At;  // Ag = At - gamma I, then V = Ag + Gt Ag^-T Qt
   V.diagonal().array() -= gamma;
   const DenseLU ag_lu(V);
   if (!(ag_lu.rcond() > kShiftRcond)) return false;
-  Matrix AgtQ = d.Qt;
-  ag_lu.solve_in_place(AgtQ, true);  // Ag^-T Qt
-  if (factor.usable) {
-    const Matrix BtAgtQ = product(factor.Bt, true, AgtQ, false);
-    gemm(1.0, factor.Bt, false, product(factor.Rinv, false, BtAgtQ, false), false, 1.0, V);
+  Matrix AgtQ = state.usable ? state.L : d.Qt;  // Ag^-T Qt, or Ag^-T L for Qt = L L'
+  ag_lu.solve_in_place(AgtQ, true);
+  if (input.usable) {
+    Matrix core = product(input.Rinv, false, product(input.Bt, true, AgtQ, false), false);
+    if (state.usable) core = product(core, false, state.L, true);
+    gemm(1.0, input.Bt, false, core, false, 1.0, V);
   } else {
     gemm(1.0, d.Gt, false, AgtQ, false, 1.0, V);
   }
@@ -90,26 +156,51 @@ bool cayley_transform(const RiccatiData& d, double gamma, const InputFactor& fac
   s.A.diagonal().array() += 1.0;  // I + 2 gamma V^-1
   // H0 = 2 gamma V^-T (Ag^-T Qt)' (Qt symmetric): a product with the inverse at hand, which
   // is cheaper than a solve with n right-hand sides.
-  gemm(2.0 * gamma, V_inv, true, AgtQ, true, 0.0, s.H);
-  if (factor.usable) {
-    const Index m = d.m;
-    Matrix F(d.n, 2 * m);
-    F.leftCols(m) = ag_lu.solve(factor.Bt);
-    F.rightCols(m) = v_lu.solve(factor.Bt);
-    Matrix M = Matrix::Zero(2 * m, 2 * m);
-    M.topRightCorner(m, m) = gamma * factor.Rinv;
-    M.bottomLeftCorner(m, m) = gamma * factor.Rinv;
-    s.g = compress_symmetric(F, M, &s.H);
-    s.factored = true;
-    s.G.resize(0, 0);
-  } else {
+  if (!state.usable) gemm(2.0 * gamma, V_inv, true, AgtQ, true, 0.0, s.H);
+  s.h_factored = false;
+  if (!input.usable) {
     // G0 = 2 gamma Ag^-1 (V^-1 Gt)' (Gt symmetric).
     s.G = v_lu.solve(d.Gt).transpose();
     ag_lu.solve_in_place(s.G);
     s.G *= 2.0 * gamma;
-    s.factored = false;
+    s.g_factored = false;
+    return true;
   }
+  const auto [FG, MG] =
+      symmetric_pair(ag_lu.solve(input.Bt), v_lu.solve(input.Bt), gamma * input.Rinv);
+  if (state.usable) {
+    const Index r = state.L.cols();
+    const auto [FH, MH] = symmetric_pair(product(V_inv, true, state.L, false), AgtQ,
+                                         gamma * Matrix::Identity(r, r));
+    s.h = compress_symmetric(FH, MH, apply_of(FG, MG));
+    s.g = compress_symmetric(FG, MG, apply_of(s.h));
+    s.h_factored = true;
+    s.H.resize(0, 0);
+  } else {
+    s.g = compress_symmetric(FG, MG, s.H);
+  }
+  s.g_factored = true;
+  s.G.resize(0, 0);
   return true;
+}
+
+// The DARE's doubling starts from (At, Gt, Qt), factored where the factors are usable.
+void dare_start(const RiccatiData& d, const InputFactor& input, const StateFactor& state,
+                Doubling& s) {
+  s.A = d.At;
+  s.g_factored = input.usable;
+  s.h_factored = state.usable;
+  if (!input.usable) {
+    s.G = d.Gt;
+    s.H = d.Qt;
+  } else if (state.usable) {
+    const Matrix I = Matrix::Identity(state.L.cols(), state.L.cols());
+    s.h = compress_symmetric(state.L, I, apply_of(input.Bt, input.Rinv));
+    s.g = compress_symmetric(input.Bt, input.Rinv, apply_of(s.h));
+  } else {
+    s.H = d.Qt;
+    s.g = compress_symmetric(input.Bt, input.Rinv, s.H);
+  }
 }
 
 // The Cayley shift. An eigenvalue t of the closed loop maps to (t + gamma) / (t - gamma), and
@@ -129,14 +220,18 @@ double initial_shift(const RiccatiData& d) {
   return h1 * std::sqrt(std::max(rc, kEps));
 }
 
-
-// Buffers of the dense doubling step, kept across steps: each fresh n x n temporary costs
-// its page faults again (about a quarter of a step at n = 400 on the machines measured).
-// WAG = [A G] and then W^-1 [A G]: one dgetrs with 2n right-hand sides is about 30 % faster
-// than two with n, and A W^-1 [A G] is one product.
-struct DenseStepBuffers {
+// What the H half of a step leaves for its A, G half, and buffers kept across steps: each
+// fresh n x n temporary costs its page faults again (about a quarter of a step at n = 400 on
+// the machines measured).
+// Dense: WAG = [A G] and then W^-1 [A G]: one dgetrs with 2n right-hand sides is about 30 %
+// faster than two with n, and A W^-1 [A G] is one product; a step expected to be the last
+// solves for W^-1 A only. Factored: C^-1 S, C^-1 S Z' and, with H factored, the new H as
+// FH MH FH' before recompression.
+struct StepBuffers {
   Matrix W, WAG, AWAG, T, Hnew;
   DenseLU w_lu;
+  bool solved_g = false;  // WAG holds W^-1 G too
+  Matrix CS, CSZ, FH, MH;
 };
 
 // Whether the reduced residual at Y is below target. With the input factor (CARE) the
@@ -164,8 +259,9 @@ BackendOutput singular_step(int step, double rcond) {
   return out;
 }
 
-// One doubling step with G dense; Hnew receives the new H (s.H keeps the old one).
-bool dense_step(Doubling& s, DenseStepBuffers& b, double& rcond) {
+// H half with G and H dense: W = I + G H, W^-1 A (and W^-1 G when with_g), and
+// Hnew = H + A' H W^-1 A (s.H keeps the old H).
+bool dense_h_half(Doubling& s, StepBuffers& b, bool with_g, double& rcond) {
   const Index n = s.A.rows();
   symmetrize_in_place(s.G);
   symmetrize_in_place(s.H);
@@ -174,53 +270,105 @@ bool dense_step(Doubling& s, DenseStepBuffers& b, double& rcond) {
   b.w_lu.compute(b.W);
   rcond = b.w_lu.rcond();
   if (!(rcond > kEps)) return false;
-  b.WAG.resize(n, 2 * n);  // no-ops after the first step
+  b.WAG.resize(n, with_g ? 2 * n : n);  // no-op after the first step
   b.T.resize(n, n);
   b.WAG.leftCols(n) = s.A;
-  b.WAG.rightCols(n) = s.G;
-  b.w_lu.solve_in_place(b.WAG);                              // W^-1 [A G]
-  gemm(1.0, s.A, false, b.WAG, false, 0.0, b.AWAG);          // A W^-1 [A G]
+  if (with_g) b.WAG.rightCols(n) = s.G;
+  b.w_lu.solve_in_place(b.WAG);  // W^-1 [A G]
+  b.solved_g = with_g;
   gemm_blocks(1.0, s.H, false, b.WAG.leftCols(n), false, 0.0, b.T);  // H W^-1 A
   b.Hnew = s.H;
-  add_symmetric_product(s.A, true, b.T, false, b.Hnew);                 // H + A' H W^-1 A
-  add_symmetric_product(b.AWAG.rightCols(n), false, s.A, true, s.G);  // G + A W^-1 G A'
-  s.A = b.AWAG.leftCols(n);                                            // A W^-1 A
+  add_symmetric_product(s.A, true, b.T, false, b.Hnew);  // H + A' H W^-1 A
   return true;
 }
 
-// One doubling step with G = U S U' (see the header comment); Hnew as in dense_step.
-bool factored_step(Doubling& s, DenseStepBuffers& b, double& rcond) {
-  const Matrix& U = s.g.U;
-  const Index r = U.cols();
-  symmetrize_in_place(s.H);
-  const Matrix HU = product(s.H, false, U, false);
-  Matrix C = product(U, true, HU, false);  // U'HU
-  symmetrize_in_place(C);
-  C = s.g.S.asDiagonal() * C;
-  C.diagonal().array() += 1.0;  // I + S U'HU
+// A, G half with G dense: A <- A W^-1 A, G <- G + A W^-1 G A'.
+void dense_ag_half(Doubling& s, StepBuffers& b) {
+  const Index n = s.A.rows();
+  if (!b.solved_g) {
+    Matrix WG = s.G;
+    b.w_lu.solve_in_place(WG);
+    b.WAG.conservativeResize(n, 2 * n);
+    b.WAG.rightCols(n) = WG;
+  }
+  gemm(1.0, s.A, false, b.WAG, false, 0.0, b.AWAG);                    // A W^-1 [A G]
+  add_symmetric_product(b.AWAG.rightCols(n), false, s.A, true, s.G);  // G + A W^-1 G A'
+  s.A = b.AWAG.leftCols(n);                                            // A W^-1 A
+}
+
+// C = I + S U'HU from U'HU, its LU and C^-1 S (symmetric in exact arithmetic) into b.CS;
+// false when C is singular to working precision.
+bool woodbury_core(const SymmetricFactor& g, Matrix UHU, StepBuffers& b, double& rcond) {
+  symmetrize_in_place(UHU);
+  Matrix C = g.S.asDiagonal() * UHU;
+  C.diagonal().array() += 1.0;
   const Eigen::PartialPivLU<Matrix> c_lu(C);
   rcond = lu_rcond(c_lu);
   if (!(rcond > kEps)) return false;
-  Matrix CS = c_lu.solve(Matrix(s.g.S.asDiagonal()));  // C^-1 S, symmetric in exact arithmetic
-  symmetrize_in_place(CS);
+  b.CS = c_lu.solve(Matrix(g.S.asDiagonal()));
+  symmetrize_in_place(b.CS);
+  return true;
+}
+
+// H half with G = U S U' and H dense: Hnew = H + A'H A - Z C^-1 S Z' (Z = A'HU).
+bool g_factored_h_half(Doubling& s, StepBuffers& b, double& rcond) {
+  symmetrize_in_place(s.H);
+  const Matrix HU = product(s.H, false, s.g.U, false);
+  if (!woodbury_core(s.g, product(s.g.U, true, HU, false), b, rcond)) return false;
   const Matrix Z = product(s.A, true, HU, false);  // A'HU
-  const Matrix AU = product(s.A, false, U, false);
-  const Matrix CSZ = product(CS, false, Z, true);  // C^-1 S Z'
+  b.CSZ = product(b.CS, false, Z, true);           // C^-1 S Z'
   gemm(1.0, s.H, false, s.A, false, 0.0, b.T);     // H A
   b.Hnew = s.H;
   add_symmetric_product(s.A, true, b.T, false, b.Hnew);  // H + A'H A
-  gemm(-1.0, Z, false, CSZ, false, 1.0, b.Hnew);  // - Z C^-1 S Z'
+  gemm(-1.0, Z, false, b.CSZ, false, 1.0, b.Hnew);        // - Z C^-1 S Z'
+  return true;
+}
+
+// H half with G = U S U' and H = V T V': the new H as FH MH FH' (see the header comment),
+// and its relative change.
+bool factored_h_half(Doubling& s, StepBuffers& b, double& rcond, double& change) {
+  const Matrix& V = s.h.U;
+  const Index rh = V.cols();
+  const Matrix TPhit = s.h.S.asDiagonal() * product(V, true, s.g.U, false);  // T Phi'
+  const Matrix UV = product(s.g.U, true, V, false);                           // Phi
+  if (!woodbury_core(s.g, product(UV, false, TPhit, false), b, rcond)) return false;
+  const Matrix AtV = product(s.A, true, V, false);
+  b.CSZ = product(product(b.CS, false, TPhit, true), false, AtV, true);  // C^-1 S Z'
+  Matrix M2 = product(TPhit, false, product(b.CS, false, TPhit, true), false);
+  M2 = Matrix(s.h.S.asDiagonal()) - M2;  // T - T Phi' C^-1 S Phi T
+  symmetrize_in_place(M2);
+  b.FH.resize(V.rows(), 2 * rh);
+  b.FH.leftCols(rh) = V;
+  b.FH.rightCols(rh) = AtV;
+  b.MH = Matrix::Zero(2 * rh, 2 * rh);
+  b.MH.topLeftCorner(rh, rh) = s.h.S.asDiagonal();
+  b.MH.bottomRightCorner(rh, rh) = M2;
+  change = factored_norm(AtV, M2) / std::max(factored_norm(b.FH, b.MH), 1e-300);
+  return true;
+}
+
+// A, G half with G factored: A <- A A - (A U) C^-1 S Z', G <- [U, AU] diag(S, C^-1 S)
+// [U, AU]', and with H factored the new H from FH MH FH'; each recompressed against the
+// other.
+void factored_ag_half(Doubling& s, StepBuffers& b) {
+  const Matrix& U = s.g.U;
+  const Index r = U.cols();
+  const Matrix AU = product(s.A, false, U, false);
   gemm(1.0, s.A, false, s.A, false, 0.0, b.T);    // A A
-  gemm(-1.0, AU, false, CSZ, false, 1.0, b.T);    // - A U C^-1 S Z'
+  gemm(-1.0, AU, false, b.CSZ, false, 1.0, b.T);  // - A U C^-1 S Z'
   std::swap(s.A, b.T);
   Matrix F(U.rows(), 2 * r);
   F.leftCols(r) = U;
   F.rightCols(r) = AU;
   Matrix M = Matrix::Zero(2 * r, 2 * r);
   M.topLeftCorner(r, r) = s.g.S.asDiagonal();
-  M.bottomRightCorner(r, r) = CS;
-  s.g = compress_symmetric(F, M, &b.Hnew);
-  return true;
+  M.bottomRightCorner(r, r) = b.CS;
+  if (s.h_factored) {
+    s.h = compress_symmetric(b.FH, b.MH, apply_of(F, M));
+    s.g = compress_symmetric(F, M, apply_of(s.h));
+  } else {
+    s.g = compress_symmetric(F, M, b.Hnew);
+  }
 }
 
 }  // namespace
@@ -229,57 +377,73 @@ BackendOutput riccati_sda(const RiccatiData& d, const RiccatiOptions& options) {
   if (!d.has_reduced) return needs_reduced(d, "sda");
   BackendOutput out;
   const Index n = d.n;
-  const InputFactor factor = input_factor(d);
+  const InputFactor input = input_factor(d);
+  const StateFactor state = state_factor(d, input);
   Doubling s;
-  s.H = d.Qt;
   if (!d.discrete) {
     double gamma = initial_shift(d);
     bool found = false;
     for (int attempt = 0; attempt < 20 && !found; ++attempt, gamma *= 1.5)
-      found = cayley_transform(d, gamma, factor, s);
+      found = cayley_transform(d, gamma, input, state, s);
     if (!found) {
       out.status = Status::not_converged;
       out.message = "sda: no Cayley shift gamma with At - gamma I and V well conditioned";
       return out;
     }
   } else {
-    s.A = d.At;
-    if (factor.usable) {
-      s.g = compress_symmetric(factor.Bt, factor.Rinv, &s.H);
-      s.factored = true;
-    } else {
-      s.G = d.Gt;
-    }
+    dare_start(d, input, state, s);
   }
   densify_when_full(s);
   const double tolerance = 10.0 * double(n) * kEps;
   double change = std::numeric_limits<double>::infinity();
+  double previous = change;
   bool converged = false;
-  DenseStepBuffers buffers;
+  StepBuffers b;
   for (int k = 0; k < options.max_iterations; ++k) {
-    double rcond = 0.0;
-    const bool stepped =
-        s.factored ? factored_step(s, buffers, rcond) : dense_step(s, buffers, rcond);
+    // Quadratic convergence predicts the next change as change^3 / previous^2. A dense step
+    // predicted to end the iteration (its change, or the next one's, below the tolerance)
+    // solves for W^-1 A alone, since its A, G half will most likely not be needed.
+    const bool dense = !s.g_factored;
+    const double predicted = change * (change / previous) * (change / previous);
+    const bool likely_last = std::isfinite(previous) &&
+                             (predicted <= tolerance ||
+                              predicted * (predicted / change) * (predicted / change) <= tolerance);
+    double rcond = 0.0, new_change = 0.0;
+    bool stepped = false;
+    if (s.h_factored) {
+      stepped = factored_h_half(s, b, rcond, new_change);
+    } else {
+      stepped = dense ? dense_h_half(s, b, !likely_last, rcond) : g_factored_h_half(s, b, rcond);
+      if (stepped) new_change = (b.Hnew - s.H).norm() / std::max(b.Hnew.norm(), 1e-300);
+    }
     if (!stepped) return singular_step(k + 1, rcond);
-    densify_when_full(s);
-    const double new_change =
-        (buffers.Hnew - s.H).norm() / std::max(buffers.Hnew.norm(), 1e-300);
-    std::swap(s.H, buffers.Hnew);
     ++out.iterations;
     if (!std::isfinite(new_change)) break;
-    if (new_change <= tolerance || (new_change >= change && change < 1e-8)) {
-      converged = true;
+    // Converged: the change is below the tolerance, or has stopped falling near it. A dense
+    // step also stops when the quadratic prediction of the next change is below the
+    // tolerance and the residual meets the target: a dense step costs about three residual
+    // evaluations (a factored one about one).
+    converged = new_change <= tolerance || (new_change >= change && change < 1e-8) ||
+                (dense && std::isfinite(change) &&
+                 new_change * (new_change / change) * (new_change / change) <= tolerance &&
+                 residual_meets(d, input, b.Hnew, options.target_residual));
+    if (converged) {
+      if (s.h_factored) {
+        s.H = product(b.FH, false, product(b.MH, false, b.FH, true), false);
+        s.h_factored = false;
+      } else {
+        std::swap(s.H, b.Hnew);
+      }
       break;
     }
-    // Quadratic convergence predicts the next change as new_change^3 / change^2; when that
-    // is below the tolerance, the step would only confirm H. A dense step costs about three
-    // residual evaluations, so the residual decides instead (a factored step costs about one).
-    if (!s.factored && std::isfinite(change) &&
-        new_change * (new_change / change) * (new_change / change) <= tolerance &&
-        residual_meets(d, factor, s.H, options.target_residual)) {
-      converged = true;
-      break;
+    if (dense) {
+      dense_ag_half(s, b);
+    } else {
+      factored_ag_half(s, b);
     }
+    if (!s.h_factored) std::swap(s.H, b.Hnew);
+    densify_when_full(s);
+    previous = change;
     change = new_change;
   }
   if (!converged) {

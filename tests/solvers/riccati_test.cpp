@@ -425,6 +425,65 @@ TEST(RiccatiSdaFactored, IndefiniteDescriptorAndDiscrete) {
   }
 }
 
+// With Q = C'C of low rank as well, SDA carries H factored too (Q = L L' by pivoted
+// Cholesky); the G form runs the same doubling dense. An indefinite Q of low rank keeps H
+// dense, and Q = 0 with a stable A gives X = 0. CARE against the dense doubling and Schur,
+// DARE against the generalized Schur method.
+TEST(RiccatiSdaFactored, LowRankWeightMatchesDenseDoubling) {
+  const Index n = 48;
+  for (const Index p : {1, 4, 12}) {
+    RiccatiProblem care = mostly_stable_problem(n, 2, 600 + std::uint64_t(p), false);
+    const Matrix C = testing::random_matrix(p, n, 610 + std::uint64_t(p));
+    care.Q = C.transpose() * C;
+    RiccatiProblem g_form;
+    g_form.A = care.A;
+    g_form.Q = care.Q;
+    g_form.G = care.B * care.R.ldlt().solve(care.B.transpose());
+    const RiccatiResult factored = solve_care(care, with_method(RiccatiMethod::sda));
+    const RiccatiResult dense = solve_care(g_form, with_method(RiccatiMethod::sda));
+    const RiccatiResult schur = solve_care(care, with_method(RiccatiMethod::schur));
+    ASSERT_TRUE(factored.ok()) << "p = " << p << ": " << factored.message;
+    ASSERT_TRUE(dense.ok()) << dense.message;
+    ASSERT_TRUE(schur.ok()) << schur.message;
+    EXPECT_LE(factored.relative_residual, residual_tolerance(n)) << "p = " << p;
+    EXPECT_NEAR(factored.iterations, dense.iterations, 1) << "p = " << p;
+    const double tolerance = forward_tolerance(n, std::min(factored.rcond, schur.rcond));
+    EXPECT_LE(testing::relative_difference(factored.X, dense.X), tolerance) << "p = " << p;
+    EXPECT_LE(testing::relative_difference(factored.X, schur.X), tolerance) << "p = " << p;
+
+    RiccatiProblem dare = mostly_stable_problem(n, 2, 620 + std::uint64_t(p), true);
+    dare.Q = care.Q;
+    const RiccatiResult d = solve_dare(dare, with_method(RiccatiMethod::sda));
+    const RiccatiResult ref = solve_dare(dare, with_method(RiccatiMethod::generalized_schur));
+    ASSERT_TRUE(d.ok()) << "dare p = " << p << ": " << d.message;
+    ASSERT_TRUE(ref.ok()) << ref.message;
+    EXPECT_LE(d.relative_residual, residual_tolerance(n)) << "dare p = " << p;
+    EXPECT_LE(testing::relative_difference(d.X, ref.X),
+              forward_tolerance(n, std::min(d.rcond, ref.rcond)))
+        << "dare p = " << p;
+  }
+  // Indefinite Q = c1 c1' - c2 c2' / 1000 and a stable A (at / 100 the Hamiltonian has
+  // eigenvalues on the axis): the Cholesky factor is refused and H stays dense.
+  RiccatiProblem indefinite = mostly_stable_problem(n, 3, 630, false);
+  indefinite.A.diagonal().array() -= 1.0;
+  const Matrix c = testing::random_matrix(n, 2, 631);
+  indefinite.Q = c.col(0) * c.col(0).transpose() - 0.001 * c.col(1) * c.col(1).transpose();
+  const RiccatiResult r = solve_care(indefinite, with_method(RiccatiMethod::sda));
+  const RiccatiResult ref = solve_care(indefinite, with_method(RiccatiMethod::schur));
+  ASSERT_TRUE(r.ok()) << r.message;
+  ASSERT_TRUE(ref.ok()) << ref.message;
+  EXPECT_LE(r.relative_residual, residual_tolerance(n));
+  EXPECT_LE(testing::relative_difference(r.X, ref.X),
+            forward_tolerance(n, std::min(r.rcond, ref.rcond)));
+  // Q = 0, A stable: X = 0 (H0 = 0 has rank 0).
+  RiccatiProblem zero = mostly_stable_problem(n, 2, 640, false);
+  zero.A.diagonal().array() -= 2.0 * zero.A.norm();
+  zero.Q.setZero();
+  const RiccatiResult z = solve_care(zero, with_method(RiccatiMethod::sda));
+  ASSERT_TRUE(z.ok()) << z.message;
+  EXPECT_EQ(z.X.norm(), 0.0);
+}
+
 // DARE with singular R = 0 (R + B'XB > 0): only gschur applies; schur, newton say so.
 TEST(RiccatiSingularR, DareWithZeroRByGeneralizedSchur) {
   const Index n = 5;
