@@ -42,6 +42,8 @@ struct Doubling {
   Matrix A, G, H;
   SymmetricFactor g, h;
   bool g_factored = false, h_factored = false;
+  // The share of columns the last recompression of g (h) kept: it predicts the next one's.
+  double g_kept = 1.0, h_kept = 1.0;
 };
 
 // Factored steps pay off while the rank r of G (H) stays at most n / 4 (r at most doubles).
@@ -61,7 +63,10 @@ void densify_when_full(Doubling& s) {
   }
 }
 
-// Y -> F M F' Y, and Y -> U S U' Y, as the partners of compress_symmetric.
+// Y -> H Y, Y -> F M F' Y and Y -> U S U' Y, as the partners of compress_symmetric.
+SymmetricApply apply_of(const Matrix& H) {
+  return [&H](const Matrix& Y) { return product(H, false, Y, false); };
+}
 SymmetricApply apply_of(const Matrix& F, const Matrix& M) {
   return [&F, &M](const Matrix& Y) {
     return product(F, false, product(M, false, product(F, true, Y, false), false), false);
@@ -347,9 +352,27 @@ bool factored_h_half(Doubling& s, StepBuffers& b, double& rcond, double& change)
   return true;
 }
 
+// F M F' recompressed, unless its rank after recompression, predicted from the share the
+// last one kept, would pass n / 4: then F M F' goes dense as it is (a recompression of
+// 2r = 160 columns costs as much as a dense doubling step's LU and solve, and random
+// systems keep about all of them). Returns whether it stayed factored.
+bool recompress_or_densify(const Matrix& F, const Matrix& M, const SymmetricApply& partner,
+                           SymmetricFactor& factor, Matrix& dense, double& kept) {
+  const Index n = F.rows(), k = F.cols();
+  if (!keep_factored(static_cast<Index>(kept * double(k)), n)) {
+    dense = product(F, false, product(M, false, F, true), false);
+    symmetrize_in_place(dense);
+    return false;
+  }
+  factor = compress_symmetric(F, M, partner);
+  kept = k > 0 ? double(factor.rank()) / double(k) : 1.0;
+  return true;
+}
+
 // A, G half with G factored: A <- A A - (A U) C^-1 S Z', G <- [U, AU] diag(S, C^-1 S)
 // [U, AU]', and with H factored the new H from FH MH FH'; each recompressed against the
-// other.
+// other. Whatever goes dense here leaves its factor; H goes dense with G, and a dense H
+// is left in b.Hnew as in the other steps.
 void factored_ag_half(Doubling& s, StepBuffers& b) {
   const Matrix& U = s.g.U;
   const Index r = U.cols();
@@ -363,12 +386,25 @@ void factored_ag_half(Doubling& s, StepBuffers& b) {
   Matrix M = Matrix::Zero(2 * r, 2 * r);
   M.topLeftCorner(r, r) = s.g.S.asDiagonal();
   M.bottomRightCorner(r, r) = b.CS;
-  if (s.h_factored) {
-    s.h = compress_symmetric(b.FH, b.MH, apply_of(F, M));
-    s.g = compress_symmetric(F, M, apply_of(s.h));
-  } else {
-    s.g = compress_symmetric(F, M, b.Hnew);
+  if (!s.h_factored) {
+    s.g_factored = recompress_or_densify(F, M, apply_of(b.Hnew), s.g, s.G, s.g_kept);
+    return;
   }
+  // Whether G stays factored decides first: H goes dense with it.
+  const Index n = U.rows();
+  if (!keep_factored(static_cast<Index>(s.g_kept * double(2 * r)), n)) {
+    s.G = product(F, false, product(M, false, F, true), false);
+    symmetrize_in_place(s.G);
+    s.g_factored = false;
+    b.Hnew = product(b.FH, false, product(b.MH, false, b.FH, true), false);
+    symmetrize_in_place(b.Hnew);
+    s.h_factored = false;
+    return;
+  }
+  s.h_factored = recompress_or_densify(b.FH, b.MH, apply_of(F, M), s.h, b.Hnew, s.h_kept);
+  s.g_factored = s.h_factored
+                     ? recompress_or_densify(F, M, apply_of(s.h), s.g, s.G, s.g_kept)
+                     : recompress_or_densify(F, M, apply_of(b.Hnew), s.g, s.G, s.g_kept);
 }
 
 }  // namespace
