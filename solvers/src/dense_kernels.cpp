@@ -1,5 +1,7 @@
 #include "dense_kernels.hpp"
 
+#include "blas_threads.hpp"
+
 #include <cmath>
 #include <complex>
 #include <limits>
@@ -97,6 +99,7 @@ void DenseLU::factor() {
     singular_ = true;
     return;
   }
+  const SingleThreadedBlas one_thread(n <= kLuOneThreadMaxOrder);
   const lapack_int info =
       LAPACKE_dgetrf_work(LAPACK_COL_MAJOR, n, n, lu_.data(), n, pivots_.data());
   singular_ = info != 0;
@@ -172,15 +175,22 @@ SymmetricFactor compress_symmetric(const Matrix& F, const Matrix& M,
   Vector tau(q);
   const lapack_int ln = static_cast<lapack_int>(n), lk = static_cast<lapack_int>(k);
   const lapack_int lq = static_cast<lapack_int>(q);
-  LAPACKE_dgeqrf(LAPACK_COL_MAJOR, ln, lk, Q.data(), ln, tau.data());
-  // F = Q R with R (q x k) upper trapezoidal: F M F' = Q (R M R') Q'.
-  const Matrix R = Q.topRows(q).triangularView<Eigen::Upper>();
-  LAPACKE_dorgqr(LAPACK_COL_MAJOR, ln, lq, lq, Q.data(), ln, tau.data());
+  Matrix R;
+  {
+    const SingleThreadedBlas one_thread;
+    LAPACKE_dgeqrf(LAPACK_COL_MAJOR, ln, lk, Q.data(), ln, tau.data());
+    // F = Q R with R (q x k) upper trapezoidal: F M F' = Q (R M R') Q'.
+    R = Q.topRows(q).triangularView<Eigen::Upper>();
+    LAPACKE_dorgqr(LAPACK_COL_MAJOR, ln, lq, lq, Q.data(), ln, tau.data());
+  }
   Q.conservativeResize(n, q);
   Matrix core = product(R, false, product(M, false, R, true), false);
   symmetrize_in_place(core);
   Vector lambda(q);
-  LAPACKE_dsyevd(LAPACK_COL_MAJOR, 'V', 'U', lq, core.data(), lq, lambda.data());
+  {
+    const SingleThreadedBlas one_thread;
+    LAPACKE_dsyevd(LAPACK_COL_MAJOR, 'V', 'U', lq, core.data(), lq, lambda.data());
+  }
   constexpr double eps = std::numeric_limits<double>::epsilon();
   const Vector size = lambda.cwiseAbs();
   std::vector<bool> keep(static_cast<std::size_t>(q));
@@ -243,6 +253,7 @@ ComplexVector eigenvalues_only(const Matrix& A, int& info) {
   Vector wr(n), wi(n);
   const lapack_int ln = static_cast<lapack_int>(n);
   double dummy = 0.0;
+  const SingleThreadedBlas one_thread(n <= kHessenbergQrOneThreadMaxOrder);
   info = LAPACKE_dgeev(LAPACK_COL_MAJOR, 'N', 'N', ln, work.data(), ln, wr.data(), wi.data(),
                        &dummy, 1, &dummy, 1);
   for (Index i = 0; i < n; ++i) lambda(i) = Complex(wr(i), wi(i));

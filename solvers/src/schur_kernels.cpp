@@ -1,5 +1,7 @@
 #include "schur_kernels.hpp"
 
+#include "blas_threads.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -22,6 +24,7 @@ RealSchur real_schur(const Matrix& A) {
   Vector wr(n), wi(n);
   lapack_int sdim = 0;
   const lapack_int ln = static_cast<lapack_int>(n);
+  const SingleThreadedBlas one_thread(n <= kHessenbergQrOneThreadMaxOrder);
   schur.info = LAPACKE_dgees(LAPACK_COL_MAJOR, 'V', 'N', nullptr, ln, schur.T.data(), ln, &sdim,
                              wr.data(), wi.data(), schur.U.data(), ln);
   for (Index i = 0; i < n; ++i) schur.eigenvalues(i) = Complex(wr(i), wi(i));
