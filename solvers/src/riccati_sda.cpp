@@ -215,35 +215,22 @@ void dare_start(const RiccatiData& d, const InputFactor& input, const StateFacto
 // and t_max <= ||H||, in the 1-norm to within the estimator's factor: one LU of H and a
 // condition estimate (dgecon). On random systems with n = 400 this takes 11 doubling steps
 // where a norm-only shift takes 18.
-// Every symplectic scaling H_w = [At -Gt/w; -Qt w -At'] has the same eigenvalues, so each
-// gives bounds; where Gt and Qt differ much in size (w = sqrt(||Gt|| / ||Qt|| outside
-// [1/4, 4]) the balanced one is computed too and the tighter of each bound is used (CAREX 4.3
-// scaled, n = 400: 18 -> 15 steps).
-struct ModulusBounds {
-  double lower = 0.0, upper = 0.0;
-};
-
-ModulusBounds modulus_bounds(const RiccatiData& d, double w) {
+// Every symplectic scaling H_w = [At -Gt/w; -Qt w -At'] has the same eigenvalues; where Gt
+// and Qt differ much in size (w = sqrt(||Gt||_F / ||Qt||_F) outside [1/4, 4]) the bounds are
+// taken from the balanced one, whose 1-norm condition is not inflated by the imbalance
+// (CAREX 4.3 scaled, n = 400: 18 -> 15 steps; 2.9 converges where the unbalanced shift made
+// the transform singular).
+double initial_shift(const RiccatiData& d) {
   const Index n = d.n;
+  const double g_norm = d.Gt.norm(), q_norm = d.Qt.norm();
+  double w = (g_norm > 0.0 && q_norm > 0.0) ? std::sqrt(g_norm / q_norm) : 1.0;
+  if (w <= 4.0 && w >= 0.25) w = 1.0;
   Matrix H(2 * n, 2 * n);
   H << d.At, -d.Gt / w, -d.Qt * w, -d.At.transpose();
-  ModulusBounds b;
-  b.upper = H.cwiseAbs().colwise().sum().maxCoeff();
-  b.lower = b.upper * std::max(DenseLU(std::move(H)).rcond(), kEps);
-  return b;
-}
-
-double initial_shift(const RiccatiData& d) {
-  ModulusBounds b = modulus_bounds(d, 1.0);
-  if (!(b.upper > 0.0)) return 1.0;
-  const double g_norm = d.Gt.norm(), q_norm = d.Qt.norm();
-  const double w = (g_norm > 0.0 && q_norm > 0.0) ? std::sqrt(g_norm / q_norm) : 1.0;
-  if (w > 4.0 || w < 0.25) {
-    const ModulusBounds balanced = modulus_bounds(d, w);
-    b.lower = std::max(b.lower, balanced.lower);
-    b.upper = std::min(b.upper, balanced.upper);
-  }
-  return std::sqrt(b.lower * std::max(b.upper, b.lower));
+  const double upper = H.cwiseAbs().colwise().sum().maxCoeff();
+  if (!(upper > 0.0)) return 1.0;
+  const double lower = upper * std::max(DenseLU(std::move(H)).rcond(), kEps);
+  return std::sqrt(lower * upper);
 }
 
 // What the H half of a step leaves for its A, G half, and buffers kept across steps: each
