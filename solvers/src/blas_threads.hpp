@@ -10,9 +10,9 @@
 
 namespace kestrel::solvers::detail {
 
-// BLAS calls in this scope run on one OpenBLAS thread; the previous count comes back at its
-// end. The setting is process-wide: BLAS calls other threads make meanwhile run on one
-// thread as well (never wrongly, only without the split).
+// BLAS calls in this scope run on one OpenBLAS thread; the previous count comes back when the
+// last guard (of any thread) ends. The setting is process-wide: BLAS calls other threads make
+// meanwhile run on one thread as well (never wrongly, only without the split).
 class SingleThreadedBlas {
  public:
   // engaged = false leaves the threads as they are (for size-dependent choices).
@@ -22,7 +22,7 @@ class SingleThreadedBlas {
   SingleThreadedBlas& operator=(const SingleThreadedBlas&) = delete;
 
  private:
-  int saved_;
+  bool engaged_;
 };
 
 // Orders up to which one thread is faster: dgetrf (two threads win from about 600), and the
