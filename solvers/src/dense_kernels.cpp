@@ -2,6 +2,7 @@
 
 #include "blas_threads.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <complex>
 #include <limits>
@@ -195,7 +196,8 @@ SymmetricFactor compress_symmetric(const Matrix& F, const Matrix& M,
   const Vector size = lambda.cwiseAbs();
   std::vector<bool> keep(static_cast<std::size_t>(q));
   for (Index i = 0; i < q; ++i) keep[i] = size(i) > eps * size.maxCoeff();
-  if (partner) {  // |lambda_i| ||P u_i||: the term's share of G P
+  const bool all_kept = std::all_of(keep.begin(), keep.end(), [](bool k) { return k; });
+  if (partner && !all_kept) {  // |lambda_i| ||P u_i||: the term's share of G P
     const Matrix PQZ = partner(product(Q, false, core, false));
     const Vector coupling = size.cwiseProduct(PQZ.colwise().norm().transpose());
     for (Index i = 0; i < q; ++i) keep[i] = keep[i] || coupling(i) > eps * coupling.maxCoeff();
