@@ -215,6 +215,19 @@ SymmetricFactor compress_symmetric(const Matrix& F, const Matrix& M,
   return g;
 }
 
+Matrix qr_triangular_factor(const Matrix& F) {
+  const Index n = F.rows(), k = F.cols(), q = std::min(n, k);
+  if (q == 0) return Matrix::Zero(q, k);
+  Matrix work = F;
+  Vector tau(q);
+  {
+    const SingleThreadedBlas one_thread;
+    LAPACKE_dgeqrf(LAPACK_COL_MAJOR, static_cast<lapack_int>(n), static_cast<lapack_int>(k),
+                   work.data(), static_cast<lapack_int>(n), tau.data());
+  }
+  return work.topRows(q).triangularView<Eigen::Upper>();
+}
+
 std::optional<Matrix> low_rank_psd_factor(const Matrix& Q, Index max_rank) {
   const Index n = Q.rows();
   if (n == 0 || !Q.allFinite()) return std::nullopt;

@@ -90,6 +90,9 @@ SymmetricFactor compress_symmetric(const Matrix& F, const Matrix& M,
 // The same with a dense partner H.
 SymmetricFactor compress_symmetric(const Matrix& F, const Matrix& M, const Matrix& H);
 
+// R of F = Q R (F n x k; R min(n, k) x k upper trapezoidal): dgeqrf, without forming Q.
+Matrix qr_triangular_factor(const Matrix& F);
+
 // Q = L L' (L n x r, r <= max_rank) for a symmetric positive semidefinite Q of low rank:
 // pivoted Cholesky (dpstrf), which costs O(n^2 r); nullopt when the rank exceeds max_rank
 // or the part left over is not at rounding level (|Q - L L'| above 4 (r + 2) eps max |Q| in

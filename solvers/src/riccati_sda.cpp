@@ -80,9 +80,7 @@ SymmetricApply apply_of(const SymmetricFactor& f) {
 double factored_norm(const Matrix& F, const Matrix& M) {
   const Index k = F.cols();
   if (k == 0 || F.rows() == 0) return 0.0;
-  const Eigen::HouseholderQR<Matrix> qr(F);
-  const Index q = std::min(F.rows(), k);
-  const Matrix R = qr.matrixQR().topRows(q).triangularView<Eigen::Upper>();
+  const Matrix R = qr_triangular_factor(F);
   return product(R, false, product(M, false, R, true), false).norm();
 }
 
