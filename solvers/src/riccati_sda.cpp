@@ -44,6 +44,8 @@ struct Doubling {
   bool g_factored = false, h_factored = false;
   // The share of columns the last recompression of g (h) kept: it predicts the next one's.
   double g_kept = 1.0, h_kept = 1.0;
+  // g holds G for one step past rank n / 4 (see factored_ag_half); U is then not orthonormal.
+  bool g_last_factored = false;
 };
 
 // Factored steps pay off while the rank r of G (H) stays at most n / 4 (r at most doubles).
@@ -53,7 +55,7 @@ bool keep_factored(Index rank, Index n) { return 4 * rank <= n; }
 // and H also goes dense with G (a dense step needs both dense).
 void densify_when_full(Doubling& s) {
   const Index n = s.A.rows();
-  if (s.g_factored && !keep_factored(s.g.rank(), n)) {
+  if (s.g_factored && !s.g_last_factored && !keep_factored(s.g.rank(), n)) {
     s.G = s.g.dense();
     s.g_factored = false;
   }
@@ -375,36 +377,51 @@ bool recompress_or_densify(const Matrix& F, const Matrix& M, const SymmetricAppl
   return true;
 }
 
+// F M F' as a dense matrix.
+Matrix dense_of(const Matrix& F, const Matrix& M) {
+  Matrix D = product(F, false, product(M, false, F, true), false);
+  symmetrize_in_place(D);
+  return D;
+}
+
 // A, G half with G factored: A <- A A - (A U) C^-1 S Z', G <- [U, AU] diag(S, C^-1 S)
 // [U, AU]', and with H factored the new H from FH MH FH'; each recompressed against the
 // other. Whatever goes dense here leaves its factor; H goes dense with G, and a dense H
 // is left in b.Hnew as in the other steps.
+// Once G's rank is predicted to pass n / 4 but its 2r columns are at most n / 2, G stays
+// factored for one more step, diagonalized rather than recompressed, beside a dense H:
+// that step (about 11 ms at n = 400, rank 160) still beats a dense one (17 ms), where
+// recompressing 160 columns would cost what it saves. G goes dense after it.
 void factored_ag_half(Doubling& s, StepBuffers& b) {
   const Matrix& U = s.g.U;
-  const Index r = U.cols();
+  const Index n = U.rows(), r = U.cols();
   const Matrix AU = product(s.A, false, U, false);
   gemm(1.0, s.A, false, s.A, false, 0.0, b.T);    // A A
   gemm(-1.0, AU, false, b.CSZ, false, 1.0, b.T);  // - A U C^-1 S Z'
   std::swap(s.A, b.T);
-  Matrix F(U.rows(), 2 * r);
+  Matrix F(n, 2 * r);
   F.leftCols(r) = U;
   F.rightCols(r) = AU;
   Matrix M = Matrix::Zero(2 * r, 2 * r);
   M.topLeftCorner(r, r) = s.g.S.asDiagonal();
   M.bottomRightCorner(r, r) = b.CS;
-  if (!s.h_factored) {
-    s.g_factored = recompress_or_densify(F, M, apply_of(b.Hnew), s.g, s.G, s.g_kept);
+  const bool g_fills = s.g_last_factored || !keep_factored(static_cast<Index>(s.g_kept * double(2 * r)), n);
+  if (g_fills) {
+    // H goes dense with G, or before it.
+    if (s.h_factored) b.Hnew = dense_of(b.FH, b.MH);
+    s.h_factored = false;
+    if (!s.g_last_factored && 4 * r <= n) {
+      s.g = diagonalize_symmetric(F, M);
+      s.g_last_factored = true;
+    } else {
+      s.G = dense_of(F, M);
+      s.g_factored = false;
+      s.g_last_factored = false;
+    }
     return;
   }
-  // Whether G stays factored decides first: H goes dense with it.
-  const Index n = U.rows();
-  if (!keep_factored(static_cast<Index>(s.g_kept * double(2 * r)), n)) {
-    s.G = product(F, false, product(M, false, F, true), false);
-    symmetrize_in_place(s.G);
-    s.g_factored = false;
-    b.Hnew = product(b.FH, false, product(b.MH, false, b.FH, true), false);
-    symmetrize_in_place(b.Hnew);
-    s.h_factored = false;
+  if (!s.h_factored) {
+    s.g_factored = recompress_or_densify(F, M, apply_of(b.Hnew), s.g, s.G, s.g_kept);
     return;
   }
   s.h_factored = recompress_or_densify(b.FH, b.MH, apply_of(F, M), s.h, b.Hnew, s.h_kept);
