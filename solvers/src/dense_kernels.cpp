@@ -1,13 +1,13 @@
 #include "dense_kernels.hpp"
 
-#include "blas_threads.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <complex>
 #include <limits>
 #include <stdexcept>
 #include <string>
+
+#include "blas_threads.hpp"
 
 #define lapack_complex_float std::complex<float>
 #define lapack_complex_double std::complex<double>
@@ -22,8 +22,8 @@ void dgemm_(const char* transa, const char* transb, const int* m, const int* n, 
 
 namespace kestrel::solvers::detail {
 
-void gemm_blocks(double alpha, Eigen::Ref<const Matrix> A, bool trans_a,
-                 Eigen::Ref<const Matrix> B, bool trans_b, double beta, Eigen::Ref<Matrix> C) {
+void gemm_blocks(double alpha, Eigen::Ref<const Matrix> A, bool trans_a, Eigen::Ref<const Matrix> B,
+                 bool trans_b, double beta, Eigen::Ref<Matrix> C) {
   const Index m = trans_a ? A.cols() : A.rows();
   const Index k = trans_a ? A.rows() : A.cols();
   const Index n = trans_b ? B.rows() : B.cols();
@@ -255,8 +255,8 @@ std::optional<Matrix> low_rank_psd_factor(const Matrix& Q, Index max_rank) {
   // dpstrf stops once every diagonal entry of the Schur complement is below tol; for a
   // semidefinite complement that bounds every entry (|s_ij| <= sqrt(s_ii s_jj)).
   const double tol = 4.0 * eps * q_max;
-  const lapack_int info = LAPACKE_dpstrf(LAPACK_COL_MAJOR, 'L', ln, work.data(), ln, piv.data(),
-                                         &rank, tol);
+  const lapack_int info =
+      LAPACKE_dpstrf(LAPACK_COL_MAJOR, 'L', ln, work.data(), ln, piv.data(), &rank, tol);
   if (info < 0 || rank > max_rank) return std::nullopt;
   // L in the pivoted order: P'QP = Lp Lp', so Q = (P Lp)(P Lp)'.
   const Index r = rank;

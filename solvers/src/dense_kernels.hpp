@@ -20,8 +20,8 @@ void gemm(double alpha, const Matrix& A, bool trans_a, const Matrix& B, bool tra
 
 // The same on column blocks of matrices (leftCols, middleCols, ...): C keeps its size and
 // must match op(A) op(B).
-void gemm_blocks(double alpha, Eigen::Ref<const Matrix> A, bool trans_a,
-                 Eigen::Ref<const Matrix> B, bool trans_b, double beta, Eigen::Ref<Matrix> C);
+void gemm_blocks(double alpha, Eigen::Ref<const Matrix> A, bool trans_a, Eigen::Ref<const Matrix> B,
+                 bool trans_b, double beta, Eigen::Ref<Matrix> C);
 
 // C <- C + op(A) op(B) when C (n x n, symmetric on entry) and the product are symmetric:
 // the first n / 2 rows and the last diagonal block are multiplied (3/4 of the flops) and
@@ -71,8 +71,8 @@ struct SymmetricFactor {
   Matrix U;
   Vector S;
   Index rank() const { return U.cols(); }
-  Matrix dense() const;                  // U S U'
-  Matrix apply(const Matrix& Y) const;   // U S U' Y in O(n r k)
+  Matrix dense() const;                 // U S U'
+  Matrix apply(const Matrix& Y) const;  // U S U' Y in O(n r k)
 };
 
 // Y -> P Y for the symmetric partner P of the matrix being compressed (see below).

@@ -18,7 +18,7 @@
 // which leaves one n x n product (A A) per step. Recompression drops the numerically
 // negligible part, so the ranks saturate on single-input chains (CAREX 4.2 at n = 400: about
 // 30) and every step stays factored; random systems with m = n / 10 take two factored steps
-// before G fills (docs/riccati.md).
+// and one with G alone factored before G fills (docs/riccati.md).
 // A step is done in two halves, H first: the step that converges skips the A, G half.
 #include <cmath>
 #include <limits>
@@ -175,8 +175,8 @@ bool cayley_transform(const RiccatiData& d, double gamma, const InputFactor& inp
       symmetric_pair(ag_lu.solve(input.Bt), v_lu.solve(input.Bt), gamma * input.Rinv);
   if (state.usable) {
     const Index r = state.L.cols();
-    const auto [FH, MH] = symmetric_pair(product(V_inv, true, state.L, false), AgtQ,
-                                         gamma * Matrix::Identity(r, r));
+    const auto [FH, MH] =
+        symmetric_pair(product(V_inv, true, state.L, false), AgtQ, gamma * Matrix::Identity(r, r));
     s.h = compress_symmetric(FH, MH, apply_of(FG, MG));
     s.g = compress_symmetric(FG, MG, apply_of(s.h));
     s.h_factored = true;
@@ -304,9 +304,9 @@ void dense_ag_half(Doubling& s, StepBuffers& b) {
     b.WAG.conservativeResize(n, 2 * n);
     b.WAG.rightCols(n) = WG;
   }
-  gemm(1.0, s.A, false, b.WAG, false, 0.0, b.AWAG);                    // A W^-1 [A G]
+  gemm(1.0, s.A, false, b.WAG, false, 0.0, b.AWAG);                   // A W^-1 [A G]
   add_symmetric_product(b.AWAG.rightCols(n), false, s.A, true, s.G);  // G + A W^-1 G A'
-  s.A = b.AWAG.leftCols(n);                                            // A W^-1 A
+  s.A = b.AWAG.leftCols(n);                                           // A W^-1 A
 }
 
 // C = I + S U'HU from U'HU, its LU and C^-1 S (symmetric in exact arithmetic) into b.CS;
@@ -333,7 +333,7 @@ bool g_factored_h_half(Doubling& s, StepBuffers& b, double& rcond) {
   gemm(1.0, s.H, false, s.A, false, 0.0, b.T);     // H A
   b.Hnew = s.H;
   add_symmetric_product(s.A, true, b.T, false, b.Hnew);  // H + A'H A
-  gemm(-1.0, Z, false, b.CSZ, false, 1.0, b.Hnew);        // - Z C^-1 S Z'
+  gemm(-1.0, Z, false, b.CSZ, false, 1.0, b.Hnew);       // - Z C^-1 S Z'
   return true;
 }
 
@@ -343,7 +343,7 @@ bool factored_h_half(Doubling& s, StepBuffers& b, double& rcond, double& change)
   const Matrix& V = s.h.U;
   const Index rh = V.cols();
   const Matrix TPhit = s.h.S.asDiagonal() * product(V, true, s.g.U, false);  // T Phi'
-  const Matrix UV = product(s.g.U, true, V, false);                           // Phi
+  const Matrix UV = product(s.g.U, true, V, false);                          // Phi
   if (!woodbury_core(s.g, product(UV, false, TPhit, false), b, rcond)) return false;
   const Matrix AtV = product(s.A, true, V, false);
   b.CSZ = product(product(b.CS, false, TPhit, true), false, AtV, true);  // C^-1 S Z'
@@ -405,7 +405,8 @@ void factored_ag_half(Doubling& s, StepBuffers& b) {
   Matrix M = Matrix::Zero(2 * r, 2 * r);
   M.topLeftCorner(r, r) = s.g.S.asDiagonal();
   M.bottomRightCorner(r, r) = b.CS;
-  const bool g_fills = s.g_last_factored || !keep_factored(static_cast<Index>(s.g_kept * double(2 * r)), n);
+  const bool g_fills =
+      s.g_last_factored || !keep_factored(static_cast<Index>(s.g_kept * double(2 * r)), n);
   if (g_fills) {
     // H goes dense with G, or before it.
     if (s.h_factored) b.Hnew = dense_of(b.FH, b.MH);
@@ -425,9 +426,8 @@ void factored_ag_half(Doubling& s, StepBuffers& b) {
     return;
   }
   s.h_factored = recompress_or_densify(b.FH, b.MH, apply_of(F, M), s.h, b.Hnew, s.h_kept);
-  s.g_factored = s.h_factored
-                     ? recompress_or_densify(F, M, apply_of(s.h), s.g, s.G, s.g_kept)
-                     : recompress_or_densify(F, M, apply_of(b.Hnew), s.g, s.G, s.g_kept);
+  s.g_factored = s.h_factored ? recompress_or_densify(F, M, apply_of(s.h), s.g, s.G, s.g_kept)
+                              : recompress_or_densify(F, M, apply_of(b.Hnew), s.g, s.G, s.g_kept);
 }
 
 }  // namespace
