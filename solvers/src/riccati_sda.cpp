@@ -28,6 +28,7 @@
 
 #include "dense_kernels.hpp"
 #include "riccati_backends.hpp"
+#include "schur_kernels.hpp"
 
 namespace kestrel::solvers::detail {
 namespace {
@@ -218,18 +219,77 @@ void dare_start(const RiccatiData& d, const InputFactor& input, const StateFacto
 // Every symplectic scaling H_w = [At -Gt/w; -Qt w -At'] has the same eigenvalues; where Gt
 // and Qt differ much in size (w = sqrt(||Gt||_F / ||Qt||_F) outside [1/4, 4]) the bounds are
 // taken from the balanced one, whose 1-norm condition is not inflated by the imbalance
-// (CAREX 4.3 scaled, n = 400: 18 -> 15 steps; 2.9 converges where the unbalanced shift made
-// the transform singular).
-double initial_shift(const RiccatiData& d) {
+// (CAREX 4.3 scaled, n = 400: 18 -> 16 steps).
+// With Gt = Bt R^-1 Bt' and Qt = L L' of low rank, ||H_w^-1||_1 is estimated without the
+// 2n x 2n LU: H_w = D + P N' with D = diag(At, -At'), P = -[Bt 0; 0 L] and
+// N' = [0 R^-1 Bt' / w; w L' 0], so H_w^-1 = D^-1 - D^-1 P K^-1 N' D^-1 with K = I + N' D^-1 P,
+// applied to the estimator's vectors (dlacn2) at O(n^2) each after one LU of At (random
+// systems at n = 400: 4 ms instead of 10, CAREX 4.2 2 ms instead of 9; the same gamma). Nullopt where At or K is too ill conditioned for the
+// formula to keep the estimate's order of magnitude; the LU of H_w then decides.
+std::optional<double> inverse_norm_low_rank(const RiccatiData& d, const InputFactor& input,
+                                            const StateFactor& state, double w) {
+  constexpr double kWoodburyRcond = 1e-8;
+  if (!input.usable || !state.usable) return std::nullopt;
+  const Index n = d.n, m = input.Bt.cols(), p = state.L.cols(), k = m + p;
+  const DenseLU a_lu(d.At);
+  if (!(a_lu.rcond() > kWoodburyRcond)) return std::nullopt;
+  // D^-1 P = -[At^-1 Bt 0; 0 -At^-T L] and D^-T N = [0 At^-T L w; -At^-1 Bt R^-1 / w 0].
+  const Matrix AiB = a_lu.solve(input.Bt), AitL = a_lu.solve(state.L, true);
+  const Matrix BtRinv = input.Bt * input.Rinv / w;
+  Matrix K = Matrix::Identity(k, k);  // I + N' D^-1 P
+  K.topRightCorner(m, p) = input.Rinv * product(input.Bt, true, AitL, false) / w;
+  K.bottomLeftCorner(p, m) = -w * product(state.L, true, AiB, false);
+  const Eigen::PartialPivLU<Matrix> k_lu(K);
+  if (!(lu_rcond(k_lu) > kWoodburyRcond)) return std::nullopt;
+  const Matrix AiBRinv = a_lu.solve(BtRinv);
+  // x <- H_w^-1 x or H_w^-T x, by halves x = [x1; x2].
+  auto apply = [&](Matrix& x, bool transposed) {
+    Matrix y1 = x.topRows(n), y2 = x.bottomRows(n);
+    a_lu.solve_in_place(y1, transposed);
+    a_lu.solve_in_place(y2, !transposed);
+    y2 = -y2;  // y = D^-1 x or D^-T x
+    Vector t(k);
+    if (!transposed) {  // t = N' y, y -= D^-1 P K^-1 t
+      t.head(m) = input.Rinv * (input.Bt.transpose() * y2) / w;
+      t.tail(p) = w * (state.L.transpose() * y1);
+      const Vector u = k_lu.solve(t);
+      y1 += AiB * u.head(m);
+      y2 -= AitL * u.tail(p);
+    } else {  // t = P' y, y -= D^-T N K^-T t
+      t.head(m) = -(input.Bt.transpose() * y1);
+      t.tail(p) = -(state.L.transpose() * y2);
+      const Vector u = k_lu.transpose().solve(t);
+      y1 -= w * (AitL * u.tail(p));
+      y2 += AiBRinv * u.head(m);
+    }
+    x.topRows(n) = y1;
+    x.bottomRows(n) = y2;
+  };
+  return estimate_operator_norm1(2 * n, 1, apply);
+}
+
+double initial_shift(const RiccatiData& d, const InputFactor& input, const StateFactor& state) {
   const Index n = d.n;
   const double g_norm = d.Gt.norm(), q_norm = d.Qt.norm();
   double w = (g_norm > 0.0 && q_norm > 0.0) ? std::sqrt(g_norm / q_norm) : 1.0;
   if (w <= 4.0 && w >= 0.25) w = 1.0;
-  Matrix H(2 * n, 2 * n);
-  H << d.At, -d.Gt / w, -d.Qt * w, -d.At.transpose();
-  const double upper = H.cwiseAbs().colwise().sum().maxCoeff();
+  // ||H_w||_1 from the column sums of its blocks.
+  const Vector left = d.At.cwiseAbs().colwise().sum().transpose() +
+                      w * d.Qt.cwiseAbs().colwise().sum().transpose();
+  const Vector right = d.Gt.cwiseAbs().colwise().sum().transpose() / w +
+                       d.At.cwiseAbs().rowwise().sum();
+  const double upper = n > 0 ? std::max(left.maxCoeff(), right.maxCoeff()) : 0.0;
   if (!(upper > 0.0)) return 1.0;
-  const double lower = upper * std::max(DenseLU(std::move(H)).rcond(), kEps);
+  double inverse_norm = 0.0;
+  if (const std::optional<double> low_rank = inverse_norm_low_rank(d, input, state, w)) {
+    inverse_norm = *low_rank;
+  } else {
+    Matrix H(2 * n, 2 * n);
+    H << d.At, -d.Gt / w, -d.Qt * w, -d.At.transpose();
+    const double rc = DenseLU(std::move(H)).rcond();
+    inverse_norm = rc > 0.0 ? 1.0 / (rc * upper) : std::numeric_limits<double>::infinity();
+  }
+  const double lower = std::max(1.0 / inverse_norm, kEps * upper);
   return std::sqrt(lower * upper);
 }
 
@@ -440,7 +500,7 @@ BackendOutput riccati_sda(const RiccatiData& d, const RiccatiOptions& options) {
   const StateFactor state = state_factor(d, input);
   Doubling s;
   if (!d.discrete) {
-    double gamma = initial_shift(d);
+    double gamma = initial_shift(d, input, state);
     bool found = false;
     for (int attempt = 0; attempt < 20 && !found; ++attempt, gamma *= 1.5)
       found = cayley_transform(d, gamma, input, state, s);
