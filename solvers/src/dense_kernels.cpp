@@ -215,20 +215,6 @@ SymmetricFactor compress_symmetric(const Matrix& F, const Matrix& M,
   return g;
 }
 
-SymmetricFactor diagonalize_symmetric(const Matrix& F, const Matrix& M) {
-  SymmetricFactor f;
-  Matrix P = M;
-  f.S.resize(P.rows());
-  if (P.rows() > 0) {
-    symmetrize_in_place(P);
-    const SingleThreadedBlas one_thread;
-    LAPACKE_dsyevd(LAPACK_COL_MAJOR, 'V', 'U', static_cast<lapack_int>(P.rows()), P.data(),
-                   static_cast<lapack_int>(P.rows()), f.S.data());
-  }
-  f.U = product(F, false, P, false);
-  return f;
-}
-
 Matrix qr_triangular_factor(const Matrix& F) {
   const Index n = F.rows(), k = F.cols(), q = std::min(n, k);
   if (q == 0) return Matrix::Zero(q, k);

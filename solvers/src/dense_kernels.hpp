@@ -65,8 +65,7 @@ class DenseLU {
 void symmetrize_in_place(Matrix& M);
 
 // G = U S U' with U (n x r) orthonormal columns and S (r x r) diagonal: a symmetric matrix of
-// low rank, as the doubling iterations carry B R^-1 B' and C'C while r << n
-// (diagonalize_symmetric leaves U not orthonormal).
+// low rank, as the doubling iterations carry B R^-1 B' and C'C while r << n.
 struct SymmetricFactor {
   Matrix U;
   Vector S;
@@ -90,10 +89,6 @@ SymmetricFactor compress_symmetric(const Matrix& F, const Matrix& M,
                                    const SymmetricApply& partner = {});
 // The same with a dense partner H.
 SymmetricFactor compress_symmetric(const Matrix& F, const Matrix& M, const Matrix& H);
-
-// F M F' = U diag(S) U' with U = F P for M = P diag(S) P' (dsyevd of the k x k core): no
-// orthogonalization of F, so U is not orthonormal and nothing is dropped.
-SymmetricFactor diagonalize_symmetric(const Matrix& F, const Matrix& M);
 
 // R of F = Q R (F n x k; R min(n, k) x k upper trapezoidal): dgeqrf, without forming Q.
 Matrix qr_triangular_factor(const Matrix& F);

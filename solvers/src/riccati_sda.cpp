@@ -18,7 +18,7 @@
 // which leaves one n x n product (A A) per step. Recompression drops the numerically
 // negligible part, so the ranks saturate on single-input chains (CAREX 4.2 at n = 400: about
 // 30) and every step stays factored; random systems with m = n / 10 take two factored steps
-// and one with G alone factored before G fills (docs/riccati.md).
+// before G fills (docs/riccati.md).
 // A step is done in two halves, H first: the step that converges skips the A, G half.
 #include <cmath>
 #include <limits>
@@ -45,8 +45,6 @@ struct Doubling {
   bool g_factored = false, h_factored = false;
   // The share of columns the last recompression of g (h) kept: it predicts the next one's.
   double g_kept = 1.0, h_kept = 1.0;
-  // g holds G for one step past rank n / 4 (see factored_ag_half); U is then not orthonormal.
-  bool g_last_factored = false;
 };
 
 // Factored steps pay off while the rank r of G (H) stays at most n / 4 (r at most doubles).
@@ -56,7 +54,7 @@ bool keep_factored(Index rank, Index n) { return 4 * rank <= n; }
 // and H also goes dense with G (a dense step needs both dense).
 void densify_when_full(Doubling& s) {
   const Index n = s.A.rows();
-  if (s.g_factored && !s.g_last_factored && !keep_factored(s.g.rank(), n)) {
+  if (s.g_factored && !keep_factored(s.g.rank(), n)) {
     s.G = s.g.dense();
     s.g_factored = false;
   }
@@ -448,10 +446,6 @@ Matrix dense_of(const Matrix& F, const Matrix& M) {
 // [U, AU]', and with H factored the new H from FH MH FH'; each recompressed against the
 // other. Whatever goes dense here leaves its factor; H goes dense with G, and a dense H
 // is left in b.Hnew as in the other steps.
-// Once G's rank is predicted to pass n / 4 but its 2r columns are at most n / 2, G stays
-// factored for one more step, diagonalized rather than recompressed, beside a dense H:
-// that step (about 11 ms at n = 400, rank 160) still beats a dense one (17 ms), where
-// recompressing 160 columns would cost what it saves. G goes dense after it.
 void factored_ag_half(Doubling& s, StepBuffers& b) {
   const Matrix& U = s.g.U;
   const Index n = U.rows(), r = U.cols();
@@ -465,20 +459,12 @@ void factored_ag_half(Doubling& s, StepBuffers& b) {
   Matrix M = Matrix::Zero(2 * r, 2 * r);
   M.topLeftCorner(r, r) = s.g.S.asDiagonal();
   M.bottomRightCorner(r, r) = b.CS;
-  const bool g_fills =
-      s.g_last_factored || !keep_factored(static_cast<Index>(s.g_kept * double(2 * r)), n);
-  if (g_fills) {
-    // H goes dense with G, or before it.
+  // Whether G stays factored decides first: H goes dense with it.
+  if (!keep_factored(static_cast<Index>(s.g_kept * double(2 * r)), n)) {
+    s.G = dense_of(F, M);
+    s.g_factored = false;
     if (s.h_factored) b.Hnew = dense_of(b.FH, b.MH);
     s.h_factored = false;
-    if (!s.g_last_factored && 4 * r <= n) {
-      s.g = diagonalize_symmetric(F, M);
-      s.g_last_factored = true;
-    } else {
-      s.G = dense_of(F, M);
-      s.g_factored = false;
-      s.g_last_factored = false;
-    }
     return;
   }
   if (!s.h_factored) {
