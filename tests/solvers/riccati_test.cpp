@@ -484,6 +484,44 @@ TEST(RiccatiSdaFactored, LowRankWeightMatchesDenseDoubling) {
   EXPECT_EQ(z.X.norm(), 0.0);
 }
 
+// Random CAREs and DAREs whose G and Q both have low rank, so that SDA runs every kind of
+// step (both factored, G alone, dense) and every switch between them: wherever SDA and the
+// generalized Schur method both certify X, they agree within ten times the sum of their
+// forward-error bounds (a certified X is never silently wrong), and SDA certifies most.
+TEST(RiccatiSdaFactored, RandomLowRankSweepAgreesWithinTheBounds) {
+  int cases = 0, certified = 0;
+  for (const Index n : {40, 80})
+    for (const Index m : {Index(1), n / 10, n / 5})
+      for (const Index p : {Index(1), n / 10, n / 4})
+        for (const bool discrete : {false, true})
+          for (std::uint64_t seed = 1; seed <= 2; ++seed) {
+            const std::uint64_t s0 = seed * 1000 + std::uint64_t(n * 7 + m * 3 + p) +
+                                     (discrete ? 99991 : 0);
+            RiccatiProblem problem;
+            problem.A = testing::random_matrix(n, n, s0) / std::sqrt(double(n));
+            if (discrete)
+              problem.A *= 1.1;
+            else
+              problem.A.diagonal().array() -= 0.3;
+            problem.B = testing::random_matrix(n, m, s0 + 1);
+            const Matrix C = testing::random_matrix(p, n, s0 + 2);
+            problem.Q = C.transpose() * C;
+            problem.R = Matrix::Identity(m, m);
+            const RiccatiResult r = solve(problem, discrete, RiccatiMethod::sda);
+            const RiccatiResult ref = solve(problem, discrete, RiccatiMethod::generalized_schur);
+            if (!ref.ok()) continue;
+            ++cases;
+            if (!r.ok()) continue;
+            ++certified;
+            EXPECT_LE(testing::relative_difference(r.X, ref.X),
+                      10.0 * (r.forward_error_bound + ref.forward_error_bound))
+                << "n " << n << " m " << m << " rank(Q) " << p << (discrete ? " dare" : " care")
+                << " seed " << seed;
+          }
+  EXPECT_GE(cases, 60);
+  EXPECT_GE(certified, cases / 2);
+}
+
 // DARE with singular R = 0 (R + B'XB > 0): only gschur applies; schur, newton say so.
 TEST(RiccatiSingularR, DareWithZeroRByGeneralizedSchur) {
   const Index n = 5;
