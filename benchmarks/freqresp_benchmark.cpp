@@ -26,18 +26,11 @@
 
 #include "kestrel/lti/frequency_response.hpp"
 
-extern "C" void openblas_set_num_threads(int threads);
-
 #ifdef KESTREL_HAVE_SLICOT
-// SLICOT TB05AD (Fortran 77; gfortran passes character lengths as trailing size_t arguments).
-extern "C" void tb05ad_(const char* baleig, const char* inita, const int* n, const int* m,
-                        const int* p, const std::complex<double>* freq, double* a, const int* lda,
-                        double* b, const int* ldb, double* c, const int* ldc, double* rcond,
-                        std::complex<double>* g, const int* ldg, double* evre, double* evim,
-                        std::complex<double>* hinvb, const int* ldhinv, int* iwork, double* dwork,
-                        const int* ldwork, std::complex<double>* zwork, const int* lzwork,
-                        int* info, std::size_t baleig_length, std::size_t inita_length);
+#include "kestrel/reference/slicot.hpp"
 #endif
+
+extern "C" void openblas_set_num_threads(int threads);
 
 namespace {
 

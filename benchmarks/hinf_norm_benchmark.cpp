@@ -15,14 +15,7 @@
 #include "kestrel/lti/hinf_norm.hpp"
 
 #ifdef KESTREL_HAVE_SLICOT
-extern "C" void ab13dd_(const char* dico, const char* jobe, const char* equil, const char* jobd,
-                        const int* n, const int* m, const int* p, double* fpeak, double* a,
-                        const int* lda, double* e, const int* lde, double* b, const int* ldb,
-                        double* c, const int* ldc, double* d, const int* ldd, double* gpeak,
-                        const double* tol, int* iwork, double* dwork, const int* ldwork,
-                        std::complex<double>* cwork, const int* lcwork, int* info,
-                        std::size_t dico_len, std::size_t jobe_len, std::size_t equil_len,
-                        std::size_t jobd_len);
+#include "kestrel/reference/slicot.hpp"
 #endif
 
 namespace {

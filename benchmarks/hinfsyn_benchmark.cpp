@@ -18,15 +18,7 @@
 #include "kestrel/lti/interconnect.hpp"
 
 #ifdef KESTREL_HAVE_SLICOT
-extern "C" void sb10ad_(const int* job, const int* n, const int* m, const int* np, const int* ncon,
-                        const int* nmeas, double* gamma, const double* a, const int* lda,
-                        const double* b, const int* ldb, const double* c, const int* ldc,
-                        const double* d, const int* ldd, double* ak, const int* ldak, double* bk,
-                        const int* ldbk, double* ck, const int* ldck, double* dk, const int* lddk,
-                        double* ac, const int* ldac, double* bc, const int* ldbc, double* cc,
-                        const int* ldcc, double* dc, const int* lddc, double* rcond,
-                        const double* gtol, const double* actol, int* iwork, const int* liwork,
-                        double* dwork, const int* ldwork, int* bwork, const int* lbwork, int* info);
+#include "kestrel/reference/slicot.hpp"
 #endif
 
 namespace {

@@ -27,6 +27,10 @@
 #include "kestrel/benchmarks/riccati_harness.hpp"
 #include "kestrel/solvers/memory_policy.hpp"
 
+#ifdef KESTREL_HAVE_SLICOT
+#include "kestrel/reference/slicot.hpp"
+#endif
+
 namespace kb = kestrel::benchmarks;
 using kestrel::Index;
 using kestrel::Matrix;
@@ -36,29 +40,6 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 #ifdef KESTREL_HAVE_SLICOT
-extern "C" {
-void sb02md_(const char* dico, const char* hinv, const char* uplo, const char* scal,
-             const char* sort, const int* n, double* a, const int* lda, double* g, const int* ldg,
-             double* q, const int* ldq, double* rcond, double* wr, double* wi, double* s,
-             const int* lds, double* u, const int* ldu, int* iwork, double* dwork,
-             const int* ldwork, int* bwork, int* info, long, long, long, long, long);
-void sb02od_(const char* dico, const char* jobb, const char* fact, const char* uplo,
-             const char* jobl, const char* sort, const int* n, const int* m, const int* p,
-             const double* a, const int* lda, const double* b, const int* ldb, const double* q,
-             const int* ldq, const double* r, const int* ldr, const double* l, const int* ldl,
-             double* rcond, double* x, const int* ldx, double* alfar, double* alfai, double* beta,
-             double* s, const int* lds, double* t, const int* ldt, double* u, const int* ldu,
-             const double* tol, int* iwork, double* dwork, const int* ldwork, int* bwork, int* info,
-             long, long, long, long, long, long);
-void sb02rd_(const char* job, const char* dico, const char* hinv, const char* trana,
-             const char* uplo, const char* scal, const char* sort, const char* fact,
-             const char* lyapun, const int* n, double* a, const int* lda, double* t, const int* ldt,
-             double* v, const int* ldv, double* g, const int* ldg, double* q, const int* ldq,
-             double* x, const int* ldx, double* sep, double* rcond, double* ferr, double* wr,
-             double* wi, double* s, const int* lds, int* iwork, double* dwork, const int* ldwork,
-             int* bwork, int* info, long, long, long, long, long, long, long, long, long);
-}
-
 Matrix g_matrix(const kestrel::solvers::RiccatiProblem& p) {
   return p.B * p.R.partialPivLu().solve(p.B.transpose());
 }

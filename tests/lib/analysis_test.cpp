@@ -13,6 +13,10 @@
 #include "test_support.hpp"
 #include "transfer_eval.hpp"
 
+#ifdef KESTREL_HAVE_SLICOT
+#include "kestrel/reference/slicot.hpp"
+#endif
+
 namespace kestrel::lti {
 namespace {
 
@@ -307,13 +311,6 @@ TEST(Zeros, RandomSquareSystemsAgreeWithTheFullPencilAndLoseRankThere) {
 }
 
 #ifdef KESTREL_HAVE_SLICOT
-extern "C" void ab08nd_(const char* equil, const int* n, const int* m, const int* p, double* a,
-                        const int* lda, double* b, const int* ldb, double* c, const int* ldc,
-                        double* d, const int* ldd, int* nu, int* rank, int* dinfz, int* nkror,
-                        int* nkrol, int* infz, int* kronr, int* kronl, double* af, const int* ldaf,
-                        double* bf, const int* ldbf, const double* tol, int* iwork, double* dwork,
-                        const int* ldwork, int* info, std::size_t equil_length);
-
 // SLICOT AB08ND (reference oracle only): finite invariant zeros and the normal rank.
 ComplexVector slicot_invariant_zeros(const StateSpace& sys, int& normal_rank) {
   const int n = int(sys.num_states()), m = int(sys.num_inputs()), p = int(sys.num_outputs());

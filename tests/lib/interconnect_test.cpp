@@ -10,10 +10,7 @@
 #include "test_support.hpp"
 
 #ifdef KESTREL_HAVE_SLICOT
-// SLICOT TB01ID (reference oracle only): balances [A B; C 0] by a diagonal state scaling.
-extern "C" void tb01id_(const char* job, const int* n, const int* m, const int* p, double* maxred,
-                        double* a, const int* lda, double* b, const int* ldb, double* c,
-                        const int* ldc, double* scale, int* info, std::size_t job_len);
+#include "kestrel/reference/slicot.hpp"
 #endif
 
 namespace kestrel::lti {

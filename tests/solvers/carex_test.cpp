@@ -11,6 +11,10 @@
 #include "kestrel/benchmarks/riccati_examples.hpp"
 #include "test_support.hpp"
 
+#ifdef KESTREL_HAVE_SLICOT
+#include "kestrel/reference/slicot.hpp"
+#endif
+
 namespace kestrel::benchmarks {
 namespace {
 
@@ -201,18 +205,6 @@ TEST(RiccatiExamples, ScalingMapsExactSolutions) {
 }
 
 #ifdef KESTREL_HAVE_SLICOT
-extern "C" {
-// SLICOT BB01AD / BB02AD (reference oracle only; hidden lengths of DEF and CHPAR at the end).
-void bb01ad_(const char* def, int* nr, double* dpar, int* ipar, int* bpar, char* chpar, int* vec,
-             int* n, int* m, int* p, double* a, int* lda, double* b, int* ldb, double* c, int* ldc,
-             double* g, int* ldg, double* q, int* ldq, double* x, int* ldx, double* dwork,
-             int* ldwork, int* info, long ldef, long lchpar);
-void bb02ad_(const char* def, int* nr, double* dpar, int* ipar, int* bpar, char* chpar, int* vec,
-             int* n, int* m, int* p, double* a, int* lda, double* b, int* ldb, double* c, int* ldc,
-             double* q, int* ldq, double* r, int* ldr, double* s, int* lds, double* x, int* ldx,
-             double* dwork, int* ldwork, int* info, long ldef, long lchpar);
-}
-
 // BB01AD/BB02AD open their data files by bare name: run them inside the data folder.
 class InDirectory {
  public:

@@ -9,13 +9,7 @@
 #include "test_support.hpp"
 
 #ifdef KESTREL_HAVE_SLICOT
-// SLICOT SB03MD (reference oracle only): op(A)' X + X op(A) = scale C ('C') or
-// op(A)' X op(A) - X = scale C ('D'); C is overwritten by X.
-extern "C" void sb03md_(const char* dico, const char* job, const char* fact, const char* trana,
-                        const int* n, double* a, const int* lda, double* u, const int* ldu,
-                        double* c, const int* ldc, double* scale, double* sep, double* ferr,
-                        double* wr, double* wi, int* iwork, double* dwork, const int* ldwork,
-                        int* info, std::size_t, std::size_t, std::size_t, std::size_t);
+#include "kestrel/reference/slicot.hpp"
 #endif
 
 namespace kestrel::solvers {

@@ -11,17 +11,7 @@
 #include "test_support.hpp"
 
 #ifdef KESTREL_HAVE_SLICOT
-// SLICOT SB02OD (reference oracle only): CARE/DARE by the extended-pencil method.
-extern "C" void sb02od_(const char* dico, const char* jobb, const char* fact, const char* uplo,
-                        const char* jobl, const char* sort, const int* n, const int* m,
-                        const int* p, const double* a, const int* lda, const double* b,
-                        const int* ldb, const double* q, const int* ldq, const double* r,
-                        const int* ldr, const double* l, const int* ldl, double* rcond, double* x,
-                        const int* ldx, double* alfar, double* alfai, double* beta, double* s,
-                        const int* lds, double* t, const int* ldt, double* u, const int* ldu,
-                        const double* tol, int* iwork, double* dwork, const int* ldwork, int* bwork,
-                        int* info, std::size_t, std::size_t, std::size_t, std::size_t, std::size_t,
-                        std::size_t);
+#include "kestrel/reference/slicot.hpp"
 #endif
 
 namespace kestrel::solvers {
