@@ -157,10 +157,6 @@ Matrix SymmetricFactor::apply(const Matrix& Y) const {
   return product(U, false, UtY, false);
 }
 
-SymmetricFactor compress_symmetric(const Matrix& F, const Matrix& M, const Matrix& H) {
-  return compress_symmetric(F, M, [&H](const Matrix& Y) { return product(H, false, Y, false); });
-}
-
 SymmetricFactor compress_symmetric(const Matrix& F, const Matrix& M,
                                    const SymmetricApply& partner) {
   const Index n = F.rows(), k = F.cols();

@@ -87,8 +87,6 @@ using SymmetricApply = std::function<Matrix(const Matrix&)>;
 // the doubling loses three digits of X).
 SymmetricFactor compress_symmetric(const Matrix& F, const Matrix& M,
                                    const SymmetricApply& partner = {});
-// The same with a dense partner H.
-SymmetricFactor compress_symmetric(const Matrix& F, const Matrix& M, const Matrix& H);
 
 // R of F = Q R (F n x k; R min(n, k) x k upper trapezoidal): dgeqrf, without forming Q.
 Matrix qr_triangular_factor(const Matrix& F);

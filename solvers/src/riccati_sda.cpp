@@ -184,6 +184,13 @@ bool factored_h_half(Doubling& s, StepBuffers& b, double& rcond, double& change)
   return true;
 }
 
+// F M F' as a dense matrix.
+Matrix dense_of(const Matrix& F, const Matrix& M) {
+  Matrix D = product(F, false, product(M, false, F, true), false);
+  symmetrize_in_place(D);
+  return D;
+}
+
 // F M F' recompressed, unless its rank after recompression, predicted from the share the
 // last one kept, would pass n / 4: then F M F' goes dense as it is (a recompression of
 // 2r = 160 columns costs as much as a dense doubling step's LU and solve, and random
@@ -192,8 +199,7 @@ bool recompress_or_densify(const Matrix& F, const Matrix& M, const SymmetricAppl
                            SymmetricFactor& factor, Matrix& dense, double& kept) {
   const Index n = F.rows(), k = F.cols();
   if (!keep_factored(static_cast<Index>(kept * double(k)), n)) {
-    dense = product(F, false, product(M, false, F, true), false);
-    symmetrize_in_place(dense);
+    dense = dense_of(F, M);
     return false;
   }
   factor = compress_symmetric(F, M, partner);
@@ -201,12 +207,6 @@ bool recompress_or_densify(const Matrix& F, const Matrix& M, const SymmetricAppl
   return true;
 }
 
-// F M F' as a dense matrix.
-Matrix dense_of(const Matrix& F, const Matrix& M) {
-  Matrix D = product(F, false, product(M, false, F, true), false);
-  symmetrize_in_place(D);
-  return D;
-}
 
 // A, G half with G factored: A <- A A - (A U) C^-1 S Z', G <- [U, AU] diag(S, C^-1 S)
 // [U, AU]', and with H factored the new H from FH MH FH'; each recompressed against the

@@ -160,7 +160,7 @@ bool cayley_transform(const RiccatiData& d, double gamma, const InputFactor& inp
     s.h_factored = true;
     s.H.resize(0, 0);
   } else {
-    s.g = compress_symmetric(FG, MG, s.H);
+    s.g = compress_symmetric(FG, MG, apply_of(s.H));
   }
   s.g_factored = true;
   s.G.resize(0, 0);
@@ -182,7 +182,7 @@ void dare_start(const RiccatiData& d, const InputFactor& input, const StateFacto
     s.g = compress_symmetric(input.Bt, input.Rinv, apply_of(s.h));
   } else {
     s.H = d.Qt;
-    s.g = compress_symmetric(input.Bt, input.Rinv, s.H);
+    s.g = compress_symmetric(input.Bt, input.Rinv, apply_of(s.H));
   }
 }
 
