@@ -25,6 +25,10 @@ function(kestrel_test_suite name dir)
 endfunction()
 
 kestrel_test_suite(kestrel_solvers_tests solvers kestrel_solvers kestrel_riccati_benchmarks kestrel_lapack)
+# White-box tests of private kernels (tests/solvers/low_rank_range_test.cpp).
+if(TARGET kestrel_solvers_tests)
+  target_include_directories(kestrel_solvers_tests PRIVATE ${PROJECT_SOURCE_DIR}/solvers/src)
+endif()
 kestrel_test_suite(kestrel_lti_tests lib kestrel_lti kestrel_lapack PkgConfig::MATIO)
 if(TARGET kestrel_weights)
   kestrel_test_suite(kestrel_weights_tests weights kestrel_weights PkgConfig::MATIO)

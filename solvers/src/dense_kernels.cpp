@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <cstdint>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -253,6 +254,55 @@ std::optional<Matrix> low_rank_psd_factor(const Matrix& Q, Index max_rank) {
   if (r > 0) gemm(-1.0, L, false, L, true, 1.0, remainder);
   if (!(remainder.cwiseAbs().maxCoeff() <= 4.0 * double(r + 2) * eps * q_max)) return std::nullopt;
   return L;
+}
+
+std::optional<LowRankRange> low_rank_range(const Matrix& M, Index max_rank, double tol) {
+  const Index m = M.rows(), n = M.cols(), p = std::min({max_rank, m, n});
+  if (p <= 0 || !M.allFinite()) return std::nullopt;
+  const double m_norm = M.norm();
+  if (!(m_norm > 0.0)) return LowRankRange{Matrix::Zero(m, 0), Matrix::Zero(0, n)};
+  // Uniform entries in [-1, 1) from splitmix64 serve a range finder as well as Gaussian
+  // ones and cost a nanosecond each (std::mt19937_64 with a distribution: ten).
+  Matrix omega(n, p);
+  std::uint64_t state = 0x6b657374726c;
+  for (Index i = 0; i < omega.size(); ++i) {
+    std::uint64_t z = (state += 0x9e3779b97f4a7c15u);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9u;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebu;
+    z ^= z >> 31;
+    omega.data()[i] = double(z >> 11) * 0x1.0p-52 - 1.0;
+  }
+  Matrix Y = product(M, false, omega, false);
+  Vector tau(p);
+  const lapack_int lm = static_cast<lapack_int>(m);
+  {
+    const SingleThreadedBlas one_thread;
+    LAPACKE_dgeqrf(LAPACK_COL_MAJOR, lm, static_cast<lapack_int>(p), Y.data(), lm, tau.data());
+  }
+  // ||Y - Q_j Q_j' Y||_F = ||R(j:, j:)||_F for the first j columns Q_j of Q: the smallest j
+  // that leaves at most tol / 4 of ||Y||_F, if one below p does.
+  const Matrix R = Y.topRows(p).triangularView<Eigen::Upper>();
+  const double y_norm = R.norm();
+  Index r = p;
+  double trailing_squared = 0.0;
+  for (Index j = p - 1; j >= 0; --j) {
+    trailing_squared += R.row(j).tail(p - j).squaredNorm();
+    if (std::sqrt(trailing_squared) > 0.25 * tol * y_norm) break;
+    r = j;
+  }
+  if (r >= p) return std::nullopt;
+  LowRankRange range;
+  if (r > 0) {
+    const SingleThreadedBlas one_thread;
+    LAPACKE_dorgqr(LAPACK_COL_MAJOR, lm, static_cast<lapack_int>(r), static_cast<lapack_int>(r),
+                   Y.data(), lm, tau.data());
+  }
+  range.Z = Y.leftCols(r);
+  range.P = product(range.Z, true, M, false);
+  Matrix remainder = M;
+  if (r > 0) gemm(-1.0, range.Z, false, range.P, false, 1.0, remainder);
+  if (!(remainder.norm() <= tol * m_norm)) return std::nullopt;
+  return range;
 }
 
 ComplexVector eigenvalues_only(const Matrix& A, int& info) {

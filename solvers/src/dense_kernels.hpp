@@ -97,6 +97,16 @@ Matrix qr_triangular_factor(const Matrix& F);
 // some entry: Q indefinite, or not that close to rank r).
 std::optional<Matrix> low_rank_psd_factor(const Matrix& Q, Index max_rank);
 
+// M = Z P with Z (rows x r) orthonormal and P = Z'M, when M is numerically of rank r below
+// max_rank: the range comes from the QR of a random sketch M Omega (max_rank columns, fixed
+// seed), cut where the rest of the sketch is below tol / 4 of it, and is accepted only
+// if ||M - Z P||_F <= tol ||M||_F, checked after the fact. nullopt when the sketch shows no
+// negligible direction (rank >= max_rank) or the check fails.
+struct LowRankRange {
+  Matrix Z, P;
+};
+std::optional<LowRankRange> low_rank_range(const Matrix& M, Index max_rank, double tol);
+
 // Eigenvalues only (dgeev without vectors): cheaper than a Schur form with vectors.
 ComplexVector eigenvalues_only(const Matrix& A, int& info);
 

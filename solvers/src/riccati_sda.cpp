@@ -19,6 +19,14 @@
 // negligible part, so the ranks saturate on single-input chains (CAREX 4.2 at n = 400: about
 // 30) and every step stays factored; random systems with m = n / 10 take two factored steps
 // before G fills (docs/riccati.md).
+// Late in the iteration A itself is numerically of low rank: A_k behaves like the 2^k-th power
+// of the Cayley-transformed closed-loop matrix, whose eigenvalues lie inside the unit disc, so
+// its singular values fall off steeply (random n = 400: ranks 136, 92, 53, 34 in the last four
+// steps). Once a random sketch finds A = Q R (Q n x r orthonormal) with ||A - Q R|| at
+// rounding level (2 sqrt(n) eps ||A||_F, no more than the dense product that formed A rounds
+// it), with W = I + G H:
+//   H <- H + R' (Q' H W^-1 Q) R,  G <- G + Q (R W^-1 G R') Q',  R <- (R W^-1 Q) R,
+// A stays in the range of Q, and a step costs W, its LU and O(n^2 r).
 // A step is done in two halves, H first: the step that converges skips the A, G half.
 // The factors, the shift and the Cayley transform are in riccati_sda_start.cpp.
 #include <cmath>
@@ -34,6 +42,8 @@ namespace kestrel::solvers::detail {
 namespace {
 
 constexpr double kEps = std::numeric_limits<double>::epsilon();
+// Dense steps look for a low-rank A once the relative change of H falls below this.
+constexpr double kLookForLowRankA = 0.25;
 
 // G goes dense once its rank passes n / 4, where factored steps stop paying off; H likewise,
 // and H also goes dense with G (a dense step needs both dense).
@@ -96,17 +106,23 @@ BackendOutput singular_step(int step, double rcond) {
   return out;
 }
 
+// W = I + G H with G and H dense (symmetrized first) and its LU; false when W is singular to
+// working precision.
+bool factor_w(Doubling& s, StepBuffers& b, double& rcond) {
+  symmetrize_in_place(s.G);
+  symmetrize_in_place(s.H);
+  gemm(1.0, s.G, false, s.H, false, 0.0, b.W);
+  b.W.diagonal().array() += 1.0;
+  b.w_lu.compute(b.W);
+  rcond = b.w_lu.rcond();
+  return rcond > kEps;
+}
+
 // H half with G and H dense: W = I + G H, W^-1 A (and W^-1 G when with_g), and
 // Hnew = H + A' H W^-1 A (s.H keeps the old H).
 bool dense_h_half(Doubling& s, StepBuffers& b, bool with_g, double& rcond) {
   const Index n = s.A.rows();
-  symmetrize_in_place(s.G);
-  symmetrize_in_place(s.H);
-  gemm(1.0, s.G, false, s.H, false, 0.0, b.W);  // W = I + G H
-  b.W.diagonal().array() += 1.0;
-  b.w_lu.compute(b.W);
-  rcond = b.w_lu.rcond();
-  if (!(rcond > kEps)) return false;
+  if (!factor_w(s, b, rcond)) return false;
   b.WAG.resize(n, with_g ? 2 * n : n);  // no-op after the first step
   b.T.resize(n, n);
   b.WAG.leftCols(n) = s.A;
@@ -131,6 +147,57 @@ void dense_ag_half(Doubling& s, StepBuffers& b) {
   gemm(1.0, s.A, false, b.WAG, false, 0.0, b.AWAG);                   // A W^-1 [A G]
   add_symmetric_product(b.AWAG.rightCols(n), false, s.A, true, s.G);  // G + A W^-1 G A'
   s.A = b.AWAG.leftCols(n);                                           // A W^-1 A
+}
+
+// H half with A = Q R (G, H dense): W^-1 Q (and W^-1 G R' when with_g) into b.WAG, and
+// Hnew = H + R' (Q' H W^-1 Q) R.
+bool low_rank_a_h_half(Doubling& s, StepBuffers& b, bool with_g, double& rcond) {
+  if (!factor_w(s, b, rcond)) return false;
+  const Index n = s.AQ.rows(), r = s.AQ.cols();
+  b.WAG.resize(n, with_g ? 2 * r : r);
+  b.WAG.leftCols(r) = s.AQ;
+  if (with_g) b.WAG.rightCols(r) = product(s.G, false, s.AR, true);
+  b.w_lu.solve_in_place(b.WAG);
+  b.solved_g = with_g;
+  Matrix HWQ(n, r);
+  gemm_blocks(1.0, s.H, false, b.WAG.leftCols(r), false, 0.0, HWQ);  // H W^-1 Q
+  Matrix core = product(s.AQ, true, HWQ, false);                      // Q' H W^-1 Q
+  symmetrize_in_place(core);
+  b.Hnew = s.H;
+  add_symmetric_product(s.AR, true, product(core, false, s.AR, false), false, b.Hnew);
+  return true;
+}
+
+// A, G half with A = Q R: G <- G + Q (R W^-1 G R') Q', R <- (R W^-1 Q) R, then R cut to
+// its numerical rank (Q <- Q Z, R <- Z'R) where it has fallen.
+void low_rank_a_ag_half(Doubling& s, StepBuffers& b, double tol) {
+  const Index n = s.AQ.rows(), r = s.AQ.cols();
+  if (!b.solved_g) {
+    Matrix WGR = product(s.G, false, s.AR, true);
+    b.w_lu.solve_in_place(WGR);
+    b.WAG.conservativeResize(n, 2 * r);
+    b.WAG.rightCols(r) = WGR;
+  }
+  const Matrix RW = product(s.AR, false, b.WAG, false);  // [R W^-1 Q, R W^-1 G R']
+  Matrix core = RW.rightCols(r);
+  symmetrize_in_place(core);
+  add_symmetric_product(product(s.AQ, false, core, false), false, s.AQ, true, s.G);
+  s.AR = product(Matrix(RW.leftCols(r)), false, s.AR, false);
+  if (auto range = low_rank_range(s.AR, r, tol)) {
+    s.AQ = product(s.AQ, false, range->Z, false);
+    s.AR = std::move(range->P);
+  }
+}
+
+// A = Q R when the sketch finds A of numerical rank below n / 3: a step with the factors
+// then costs W, its LU and at most about as much again (a dense step: five times W).
+void factor_a_when_low_rank(Doubling& s, double tol) {
+  auto range = low_rank_range(s.A, s.A.rows() / 3, tol);
+  if (!range) return;
+  s.AQ = std::move(range->Z);
+  s.AR = std::move(range->P);
+  s.A.resize(0, 0);
+  s.a_factored = true;
 }
 
 // C = I + S U'HU from U'HU, its LU and C^-1 S (symmetric in exact arithmetic) into b.CS;
@@ -266,6 +333,7 @@ BackendOutput riccati_sda(const RiccatiData& d, const RiccatiOptions& options) {
   }
   densify_when_full(s);
   const double tolerance = 10.0 * double(n) * kEps;
+  const double a_tolerance = 2.0 * std::sqrt(double(n)) * kEps;
   double change = std::numeric_limits<double>::infinity();
   double previous = change;
   bool converged = false;
@@ -284,7 +352,9 @@ BackendOutput riccati_sda(const RiccatiData& d, const RiccatiOptions& options) {
     if (s.h_factored) {
       stepped = factored_h_half(s, b, rcond, new_change);
     } else {
-      stepped = dense ? dense_h_half(s, b, !likely_last, rcond) : g_factored_h_half(s, b, rcond);
+      stepped = !dense        ? g_factored_h_half(s, b, rcond)
+                : s.a_factored ? low_rank_a_h_half(s, b, !likely_last, rcond)
+                               : dense_h_half(s, b, !likely_last, rcond);
       if (stepped) new_change = (b.Hnew - s.H).norm() / std::max(b.Hnew.norm(), 1e-300);
     }
     if (!stepped) return singular_step(k + 1, rcond);
@@ -307,8 +377,12 @@ BackendOutput riccati_sda(const RiccatiData& d, const RiccatiOptions& options) {
       }
       break;
     }
-    if (dense) {
+    if (dense && s.a_factored) {
+      low_rank_a_ag_half(s, b, a_tolerance);
+    } else if (dense) {
       dense_ag_half(s, b);
+      // A's rank falls late in the iteration; a failed look costs a twentieth of a step.
+      if (new_change <= kLookForLowRankA) factor_a_when_low_rank(s, a_tolerance);
     } else {
       factored_ag_half(s, b);
     }

@@ -9,11 +9,13 @@
 namespace kestrel::solvers::detail {
 
 // The doubling iteration from (A, G, H); H converges to Y. While `g_factored`, G is empty
-// and g holds it; likewise H and h.
+// and g holds it; likewise H and h. While `a_factored` (late, with G and H dense), A is empty
+// and A = AQ AR (AQ n x r orthonormal, AR r x n).
 struct Doubling {
   Matrix A, G, H;
   SymmetricFactor g, h;
-  bool g_factored = false, h_factored = false;
+  Matrix AQ, AR;
+  bool g_factored = false, h_factored = false, a_factored = false;
   // The share of columns the last recompression of g (h) kept: it predicts the next one's.
   double g_kept = 1.0, h_kept = 1.0;
 };

@@ -475,7 +475,8 @@ TEST(RiccatiSdaFactored, LowRankWeightMatchesDenseDoubling) {
 }
 
 // Random CAREs and DAREs whose G and Q both have low rank, so that SDA runs every kind of
-// step (both factored, G alone, dense) and every switch between them: wherever SDA and the
+// step (both factored, G alone, dense, and the late steps with A of low rank, which half of
+// these cases reach) and every switch between them: wherever SDA and the
 // generalized Schur method both certify X, they agree within ten times the sum of their
 // forward-error bounds (a certified X is never silently wrong), and SDA certifies most.
 TEST(RiccatiSdaFactored, RandomLowRankSweepAgreesWithinTheBounds) {

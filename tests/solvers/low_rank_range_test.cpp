@@ -1,0 +1,88 @@
+// The range finder behind the doubling's low-rank A steps (solvers/src/dense_kernels.hpp, a
+// private kernel): exact and decaying ranks, full rank, zero and non-finite input.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "dense_kernels.hpp"
+#include "test_support.hpp"
+
+namespace kestrel::solvers::detail {
+namespace {
+
+constexpr double kEps = std::numeric_limits<double>::epsilon();
+
+// U diag(sigma) V' with orthonormal U (rows x k) and V (cols x k) from seeded QRs.
+Matrix with_singular_values(Index rows, Index cols, const Vector& sigma, std::uint64_t seed) {
+  const Index k = sigma.size();
+  const Matrix U = Eigen::HouseholderQR<Matrix>(testing::random_matrix(rows, k, seed))
+                       .householderQ() * Matrix::Identity(rows, k);
+  const Matrix V = Eigen::HouseholderQR<Matrix>(testing::random_matrix(cols, k, seed + 1))
+                       .householderQ() * Matrix::Identity(cols, k);
+  return U * sigma.asDiagonal() * V.transpose();
+}
+
+void expect_valid_range(const Matrix& M, const LowRankRange& range, double tol) {
+  const Index r = range.Z.cols();
+  ASSERT_EQ(range.Z.rows(), M.rows());
+  ASSERT_EQ(range.P.rows(), r);
+  ASSERT_EQ(range.P.cols(), M.cols());
+  EXPECT_LE((range.Z.transpose() * range.Z - Matrix::Identity(r, r)).norm(), 50.0 * kEps);
+  EXPECT_LE((M - range.Z * range.P).norm(), tol * M.norm());
+}
+
+TEST(LowRankRange, FindsTheExactRank) {
+  const double tol = 2.0 * std::sqrt(120.0) * kEps;
+  for (const Index rank : {1, 7, 30}) {
+    const Vector sigma = Vector::LinSpaced(rank, 1.0, 1e-3);
+    const Matrix M = 1e3 * with_singular_values(120, 90, sigma, 40 + std::uint64_t(rank));
+    const auto range = low_rank_range(M, 40, tol);
+    ASSERT_TRUE(range.has_value()) << "rank " << rank;
+    // The sketch's own rounding may keep a few directions of noise beyond the rank.
+    EXPECT_GE(range->Z.cols(), rank);
+    EXPECT_LE(range->Z.cols(), rank + 4);
+    expect_valid_range(M, *range, tol);
+  }
+}
+
+// Geometric decay sigma_i = 2^-i: the rank kept is where the tail falls below the tolerance,
+// no more than a few directions past it (the sketch is cut at a quarter of the tolerance, two
+// directions here, and its rounding may keep a few more).
+TEST(LowRankRange, CutsADecayingSpectrumAtTheTolerance) {
+  const Index n = 100;
+  const double tol = 2.0 * std::sqrt(double(n)) * kEps;
+  Vector sigma(n);
+  for (Index i = 0; i < n; ++i) sigma(i) = std::pow(0.5, double(i));
+  const Matrix M = with_singular_values(n, n, sigma, 77);
+  Index needed = 0;  // the fewest directions leaving a tail below tol ||M||_F
+  while (sigma.tail(n - needed).norm() > tol * sigma.norm()) ++needed;
+  const auto range = low_rank_range(M, 70, tol);
+  ASSERT_TRUE(range.has_value()) << "needed " << needed;
+  expect_valid_range(M, *range, tol);
+  EXPECT_GE(range->Z.cols(), needed - 1);
+  EXPECT_LE(range->Z.cols(), needed + 8);
+}
+
+TEST(LowRankRange, RefusesARankAtOrAboveTheLimit) {
+  const Matrix full = testing::random_matrix(60, 60, 5);
+  EXPECT_FALSE(low_rank_range(full, 20, 1e-14).has_value());
+  const Vector sigma = Vector::Constant(20, 1.0);
+  EXPECT_FALSE(low_rank_range(with_singular_values(60, 60, sigma, 6), 20, 1e-14).has_value());
+  EXPECT_TRUE(low_rank_range(with_singular_values(60, 60, sigma, 6), 21, 1e-13).has_value());
+}
+
+TEST(LowRankRange, ZeroAndNonFiniteInput) {
+  const auto zero = low_rank_range(Matrix::Zero(30, 20), 10, 1e-14);
+  ASSERT_TRUE(zero.has_value());
+  EXPECT_EQ(zero->Z.cols(), 0);
+  EXPECT_EQ(zero->P.rows(), 0);
+  EXPECT_EQ(zero->P.cols(), 20);
+  Matrix bad = with_singular_values(30, 30, Vector::Constant(2, 1.0), 9);
+  bad(3, 4) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(low_rank_range(bad, 10, 1e-14).has_value());
+  EXPECT_FALSE(low_rank_range(Matrix::Zero(0, 5), 10, 1e-14).has_value());
+}
+
+}  // namespace
+}  // namespace kestrel::solvers::detail
