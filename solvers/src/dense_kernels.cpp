@@ -256,8 +256,10 @@ std::optional<Matrix> low_rank_psd_factor(const Matrix& Q, Index max_rank) {
   return L;
 }
 
-std::optional<LowRankRange> low_rank_range(const Matrix& M, Index max_rank, double tol) {
+std::optional<LowRankRange> low_rank_range(const Matrix& M, Index max_rank, double tol,
+                                           double* last_share) {
   const Index m = M.rows(), n = M.cols(), p = std::min({max_rank, m, n});
+  if (last_share) *last_share = 1.0;
   if (p <= 0 || !M.allFinite()) return std::nullopt;
   const double m_norm = M.norm();
   if (!(m_norm > 0.0)) return LowRankRange{Matrix::Zero(m, 0), Matrix::Zero(0, n)};
@@ -283,6 +285,7 @@ std::optional<LowRankRange> low_rank_range(const Matrix& M, Index max_rank, doub
   // that leaves at most tol / 4 of ||Y||_F, if one below p does.
   const Matrix R = Y.topRows(p).triangularView<Eigen::Upper>();
   const double y_norm = R.norm();
+  if (last_share && y_norm > 0.0) *last_share = std::abs(R(p - 1, p - 1)) / y_norm;
   Index r = p;
   double trailing_squared = 0.0;
   for (Index j = p - 1; j >= 0; --j) {

@@ -29,6 +29,7 @@
 // A stays in the range of Q, and a step costs W, its LU and O(n^2 r).
 // A step is done in two halves, H first: the step that converges skips the A, G half.
 // The factors, the shift and the Cayley transform are in riccati_sda_start.cpp.
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -74,11 +75,15 @@ double factored_norm(const Matrix& F, const Matrix& M) {
 // faster than two with n, and A W^-1 [A G] is one product; a step expected to be the last
 // solves for W^-1 A only. Factored: C^-1 S, C^-1 S Z' and, with H factored, the new H as
 // FH MH FH' before recompression.
+// Low-rank A: G R' and (Q' H W^-1 Q) R, kept for the next W, which a step with A = Q R
+// updates by its rank-r changes rather than forming it again.
 struct StepBuffers {
   Matrix W, WAG, AWAG, T, Hnew;
   DenseLU w_lu;
-  bool solved_g = false;  // WAG holds W^-1 G too
+  bool solved_g = false;   // WAG holds W^-1 G too
+  bool w_updated = false;  // W already holds I + G H for the current G and H
   Matrix CS, CSZ, FH, MH;
+  Matrix GR, CR;
 };
 
 // Whether the reduced residual at Y is below target. With the input factor (CARE) the
@@ -109,10 +114,13 @@ BackendOutput singular_step(int step, double rcond) {
 // W = I + G H with G and H dense (symmetrized first) and its LU; false when W is singular to
 // working precision.
 bool factor_w(Doubling& s, StepBuffers& b, double& rcond) {
-  symmetrize_in_place(s.G);
-  symmetrize_in_place(s.H);
-  gemm(1.0, s.G, false, s.H, false, 0.0, b.W);
-  b.W.diagonal().array() += 1.0;
+  if (!b.w_updated) {
+    symmetrize_in_place(s.G);
+    symmetrize_in_place(s.H);
+    gemm(1.0, s.G, false, s.H, false, 0.0, b.W);
+    b.W.diagonal().array() += 1.0;
+  }
+  b.w_updated = false;
   b.w_lu.compute(b.W);
   rcond = b.w_lu.rcond();
   return rcond > kEps;
@@ -156,15 +164,19 @@ bool low_rank_a_h_half(Doubling& s, StepBuffers& b, bool with_g, double& rcond) 
   const Index n = s.AQ.rows(), r = s.AQ.cols();
   b.WAG.resize(n, with_g ? 2 * r : r);
   b.WAG.leftCols(r) = s.AQ;
-  if (with_g) b.WAG.rightCols(r) = product(s.G, false, s.AR, true);
+  if (with_g) {
+    b.GR = product(s.G, false, s.AR, true);
+    b.WAG.rightCols(r) = b.GR;
+  }
   b.w_lu.solve_in_place(b.WAG);
   b.solved_g = with_g;
   Matrix HWQ(n, r);
   gemm_blocks(1.0, s.H, false, b.WAG.leftCols(r), false, 0.0, HWQ);  // H W^-1 Q
   Matrix core = product(s.AQ, true, HWQ, false);                      // Q' H W^-1 Q
   symmetrize_in_place(core);
+  b.CR = product(core, false, s.AR, false);
   b.Hnew = s.H;
-  add_symmetric_product(s.AR, true, product(core, false, s.AR, false), false, b.Hnew);
+  add_symmetric_product(s.AR, true, b.CR, false, b.Hnew);
   return true;
 }
 
@@ -173,7 +185,8 @@ bool low_rank_a_h_half(Doubling& s, StepBuffers& b, bool with_g, double& rcond) 
 void low_rank_a_ag_half(Doubling& s, StepBuffers& b, double tol) {
   const Index n = s.AQ.rows(), r = s.AQ.cols();
   if (!b.solved_g) {
-    Matrix WGR = product(s.G, false, s.AR, true);
+    b.GR = product(s.G, false, s.AR, true);
+    Matrix WGR = b.GR;
     b.w_lu.solve_in_place(WGR);
     b.WAG.conservativeResize(n, 2 * r);
     b.WAG.rightCols(r) = WGR;
@@ -181,7 +194,13 @@ void low_rank_a_ag_half(Doubling& s, StepBuffers& b, double tol) {
   const Matrix RW = product(s.AR, false, b.WAG, false);  // [R W^-1 Q, R W^-1 G R']
   Matrix core = RW.rightCols(r);
   symmetrize_in_place(core);
-  add_symmetric_product(product(s.AQ, false, core, false), false, s.AQ, true, s.G);
+  const Matrix QM = product(s.AQ, false, core, false);
+  add_symmetric_product(QM, false, s.AQ, true, s.G);
+  // The next W = I + (G + dG)(H + dH) = W + G dH + dG Hnew, with dH = R' CR and
+  // dG = QM Q': 6 n^2 r instead of 2 n^3 (r <= n / 3).
+  gemm(1.0, b.GR, false, b.CR, false, 1.0, b.W);
+  gemm(1.0, QM, false, product(s.AQ, true, b.Hnew, false), false, 1.0, b.W);
+  b.w_updated = true;
   s.AR = product(Matrix(RW.leftCols(r)), false, s.AR, false);
   if (auto range = low_rank_range(s.AR, r, tol)) {
     s.AQ = product(s.AQ, false, range->Z, false);
@@ -191,13 +210,23 @@ void low_rank_a_ag_half(Doubling& s, StepBuffers& b, double tol) {
 
 // A = Q R when the sketch finds A of numerical rank below n / 3: a step with the factors
 // then costs W, its LU and at most about as much again (a dense step: five times W).
-void factor_a_when_low_rank(Doubling& s, double tol) {
-  auto range = low_rank_range(s.A, s.A.rows() / 3, tol);
-  if (!range) return;
+// Returns the number of steps to wait before looking again: the doubling about squares A,
+// so the share rho of the sketch's last direction goes to rho^2, rho^4, ...; the next look
+// is due when that reaches the tolerance (CAREX 3.2 keeps A at full rank, rho = 1e-2: every
+// third step).
+int factor_a_when_low_rank(Doubling& s, double tol) {
+  double last_share = 1.0;
+  auto range = low_rank_range(s.A, s.A.rows() / 3, tol, &last_share);
+  if (!range) {
+    if (!(last_share > 0.0 && last_share < 1.0)) return 1;
+    const double squarings = std::log2(std::log(0.25 * tol) / std::log(last_share));
+    return std::clamp(static_cast<int>(std::ceil(squarings)), 1, 8);
+  }
   s.AQ = std::move(range->Z);
   s.AR = std::move(range->P);
   s.A.resize(0, 0);
   s.a_factored = true;
+  return 0;
 }
 
 // C = I + S U'HU from U'HU, its LU and C^-1 S (symmetric in exact arithmetic) into b.CS;
@@ -337,6 +366,7 @@ BackendOutput riccati_sda(const RiccatiData& d, const RiccatiOptions& options) {
   double change = std::numeric_limits<double>::infinity();
   double previous = change;
   bool converged = false;
+  int steps_to_look = 0;  // dense steps until the next look for a low-rank A
   StepBuffers b;
   for (int k = 0; k < options.max_iterations; ++k) {
     // Quadratic convergence predicts the next change as change^3 / previous^2. A dense step
@@ -381,8 +411,9 @@ BackendOutput riccati_sda(const RiccatiData& d, const RiccatiOptions& options) {
       low_rank_a_ag_half(s, b, a_tolerance);
     } else if (dense) {
       dense_ag_half(s, b);
-      // A's rank falls late in the iteration; a failed look costs a twentieth of a step.
-      if (new_change <= kLookForLowRankA) factor_a_when_low_rank(s, a_tolerance);
+      // A's rank falls late in the iteration; a failed look costs a tenth of a step.
+      if (new_change <= kLookForLowRankA && --steps_to_look <= 0)
+        steps_to_look = factor_a_when_low_rank(s, a_tolerance);
     } else {
       factored_ag_half(s, b);
     }
