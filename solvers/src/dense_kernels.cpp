@@ -132,12 +132,11 @@ Matrix DenseLU::solve(const Matrix& B, bool transpose) const {
   return X;
 }
 
+// dgetrs on the identity: faster than dgetri with OpenBLAS on two cores at every size measured
+// (best of 7: n = 200 0.37 against 0.67 ms, n = 400 2.3 against 2.9, n = 800 14.0 against 14.7).
 Matrix DenseLU::inverse() const {
-  Matrix inv = lu_;
-  const lapack_int n = static_cast<lapack_int>(lu_.rows());
-  if (n == 0) return inv;
-  std::vector<int> pivots = pivots_;
-  LAPACKE_dgetri(LAPACK_COL_MAJOR, n, inv.data(), n, pivots.data());
+  Matrix inv = Matrix::Identity(lu_.rows(), lu_.rows());
+  solve_in_place(inv);
   return inv;
 }
 

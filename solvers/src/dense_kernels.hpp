@@ -47,7 +47,7 @@ class DenseLU {
   // B <- op(A)^-1 B (transpose: A'); B must have rows() rows.
   void solve_in_place(Matrix& B, bool transpose = false) const;
   Matrix solve(const Matrix& B, bool transpose = false) const;
-  // A^-1 (dgetri).
+  // A^-1 (dgetrs on the identity).
   Matrix inverse() const;
   // log |det A| from the diagonal of U (-inf when singular).
   double log_abs_det() const { return lu_.diagonal().array().abs().log().sum(); }
