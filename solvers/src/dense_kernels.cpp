@@ -255,6 +255,10 @@ std::optional<Matrix> low_rank_psd_factor(const Matrix& Q, Index max_rank) {
   return L;
 }
 
+namespace {
+constexpr Index kOversampling = 5;
+}  // namespace
+
 std::optional<LowRankRange> low_rank_range(const Matrix& M, Index max_rank, double tol,
                                            double* last_share) {
   const Index m = M.rows(), n = M.cols(), p = std::min({max_rank, m, n});
@@ -292,7 +296,9 @@ std::optional<LowRankRange> low_rank_range(const Matrix& M, Index max_rank, doub
     if (std::sqrt(trailing_squared) > 0.25 * tol * y_norm) break;
     r = j;
   }
-  if (r >= p) return std::nullopt;
+  // A cut within a few columns of p (and p < m) leaves the sketch too little oversampling to
+  // trust its range: the check would most likely fail after costing as much as the sketch.
+  if (r >= p || (r + kOversampling > p && p < m)) return std::nullopt;
   LowRankRange range;
   if (r > 0) {
     const SingleThreadedBlas one_thread;

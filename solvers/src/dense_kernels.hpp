@@ -101,7 +101,8 @@ std::optional<Matrix> low_rank_psd_factor(const Matrix& Q, Index max_rank);
 // max_rank: the range comes from the QR of a random sketch M Omega (max_rank columns, fixed
 // seed), cut where the rest of the sketch is below tol / 4 of it, and is accepted only
 // if ||M - Z P||_F <= tol ||M||_F, checked after the fact. nullopt when the sketch shows no
-// negligible direction (rank >= max_rank) or the check fails. last_share, when given, is set
+// negligible direction (rank >= max_rank), leaves fewer than five spare columns (unless it
+// spans all rows) or the check fails. last_share, when given, is set
 // to |R(p, p)| / ||R||_F of the sketch's QR (1 without a sketch): how far the spectrum
 // still is from falling below tol within max_rank directions.
 struct LowRankRange {

@@ -197,10 +197,12 @@ void low_rank_a_ag_half(Doubling& s, StepBuffers& b, double tol) {
   const Matrix QM = product(s.AQ, false, core, false);
   add_symmetric_product(QM, false, s.AQ, true, s.G);
   // The next W = I + (G + dG)(H + dH) = W + G dH + dG Hnew, with dH = R' CR and
-  // dG = QM Q': 6 n^2 r instead of 2 n^3 (r <= n / 3).
-  gemm(1.0, b.GR, false, b.CR, false, 1.0, b.W);
-  gemm(1.0, QM, false, product(s.AQ, true, b.Hnew, false), false, 1.0, b.W);
-  b.w_updated = true;
+  // dG = QM Q': 6 n^2 r instead of 2 n^3, when r < n / 3.
+  if (3 * r < n) {
+    gemm(1.0, b.GR, false, b.CR, false, 1.0, b.W);
+    gemm(1.0, QM, false, product(s.AQ, true, b.Hnew, false), false, 1.0, b.W);
+    b.w_updated = true;
+  }
   s.AR = product(Matrix(RW.leftCols(r)), false, s.AR, false);
   if (auto range = low_rank_range(s.AR, r, tol)) {
     s.AQ = product(s.AQ, false, range->Z, false);

@@ -64,12 +64,22 @@ TEST(LowRankRange, CutsADecayingSpectrumAtTheTolerance) {
   EXPECT_LE(range->Z.cols(), needed + 8);
 }
 
-TEST(LowRankRange, RefusesARankAtOrAboveTheLimit) {
+TEST(LowRankRange, RefusesARankAtOrNearTheLimit) {
   const Matrix full = testing::random_matrix(60, 60, 5);
   EXPECT_FALSE(low_rank_range(full, 20, 1e-14).has_value());
   const Vector sigma = Vector::Constant(20, 1.0);
   EXPECT_FALSE(low_rank_range(with_singular_values(60, 60, sigma, 6), 20, 1e-14).has_value());
-  EXPECT_TRUE(low_rank_range(with_singular_values(60, 60, sigma, 6), 21, 1e-13).has_value());
+  // Rank 20 needs five spare sketch columns: 24 are refused, 25 suffice.
+  const Matrix rank20 = with_singular_values(60, 60, sigma, 6);
+  EXPECT_FALSE(low_rank_range(rank20, 24, 1e-13).has_value());
+  EXPECT_TRUE(low_rank_range(rank20, 25, 1e-13).has_value());
+  // A sketch as wide as M has rows spans them all: no spare columns needed (rank 17 of 20
+  // rows), but a full row rank is no reduction.
+  const Matrix wide = with_singular_values(20, 60, Vector::Constant(17, 1.0), 8);
+  const auto all_rows = low_rank_range(wide, 20, 1e-13);
+  ASSERT_TRUE(all_rows.has_value());
+  EXPECT_EQ(all_rows->Z.cols(), 17);
+  EXPECT_FALSE(low_rank_range(with_singular_values(20, 60, sigma, 8), 20, 1e-13).has_value());
 }
 
 TEST(LowRankRange, ZeroAndNonFiniteInput) {
