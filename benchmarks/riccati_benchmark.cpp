@@ -179,7 +179,7 @@ double median(std::vector<double> v) {
 void run_ratios(const std::vector<Index>& sizes, int repeat) {
   std::printf("== time ratio auto / SB02MD (median of %d interleaved runs; relres of the last)\n",
               repeat);
-  std::printf("%-26s %5s %9s %9s %9s %9s %8s %8s %8s %9s %9s %9s\n", "problem", "n", "auto_s",
+  std::printf("%-28s %5s %9s %9s %9s %9s %8s %8s %8s %9s %9s %9s\n", "problem", "n", "auto_s",
               "auto-nc_s", "SB02MD_s", "SB02RD_s", "auto/MD", "nc/MD", "auto/RD", "relres",
               "relres_nc", "relres_MD");
   for (Index n : sizes) {
@@ -207,8 +207,8 @@ void run_ratios(const std::vector<Index>& sizes, int repeat) {
         tr.push_back(rd.seconds);
       }
       const double ma = median(ta), mn = median(tn), mm = median(tm), mr = median(tr);
-      std::string name = e.name.substr(0, 26);
-      std::printf("%-26s %5lld %9.4f %9.4f %9.4f %9.4f %8.2f %8.2f %8.2f %9.1e %9.1e %9.1e\n",
+      std::string name = e.name.substr(0, 28);  // "random care n=1000 seed=2000"
+      std::printf("%-28s %5lld %9.4f %9.4f %9.4f %9.4f %8.2f %8.2f %8.2f %9.1e %9.1e %9.1e\n",
                   name.c_str(), static_cast<long long>(e.problem.A.rows()), ma, mn, mm, mr,
                   ma / mm, mn / mm, ma / mr, a.relative_residual, nc.relative_residual,
                   md.relative_residual);
