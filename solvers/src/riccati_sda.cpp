@@ -111,8 +111,8 @@ BackendOutput singular_step(int step, double rcond) {
   return out;
 }
 
-// W = I + G H with G and H dense (symmetrized first) and its LU; false when W is singular to
-// working precision.
+// W = I + G H with G and H dense (symmetrized first), unless a low-rank A step has already
+// updated it, and its LU; false when W is singular to working precision.
 bool factor_w(Doubling& s, StepBuffers& b, double& rcond) {
   if (!b.w_updated) {
     symmetrize_in_place(s.G);
