@@ -158,6 +158,7 @@ detail::RiccatiData normalize(const RiccatiProblem& p, const RiccatiOptions& opt
       d.At = d.has_e ? solve_or_empty(d.E_lu, ABRS) : ABRS;
       d.Gt = detail::product(Bt, false, r_lu.solve(Bt.transpose()), false);
       d.Gt = detail::symmetric_part(d.Gt);
+      d.Bt = Bt;
       d.has_reduced = true;
     }
   }
@@ -653,6 +654,12 @@ Matrix reduced_residual(const RiccatiData& d, const Matrix& Y) {
     res = AY + AY.transpose();
     res += d.Qt;
     gemm(-1.0, Y, false, product(d.Gt, false, Y, false), false, 1.0, res);  // - Y Gt Y
+  } else if (d.Bt.size() > 0) {
+    const Matrix YA = product(Y, false, d.At, false);
+    res = d.Qt - Y;
+    gemm(1.0, d.At, true, YA, false, 1.0, res);                        // + At'Y At
+    gemm(-1.0, product(d.Bt, true, YA, false), true, reduced_dare_gain(d, Y), false, 1.0,
+         res);                                                          // - (Bt'Y At)' K
   } else {
     Matrix I_GY = product(d.Gt, false, Y, false);
     I_GY.diagonal().array() += 1.0;
@@ -661,6 +668,13 @@ Matrix reduced_residual(const RiccatiData& d, const Matrix& Y) {
     gemm(1.0, d.At, true, product(Y, false, W, false), false, 1.0, res);  // + At'Y W
   }
   return 0.5 * (res + res.transpose());
+}
+
+Matrix reduced_dare_gain(const RiccatiData& d, const Matrix& Y) {
+  const Matrix YB = product(Y, false, d.Bt, false);
+  Matrix M = d.R;
+  gemm(1.0, d.Bt, true, YB, false, 1.0, M);  // R + Bt'Y Bt
+  return DenseLU(symmetric_part(M)).solve(product(YB, true, d.At, false));
 }
 
 double reduced_relative_residual(const RiccatiData& d, const Matrix& Y, const Matrix& res) {

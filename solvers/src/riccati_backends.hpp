@@ -29,6 +29,7 @@ struct RiccatiData {
   bool has_reduced = false;
   std::string no_reduced_reason;  // why has_reduced is false: R singular to working precision
   Matrix At, Gt, Qt;
+  Matrix Bt;  // E^-1 B, with Gt = Bt R^-1 Bt' (empty in the G form)
 };
 
 // X = E^-T Y E^-1 and back.
@@ -65,6 +66,11 @@ struct BackendOutput {
 
 // Residual of the reduced equation at Y (symmetric n x n); relative as in RiccatiResult.
 Matrix reduced_residual(const RiccatiData& data, const Matrix& Y);
+// DARE, with Bt: K = (R + Bt'Y Bt)^-1 Bt'Y At, so that (I + Gt Y)^-1 At = At - Bt K and
+// At'Y (I + Gt Y)^-1 At = At'Y At - (Bt'Y At)' K. The m x m form keeps its digits where
+// I + Gt Y is ill conditioned: ||Gt Y|| large, as for random DAREs with ||X|| ~ 1e3, where
+// the n x n form left Newton stalled at relres 1e-12.
+Matrix reduced_dare_gain(const RiccatiData& data, const Matrix& Y);
 double reduced_relative_residual(const RiccatiData& data, const Matrix& Y, const Matrix& res);
 
 BackendOutput riccati_schur(const RiccatiData& data, const RiccatiOptions& options);
