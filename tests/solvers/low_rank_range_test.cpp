@@ -16,10 +16,12 @@ constexpr double kEps = std::numeric_limits<double>::epsilon();
 // U diag(sigma) V' with orthonormal U (rows x k) and V (cols x k) from seeded QRs.
 Matrix with_singular_values(Index rows, Index cols, const Vector& sigma, std::uint64_t seed) {
   const Index k = sigma.size();
-  const Matrix U = Eigen::HouseholderQR<Matrix>(testing::random_matrix(rows, k, seed))
-                       .householderQ() * Matrix::Identity(rows, k);
-  const Matrix V = Eigen::HouseholderQR<Matrix>(testing::random_matrix(cols, k, seed + 1))
-                       .householderQ() * Matrix::Identity(cols, k);
+  const Matrix U =
+      Eigen::HouseholderQR<Matrix>(testing::random_matrix(rows, k, seed)).householderQ() *
+      Matrix::Identity(rows, k);
+  const Matrix V =
+      Eigen::HouseholderQR<Matrix>(testing::random_matrix(cols, k, seed + 1)).householderQ() *
+      Matrix::Identity(cols, k);
   return U * sigma.asDiagonal() * V.transpose();
 }
 

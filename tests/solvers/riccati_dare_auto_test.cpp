@@ -28,7 +28,8 @@ RiccatiOptions with_method(RiccatiMethod method, bool refine = false) {
 TEST(DareAuto, NewtonReachesRoundingWhereIPlusGXIsIllConditioned) {
   for (const Index n : {60, 100}) {
     const auto e = benchmarks::random_dare(n, n / 10, 1000 + std::uint64_t(n));
-    const RiccatiResult pencil = solve_dare(e.problem, with_method(RiccatiMethod::generalized_schur));
+    const RiccatiResult pencil =
+        solve_dare(e.problem, with_method(RiccatiMethod::generalized_schur));
     ASSERT_TRUE(pencil.ok()) << pencil.message;
     // Newton from the pencil's X: one or two steps to rounding level (before: no step helped).
     const RiccatiResult refined =
