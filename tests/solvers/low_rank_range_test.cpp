@@ -34,36 +34,42 @@ void expect_valid_range(const Matrix& M, const LowRankRange& range, double tol) 
   EXPECT_LE((M - range.Z * range.P).norm(), tol * M.norm());
 }
 
+// Well above rounding the rank is found exactly; at the doubling's own tolerance (2 sqrt(n)
+// eps, near the sketch's rounding) a few directions of noise may come with it, and what is
+// returned still meets the check.
 TEST(LowRankRange, FindsTheExactRank) {
-  const double tol = 2.0 * std::sqrt(120.0) * kEps;
   for (const Index rank : {1, 7, 30}) {
     const Vector sigma = Vector::LinSpaced(rank, 1.0, 1e-3);
     const Matrix M = 1e3 * with_singular_values(120, 90, sigma, 40 + std::uint64_t(rank));
-    const auto range = low_rank_range(M, 40, tol);
+    const auto range = low_rank_range(M, 40, 1e-12);
     ASSERT_TRUE(range.has_value()) << "rank " << rank;
-    // The sketch's own rounding may keep a few directions of noise beyond the rank.
-    EXPECT_GE(range->Z.cols(), rank);
-    EXPECT_LE(range->Z.cols(), rank + 4);
-    expect_valid_range(M, *range, tol);
+    EXPECT_EQ(range->Z.cols(), rank);
+    expect_valid_range(M, *range, 1e-12);
   }
+  const double tol = 2.0 * std::sqrt(120.0) * kEps;
+  const Matrix M = with_singular_values(120, 90, Vector::LinSpaced(7, 1.0, 1e-3), 47);
+  const auto range = low_rank_range(M, 40, tol);
+  ASSERT_TRUE(range.has_value());
+  EXPECT_GE(range->Z.cols(), 7);
+  expect_valid_range(M, *range, tol);
 }
 
-// Geometric decay sigma_i = 2^-i: the rank kept is where the tail falls below the tolerance,
-// no more than a few directions past it (the sketch is cut at a quarter of the tolerance, two
-// directions here, and its rounding may keep a few more).
+// Geometric decay sigma_i = 2^-i, cut at 1e-10 (far above rounding): the rank kept is where
+// the tail falls below the tolerance, or at most four directions past it (the sketch is cut
+// at a quarter of the tolerance: two directions here).
 TEST(LowRankRange, CutsADecayingSpectrumAtTheTolerance) {
   const Index n = 100;
-  const double tol = 2.0 * std::sqrt(double(n)) * kEps;
+  const double tol = 1e-10;
   Vector sigma(n);
   for (Index i = 0; i < n; ++i) sigma(i) = std::pow(0.5, double(i));
   const Matrix M = with_singular_values(n, n, sigma, 77);
   Index needed = 0;  // the fewest directions leaving a tail below tol ||M||_F
   while (sigma.tail(n - needed).norm() > tol * sigma.norm()) ++needed;
-  const auto range = low_rank_range(M, 70, tol);
+  const auto range = low_rank_range(M, 60, tol);
   ASSERT_TRUE(range.has_value()) << "needed " << needed;
   expect_valid_range(M, *range, tol);
   EXPECT_GE(range->Z.cols(), needed - 1);
-  EXPECT_LE(range->Z.cols(), needed + 8);
+  EXPECT_LE(range->Z.cols(), needed + 4);
 }
 
 TEST(LowRankRange, RefusesARankAtOrNearTheLimit) {
