@@ -44,7 +44,9 @@ TEST(DareAuto, NewtonReachesRoundingWhereIPlusGXIsIllConditioned) {
     const RiccatiResult a = solve_dare(e.problem);
     ASSERT_TRUE(a.ok()) << a.message;
     EXPECT_EQ(a.method.find("->"), std::string::npos) << a.method << ", n " << n;
-    EXPECT_LE(riccati_relative_residual(e.problem, a.X, true), 10.0 * double(n) * 2.3e-16)
+    // Twice what auto accepts: the independent residual differs from the certificate's in
+    // its rounding.
+    EXPECT_LE(riccati_relative_residual(e.problem, a.X, true), 20.0 * double(n) * 2.3e-16)
         << "n " << n;
     EXPECT_LE(testing::relative_difference(a.X, pencil.X),
               10.0 * (a.forward_error_bound + pencil.forward_error_bound))
