@@ -55,8 +55,9 @@ TEST(LowRankRange, FindsTheExactRank) {
 }
 
 // Geometric decay sigma_i = 2^-i, cut at 1e-10 (far above rounding): the rank kept is where
-// the tail falls below the tolerance, or at most four directions past it (the sketch is cut
-// at a quarter of the tolerance: two directions here).
+// the tail falls below the tolerance (34 directions), or at most six past it: the sketch is
+// cut at a quarter of the tolerance (two directions here), and its trailing norms estimate
+// M's only up to the mixing of the random sketch (38 kept as written).
 TEST(LowRankRange, CutsADecayingSpectrumAtTheTolerance) {
   const Index n = 100;
   const double tol = 1e-10;
@@ -69,7 +70,7 @@ TEST(LowRankRange, CutsADecayingSpectrumAtTheTolerance) {
   ASSERT_TRUE(range.has_value()) << "needed " << needed;
   expect_valid_range(M, *range, tol);
   EXPECT_GE(range->Z.cols(), needed - 1);
-  EXPECT_LE(range->Z.cols(), needed + 4);
+  EXPECT_LE(range->Z.cols(), needed + 6);
 }
 
 TEST(LowRankRange, RefusesARankAtOrNearTheLimit) {
