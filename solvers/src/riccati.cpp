@@ -655,11 +655,10 @@ Matrix reduced_residual(const RiccatiData& d, const Matrix& Y) {
     res += d.Qt;
     gemm(-1.0, Y, false, product(d.Gt, false, Y, false), false, 1.0, res);  // - Y Gt Y
   } else if (d.Bt.size() > 0) {
-    const Matrix YA = product(Y, false, d.At, false);
+    const DareGain gain = reduced_dare_gain(d, Y);
     res = d.Qt - Y;
-    gemm(1.0, d.At, true, YA, false, 1.0, res);                        // + At'Y At
-    gemm(-1.0, product(d.Bt, true, YA, false), true, reduced_dare_gain(d, Y), false, 1.0,
-         res);                                                          // - (Bt'Y At)' K
+    gemm(1.0, d.At, true, product(Y, false, d.At, false), false, 1.0, res);  // + At'Y At
+    gemm(-1.0, gain.F, true, gain.K, false, 1.0, res);                      // - F'K
   } else {
     Matrix I_GY = product(d.Gt, false, Y, false);
     I_GY.diagonal().array() += 1.0;
@@ -670,11 +669,14 @@ Matrix reduced_residual(const RiccatiData& d, const Matrix& Y) {
   return 0.5 * (res + res.transpose());
 }
 
-Matrix reduced_dare_gain(const RiccatiData& d, const Matrix& Y) {
+DareGain reduced_dare_gain(const RiccatiData& d, const Matrix& Y) {
   const Matrix YB = product(Y, false, d.Bt, false);
   Matrix M = d.R;
   gemm(1.0, d.Bt, true, YB, false, 1.0, M);  // R + Bt'Y Bt
-  return DenseLU(symmetric_part(M)).solve(product(YB, true, d.At, false));
+  DareGain gain;
+  gain.F = product(YB, true, d.At, false);  // Bt'Y At
+  gain.K = DenseLU(symmetric_part(M)).solve(gain.F);
+  return gain;
 }
 
 double reduced_relative_residual(const RiccatiData& d, const Matrix& Y, const Matrix& res) {

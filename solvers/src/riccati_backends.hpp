@@ -66,11 +66,14 @@ struct BackendOutput {
 
 // Residual of the reduced equation at Y (symmetric n x n); relative as in RiccatiResult.
 Matrix reduced_residual(const RiccatiData& data, const Matrix& Y);
-// DARE, with Bt: K = (R + Bt'Y Bt)^-1 Bt'Y At, so that (I + Gt Y)^-1 At = At - Bt K and
-// At'Y (I + Gt Y)^-1 At = At'Y At - (Bt'Y At)' K. The m x m form keeps its digits where
-// I + Gt Y is ill conditioned: ||Gt Y|| large, as for random DAREs with ||X|| ~ 1e3, where
-// the n x n form left Newton stalled at relres 1e-12.
-Matrix reduced_dare_gain(const RiccatiData& data, const Matrix& Y);
+// DARE, with Bt: F = Bt'Y At and K = (R + Bt'Y Bt)^-1 F, so that (I + Gt Y)^-1 At = At - Bt K
+// and At'Y (I + Gt Y)^-1 At = At'Y At - F'K. The m x m form keeps its digits where I + Gt Y
+// is ill conditioned: ||Gt Y|| large, as for random DAREs with ||X|| ~ 1e3, where the n x n
+// form left Newton stalled at relres 1e-12.
+struct DareGain {
+  Matrix F, K;
+};
+DareGain reduced_dare_gain(const RiccatiData& data, const Matrix& Y);
 double reduced_relative_residual(const RiccatiData& data, const Matrix& Y, const Matrix& res);
 
 BackendOutput riccati_schur(const RiccatiData& data, const RiccatiOptions& options);

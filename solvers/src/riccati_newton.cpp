@@ -67,7 +67,7 @@ Matrix closed_loop(const RiccatiData& d, const Matrix& Y) {
   }
   if (d.Bt.size() > 0) {  // At - Bt K: the m x m form (see reduced_dare_gain)
     Matrix Ac = d.At;
-    gemm(-1.0, d.Bt, false, reduced_dare_gain(d, Y), false, 1.0, Ac);
+    gemm(-1.0, d.Bt, false, reduced_dare_gain(d, Y).K, false, 1.0, Ac);
     return Ac;
   }
   return (Matrix::Identity(d.n, d.n) + d.Gt * Y).partialPivLu().solve(d.At);

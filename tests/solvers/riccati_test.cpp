@@ -360,6 +360,28 @@ RiccatiProblem mostly_stable_problem(Index n, Index m, std::uint64_t seed, bool 
   return p;
 }
 
+// The CARE p by SDA with its factored G against the same doubling run dense on the G form
+// (same X to the condition's accuracy, same number of steps within one) and against the
+// Hamiltonian Schur method.
+void expect_factored_doubling_matches(const RiccatiProblem& p, const std::string& label) {
+  const Index n = p.A.rows();
+  RiccatiProblem g_form;
+  g_form.A = p.A;
+  g_form.Q = p.Q;
+  g_form.G = p.B * p.R.ldlt().solve(p.B.transpose());
+  const RiccatiResult factored = solve_care(p, with_method(RiccatiMethod::sda));
+  const RiccatiResult dense = solve_care(g_form, with_method(RiccatiMethod::sda));
+  const RiccatiResult schur = solve_care(p, with_method(RiccatiMethod::schur));
+  ASSERT_TRUE(factored.ok()) << label << ": " << factored.message;
+  ASSERT_TRUE(dense.ok()) << dense.message;
+  ASSERT_TRUE(schur.ok()) << schur.message;
+  EXPECT_LE(factored.relative_residual, residual_tolerance(n)) << label;
+  EXPECT_NEAR(factored.iterations, dense.iterations, 1) << label;
+  const double tolerance = forward_tolerance(n, std::min(factored.rcond, schur.rcond));
+  EXPECT_LE(testing::relative_difference(factored.X, dense.X), tolerance) << label;
+  EXPECT_LE(testing::relative_difference(factored.X, schur.X), tolerance) << label;
+}
+
 // SDA carries G = B R^-1 B' factored while its rank is at most n / 4 (m <= n / 4); the G form
 // has no factor and runs every step dense. Both are the same doubling in exact arithmetic:
 // same X to the condition's accuracy, same number of steps, and both agree with the
@@ -368,21 +390,7 @@ TEST(RiccatiSdaFactored, MatchesDenseDoublingAndSchur) {
   for (const Index m : {1, 3, 12}) {
     const Index n = 48;
     const RiccatiProblem p = mostly_stable_problem(n, m, 500 + std::uint64_t(m), false);
-    RiccatiProblem g_form;
-    g_form.A = p.A;
-    g_form.Q = p.Q;
-    g_form.G = p.B * p.R.ldlt().solve(p.B.transpose());
-    const RiccatiResult factored = solve_care(p, with_method(RiccatiMethod::sda));
-    const RiccatiResult dense = solve_care(g_form, with_method(RiccatiMethod::sda));
-    const RiccatiResult schur = solve_care(p, with_method(RiccatiMethod::schur));
-    ASSERT_TRUE(factored.ok()) << "m = " << m << ": " << factored.message;
-    ASSERT_TRUE(dense.ok()) << dense.message;
-    ASSERT_TRUE(schur.ok()) << schur.message;
-    EXPECT_LE(factored.relative_residual, residual_tolerance(n)) << "m = " << m;
-    EXPECT_NEAR(factored.iterations, dense.iterations, 1) << "m = " << m;
-    const double tolerance = forward_tolerance(n, std::min(factored.rcond, schur.rcond));
-    EXPECT_LE(testing::relative_difference(factored.X, dense.X), tolerance) << "m = " << m;
-    EXPECT_LE(testing::relative_difference(factored.X, schur.X), tolerance) << "m = " << m;
+    expect_factored_doubling_matches(p, "m = " + std::to_string(m));
   }
 }
 
@@ -425,21 +433,7 @@ TEST(RiccatiSdaFactored, LowRankWeightMatchesDenseDoubling) {
     RiccatiProblem care = mostly_stable_problem(n, 2, 600 + std::uint64_t(p), false);
     const Matrix C = testing::random_matrix(p, n, 610 + std::uint64_t(p));
     care.Q = C.transpose() * C;
-    RiccatiProblem g_form;
-    g_form.A = care.A;
-    g_form.Q = care.Q;
-    g_form.G = care.B * care.R.ldlt().solve(care.B.transpose());
-    const RiccatiResult factored = solve_care(care, with_method(RiccatiMethod::sda));
-    const RiccatiResult dense = solve_care(g_form, with_method(RiccatiMethod::sda));
-    const RiccatiResult schur = solve_care(care, with_method(RiccatiMethod::schur));
-    ASSERT_TRUE(factored.ok()) << "p = " << p << ": " << factored.message;
-    ASSERT_TRUE(dense.ok()) << dense.message;
-    ASSERT_TRUE(schur.ok()) << schur.message;
-    EXPECT_LE(factored.relative_residual, residual_tolerance(n)) << "p = " << p;
-    EXPECT_NEAR(factored.iterations, dense.iterations, 1) << "p = " << p;
-    const double tolerance = forward_tolerance(n, std::min(factored.rcond, schur.rcond));
-    EXPECT_LE(testing::relative_difference(factored.X, dense.X), tolerance) << "p = " << p;
-    EXPECT_LE(testing::relative_difference(factored.X, schur.X), tolerance) << "p = " << p;
+    expect_factored_doubling_matches(care, "p = " + std::to_string(p));
 
     RiccatiProblem dare = mostly_stable_problem(n, 2, 620 + std::uint64_t(p), true);
     dare.Q = care.Q;
