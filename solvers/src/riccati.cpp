@@ -8,6 +8,8 @@
 
 #include "dense_kernels.hpp"
 #include "riccati_backends.hpp"
+#include "riccati_balancing.hpp"
+#include "riccati_existence.hpp"
 #include "schur_kernels.hpp"
 #include "triangular_lyapunov.hpp"
 
@@ -35,6 +37,8 @@ constexpr double kResidualLimit = 1e-8;
 // CAREX default whose bound the componentwise floor tightens (1.6, 2.7, 2.9, 4.4) has
 // eps * cond above 1e-6.
 constexpr double kComponentwiseFloorFrom = 1e-6;
+// A row of K smaller than this fraction of its terms' magnitude counts as vanishing.
+constexpr double kVanishingRow = 1e-3;
 
 std::string num(double value) {
   std::ostringstream os;
@@ -51,6 +55,27 @@ RiccatiResult invalid(std::string message) {
 }
 
 using detail::lu_rcond;
+
+// max_ij |res_ij| / max(terms_ij, sqrt(terms_ii terms_jj)): each entry against its own terms,
+// or, where those are smaller, against the geometric mean of its row's and column's diagonal
+// terms. The second is the max-norm residual in the coordinates where every state's own
+// terms are of unit size: an entry of X that is zero in exact arithmetic carries rounding of
+// that size, not of its own (vanishing) terms. Both are invariant under diagonal scaling.
+// 0 / 0 counts as 0 (every term exactly zero), anything else over 0 as infinite; NaN stays.
+double componentwise_ratio(const Matrix& res, const Matrix& terms) {
+  double worst = 0.0;
+  for (Index j = 0; j < res.cols(); ++j) {
+    for (Index i = 0; i < res.rows(); ++i) {
+      const double num = std::abs(res(i, j));
+      if (std::isnan(num) || std::isnan(terms(i, j))) return kNaN;
+      if (num == 0.0) continue;
+      const double scale = std::max(terms(i, j), std::sqrt(terms(i, i) * terms(j, j)));
+      const double ratio = scale > 0.0 ? num / scale : std::numeric_limits<double>::infinity();
+      worst = std::max(worst, ratio);
+    }
+  }
+  return worst;
+}
 
 // Throws InvalidInput (caught by the entry points) naming the first bad argument.
 detail::RiccatiData normalize(const RiccatiProblem& p, const RiccatiOptions& options,
@@ -182,6 +207,9 @@ struct ClosedLoop {
   // Every eigenvalue lies inside by more than its error bound (see closed_loop_spectrum);
   // margin_bound is the largest bound examined (0 when none was near the boundary).
   bool inside = true;
+  // Not inside, but not certainly outside either: the worst eigenvalue lies within its own
+  // error bound of the boundary.
+  bool uncertain = false;
   double margin_bound = 0.0;
 };
 
@@ -216,33 +244,92 @@ ClosedLoop closed_loop_spectrum(const detail::RiccatiData& d, Matrix Acr, bool w
       cl.worst = cl.schur.eigenvalues(i);
     }
   }
-  if (d.n == 0 || cl.schur.info != 0 || !(cl.margin > 0.0)) {
+  if (d.n == 0 || cl.schur.info != 0) {
     cl.inside = d.n == 0;
     return cl;
   }
   const double norm1 = cl.balanced_norm1;
   const double near = std::sqrt(kEps) * std::max(norm1, 1e-300);
   if (cl.margin > near) return cl;
+  cl.inside = false;
+  // An eigenvalue farther outside than `near` needs no bound: X is not stabilizing.
+  if (cl.margin < -near) return cl;
   detail::RealSchur computed;  // reuses cl.schur when it has vectors
   if (!with_vectors) computed = detail::real_schur(balanced);
   const detail::RealSchur& schur = with_vectors ? cl.schur : computed;
-  if (schur.info != 0) return cl;
+  if (schur.info != 0) {
+    cl.inside = cl.margin > 0.0;
+    return cl;
+  }
   std::vector<bool> select(static_cast<std::size_t>(d.n));
   for (Index i = 0; i < d.n; ++i)
-    select[i] = boundary_distance(schur.eigenvalues(i), d.discrete) <= near;
+    select[i] = std::abs(boundary_distance(schur.eigenvalues(i), d.discrete)) <= near;
   const Vector bound = detail::eigenvalue_error_bounds(schur.T, select, norm1);
+  // Outside by more than its bound: certainly not stabilizing. Within its bound on either
+  // side: rounding of that size could put it on either side, so X is neither certified nor
+  // refuted (CAREX 2.7 at eps = 1e-12: a closed-loop eigenvalue at -0.25 with a bound above
+  // 0.25 from a closed loop with entries of 1e12).
+  bool uncertain = false;
   for (Index i = 0; i < d.n; ++i) {
     if (!select[i]) continue;
     const double mi = boundary_distance(schur.eigenvalues(i), d.discrete);
-    if (!(mi > bound(i))) {
-      cl.inside = false;
-      cl.worst = schur.eigenvalues(i);  // its own error bound cannot keep it inside
-      cl.margin_bound = std::min(bound(i), 1e300);
-      break;
+    const double bi = std::min(bound(i), 1e300);
+    if (mi < -bi) {
+      cl.worst = schur.eigenvalues(i);
+      cl.margin_bound = bi;
+      cl.uncertain = false;
+      return cl;
     }
-    cl.margin_bound = std::max(cl.margin_bound, std::min(bound(i), 1e300));
+    if (!(mi > bi) && !uncertain) {
+      uncertain = true;
+      cl.worst = schur.eigenvalues(i);
+      cl.margin_bound = bi;
+    }
+    if (!uncertain) cl.margin_bound = std::max(cl.margin_bound, bi);
   }
+  cl.inside = !uncertain;
+  cl.uncertain = uncertain;
   return cl;
+}
+
+// max_i ||dK_i|| / ||K_i|| over the rows of K in the coordinates of the problem as given
+// (d.balancing undone), dK the change of the gain under the Newton correction N of Y:
+// CARE dK = R^-1 Bt'N, DARE dK = (R + Bt'Y Bt)^-1 Bt'N Acr (first order, Acr the reduced
+// closed loop), plus the rounding floor of X's own bound. Rowwise, because each row of K
+// drives one input: a normwise bound on X (or K) is dominated by X's largest entries and
+// says nothing about a row of K that they do not touch. NaN in the G form (no K).
+double gain_error_bound(const detail::RiccatiData& d, const Matrix& Y, const Matrix& N,
+                        const Matrix& Acr, const Matrix& K, double floor) {
+  if (d.g_form) return kNaN;
+  if (d.m == 0 || K.rows() != d.m || d.Bt.rows() != d.n) return floor;
+  Matrix dK = detail::product(d.Bt, true, N, false);  // Bt'N
+  Matrix M = d.R;
+  if (d.discrete) {
+    dK = detail::product(dK, false, Acr, false);
+    detail::gemm(1.0, d.Bt, true, detail::product(Y, false, d.Bt, false), false, 1.0, M);
+  }
+  const detail::DenseLU lu(detail::symmetric_part(M));
+  dK = lu.solve(dK);
+  // A row of K that vanishes in exact arithmetic (DAREX 1.7: the fourth, 1e-14 from
+  // cancellation) is judged against the magnitude of the terms that form it,
+  // |M^-1| |Bt|'|Y| (|At|), times kVanishingRow: a row that is no more than moderately
+  // cancelled (the badly scaled CARE of the tests: 0.55) keeps its own norm.
+  Matrix terms = detail::product(Matrix(d.Bt.cwiseAbs()), true, Matrix(Y.cwiseAbs()), false);
+  if (d.discrete) terms = detail::product(terms, false, Matrix(d.At.cwiseAbs()), false);
+  terms = detail::product(Matrix(lu.inverse().cwiseAbs()), false, terms, false);
+  // Rows in the original coordinates: K = K_s D^-1 column by column.
+  const bool balanced = d.balancing.size() == d.n;
+  auto row_norm = [&](const Matrix& Z, Index i) {
+    return balanced ? Z.row(i).cwiseQuotient(d.balancing.transpose()).norm() : Z.row(i).norm();
+  };
+  double worst = 0.0;
+  for (Index i = 0; i < d.m; ++i) {
+    const double e = row_norm(dK, i);
+    if (e == 0.0) continue;
+    const double scale = std::max(row_norm(K, i), kVanishingRow * row_norm(terms, i));
+    worst = std::max(worst, scale > 0.0 ? e / scale : std::numeric_limits<double>::infinity());
+  }
+  return worst + floor;
 }
 
 // Byers (1985) / Sun (1998) condition estimate and first-order forward-error bound of X in
@@ -270,6 +357,7 @@ void estimate_condition(const detail::RiccatiData& d, const Matrix& X, ClosedLoo
   if (!(y_norm > 0.0)) {
     r.rcond = 1.0;
     r.forward_error_bound = 0.0;
+    r.gain_error_bound = 0.0;
     return;
   }
   const Matrix& T = cl.schur.T;
@@ -359,10 +447,12 @@ void estimate_condition(const detail::RiccatiData& d, const Matrix& X, ClosedLoo
     floor = std::min(floor, double(n) * entry / y_norm);
   }
   r.forward_error_bound = N.norm() / y_norm + floor;
+  r.gain_error_bound = gain_error_bound(d, Y, N, cl.Acr, r.K, floor);
   // A perturbed Lyapunov solve: Omega is singular to working precision even after balancing.
   if (perturbed) {
     r.rcond = std::min(r.rcond, kEps);
     r.forward_error_bound = std::max(r.forward_error_bound, 1.0);
+    r.gain_error_bound = std::max(r.gain_error_bound, 1.0);
   }
 }
 
@@ -372,14 +462,24 @@ void certificate_status(const detail::RiccatiData& d, const ClosedLoop& cl, Ricc
   // eps / rcond(R) relative, whatever the accuracy of X (gschur with ill-conditioned R).
   const double residual_limit =
       d.discrete ? kResidualLimit : std::max(kResidualLimit, 1e3 * kEps / d.r_rcond);
-  if (d.n > 0 && (cl.schur.info != 0 || !cl.inside)) {
+  if (d.n > 0 && cl.schur.info == 0 && cl.uncertain) {
+    const Complex z = cl.worst;
+    r.status = Status::ill_conditioned;
+    r.message = std::string("X cannot be certified stabilizing: closed-loop eigenvalue ") +
+                format_complex(z) +
+                (d.discrete ? " has |lambda| = " + num(std::abs(z)) : " has Re = " + num(z.real())) +
+                ", within its error bound " + num(cl.margin_bound) +
+                " of the stability boundary (rounding of that size could move it across)";
+  } else if (d.n > 0 && (cl.schur.info != 0 || !cl.inside)) {
     const Complex z = cl.worst;
     r.status = Status::no_stabilizing_solution;
     r.message =
         std::string("X is not stabilizing: closed-loop eigenvalue ") + format_complex(z) +
         (d.discrete ? " has |lambda| = " + num(std::abs(z)) : " has Re = " + num(z.real())) +
         " (closed_loop_margin " + num(cl.margin) +
-        (cl.margin > 0.0 ? ", within its error bound " + num(cl.margin_bound) : "") + ")";
+        (cl.margin_bound > 0.0 ? ", outside by more than its error bound " + num(cl.margin_bound)
+                               : "") +
+        ")";
   } else if (!(r.relative_residual <= residual_limit)) {
     r.status = Status::ill_conditioned;
     r.message = "relative residual " + num(r.relative_residual) + " > " + num(residual_limit) +
@@ -390,6 +490,11 @@ void certificate_status(const detail::RiccatiData& d, const ClosedLoop& cl, Ricc
     r.status = Status::ill_conditioned;
     r.message = "forward error bound " + num(r.forward_error_bound) +
                 " >= 1: no digit of X is reliable (estimated rcond " + num(r.rcond) + ")";
+  } else if (r.gain_error_bound >= 1.0) {
+    r.status = Status::ill_conditioned;
+    r.message = "gain error bound " + num(r.gain_error_bound) +
+                " >= 1: no digit of some row of K is reliable (componentwise residual " +
+                num(r.componentwise_residual) + ")";
   } else {
     r.status = Status::ok;
     r.message.clear();
@@ -411,6 +516,7 @@ ClosedLoop certify_residual(const detail::RiccatiData& d, Matrix X, bool with_ve
   const Matrix& E = d.E;
   const double e_norm = d.has_e ? E.norm() : 1.0;
   Matrix res, Ac;
+  Matrix terms;  // the magnitudes of the terms of Res, entrywise (componentwise_residual)
   double denominator = 0.0;
   // X E (or X when E = I) and the products with it.
   const Matrix XE = d.has_e ? product(X, false, E, false) : X;
@@ -423,6 +529,10 @@ ClosedLoop certify_residual(const detail::RiccatiData& d, Matrix X, bool with_ve
       gemm(-1.0, XE, true, GXE, false, 1.0, res);  // - E'X G X E
       Ac = A - GXE;
       r.K = Matrix::Zero(0, n);
+      const Matrix XEa = XE.cwiseAbs();
+      terms = product(Matrix(A.cwiseAbs()), true, XEa, false);
+      terms += terms.transpose().eval();
+      gemm(1.0, XEa, true, product(Matrix(d.G.cwiseAbs()), false, XEa, false), false, 1.0, terms);
       denominator = d.Q.norm() + 2.0 * A.norm() * e_norm * X.norm() + X.squaredNorm() * d.G.norm();
     } else {
       Matrix F = product(B, true, XE, false);  // B'XE + S'
@@ -431,6 +541,12 @@ ClosedLoop certify_residual(const detail::RiccatiData& d, Matrix X, bool with_ve
       gemm(-1.0, F, true, r.K, false, 1.0, res);
       Ac = A;
       gemm(-1.0, B, false, r.K, false, 1.0, Ac);
+      const Matrix XEa = XE.cwiseAbs();
+      terms = product(Matrix(A.cwiseAbs()), true, XEa, false);
+      terms += terms.transpose().eval();
+      Matrix Fa = d.S.transpose().cwiseAbs();
+      gemm(1.0, Matrix(B.cwiseAbs()), true, XEa, false, 1.0, Fa);  // |B|'|XE| + |S|'
+      gemm(1.0, Fa, true, Matrix(r.K.cwiseAbs()), false, 1.0, terms);
       // ||G||_F with G = B R^-1 B' where R^-1 is usable, else the quadratic term itself.
       double quad = 0.0;
       if (!d.has_reduced) {
@@ -457,12 +573,27 @@ ClosedLoop certify_residual(const detail::RiccatiData& d, Matrix X, bool with_ve
     Ac = A;
     gemm(-1.0, B, false, r.K, false, 1.0, Ac);
     denominator = d.Q.norm() + AXA.norm() + EXE.norm() + quad.norm();
+    const Matrix Xa = X.cwiseAbs(), Aa = A.cwiseAbs();
+    const Matrix XaAa = product(Xa, false, Aa, false);
+    terms = product(Aa, true, XaAa, false);
+    if (d.has_e) {
+      const Matrix Ea = E.cwiseAbs();
+      gemm(1.0, Ea, true, product(Xa, false, Ea, false), false, 1.0, terms);
+    } else {
+      terms += Xa;
+    }
+    Matrix Fa = d.S.transpose().cwiseAbs();
+    gemm(1.0, Matrix(B.cwiseAbs()), true, XaAa, false, 1.0, Fa);  // |B|'|X||A| + |S|'
+    gemm(1.0, Fa, true, Matrix(r.K.cwiseAbs()), false, 1.0, terms);
   }
   res = detail::symmetric_part(res);
   r.relative_residual = res.norm() / std::max(denominator, 1e-300);
+  terms += d.Q.cwiseAbs();
+  r.componentwise_residual = componentwise_ratio(res, terms);
   r.X = std::move(X);
   r.rcond = kNaN;
   r.forward_error_bound = kNaN;
+  r.gain_error_bound = kNaN;
   // Closed loop in reduced coordinates: E^-1 Ac.
   ClosedLoop cl = closed_loop_spectrum(d, d.has_e ? Matrix(d.E_lu.solve(Ac)) : Ac, with_vectors);
   r.closed_loop_margin = n > 0 ? cl.margin : std::numeric_limits<double>::infinity();
@@ -543,18 +674,32 @@ RiccatiResult complete(const detail::RiccatiData& d, Candidate c, const RiccatiO
 Candidate refine(const detail::RiccatiData& d, const Candidate& c, const RiccatiOptions& options,
                  int max_steps, double target) {
   if (!d.has_reduced || !c.result.ok()) return c;
-  if (c.result.relative_residual <= target) return c;  // nothing to gain (auto's common case)
+  // Nothing to gain (auto's common case).
+  if (c.result.relative_residual <= target && c.result.componentwise_residual <= target) return c;
   detail::BackendOutput out = detail::riccati_newton_from(d, c.result.X, max_steps, target);
   if (out.status != Status::ok || out.iterations == 0) return c;
   out.iterations += c.result.iterations;
   Candidate refined = finish(d, out, options, c.result.method + "+newton");
-  // Keep the refinement (and its "+newton" label) only when it lowered the residual.
-  if (!refined.result.ok() || refined.result.relative_residual >= c.result.relative_residual)
-    return c;
+  // Keep the refinement (and its "+newton" label) only when it lowered the residual, the
+  // worse of the normwise and the componentwise one.
+  auto worse = [](const RiccatiResult& r) {
+    return std::max(r.relative_residual, r.componentwise_residual);
+  };
+  if (!refined.result.ok() || !(worse(refined.result) < worse(c.result))) return c;
   return refined;
 }
 
 std::string_view backend_name(RiccatiMethod method) { return to_string(method); }
+
+// The componentwise residual that a backward-stable X reaches on balanced data: up to a few
+// hundred n eps (CAREX/DAREX defaults and parameter sweeps: at most 2.4e-12, CAREX 4.4 at
+// n = 421), more where R is ill conditioned (the CARE's residual holds R^-1). Above it the
+// small entries of X are wrong (doubling on a state 1e8 less controllable than the others:
+// 3.8e-7, its gain 1.1e-7 off), and automatic tries the next backend.
+double componentwise_acceptance(const detail::RiccatiData& d, double accept) {
+  return std::max({1e3 * accept, 1e3 * double(d.n) * kEps,
+                   d.discrete ? 0.0 : 10.0 * kEps / std::max(d.r_rcond, 1e-300)});
+}
 
 // The automatic path: sda and up to two Newton steps, accepted when it meets the target
 // residual with a stabilizing X; otherwise a Schur method: the Hamiltonian one (balanced,
@@ -565,8 +710,16 @@ Candidate solve_automatic(const detail::RiccatiData& d, const RiccatiOptions& op
   // The target, but no lower than the 10 n eps that a backward-stable 2n-dimensional
   // Schur/QZ method reaches: below that the fallback cannot do better, only slower.
   const double accept = std::max(options.target_residual, 10.0 * double(d.n) * kEps);
+  const double accept_componentwise = componentwise_acceptance(d, accept);
   auto good = [&](const Candidate& c) {
-    return c.result.ok() && c.result.relative_residual <= accept;
+    return c.result.ok() && c.result.relative_residual <= accept &&
+           c.result.componentwise_residual <= accept_componentwise;
+  };
+  // Candidates that both certify are compared by the worse of their two residuals, each
+  // against its acceptance level.
+  auto score = [&](const Candidate& c) {
+    return std::max(c.result.relative_residual / accept,
+                    c.result.componentwise_residual / accept_componentwise);
   };
   Candidate best;
   bool have_best = false;
@@ -580,8 +733,7 @@ Candidate solve_automatic(const detail::RiccatiData& d, const RiccatiOptions& op
     }
     // When both fail, the later backend's diagnosis stands: the Schur methods name the
     // eigenvalue or the singular basis where doubling only reports non-convergence.
-    const bool better = next.result.ok() ? !best.result.ok() || next.result.relative_residual <
-                                                                    best.result.relative_residual
+    const bool better = next.result.ok() ? !best.result.ok() || score(next) < score(best)
                                          : !best.result.ok();
     const std::string previous = best.result.method;
     const std::string tried = previous + "->" + next.result.method;
@@ -590,12 +742,16 @@ Candidate solve_automatic(const detail::RiccatiData& d, const RiccatiOptions& op
     best.result.method = better ? tried : tried + " (kept " + previous + ")";
     best.result.iterations = iterations;
   };
+  // With options.refine every candidate gets Newton steps to stagnation, not only up to the
+  // target.
+  const int steps = options.refine ? options.max_iterations : 2;
+  const double target = options.refine ? 0.0 : options.target_residual;
   if (d.has_reduced) {
     Candidate first = finish(d, detail::riccati_sda(d, options), options, "sda");
-    attempt(refine(d, first, options, 2, options.target_residual));
+    attempt(refine(d, first, options, steps, target));
     if (good(best)) return best;
     Candidate schur = finish(d, detail::riccati_schur(d, options), options, "schur");
-    attempt(refine(d, schur, options, 2, options.target_residual));
+    attempt(refine(d, schur, options, steps, target));
     if (good(best)) return best;
   }
   Candidate pencil = finish(d, detail::riccati_generalized_schur(d, options), options, "gschur");
@@ -604,7 +760,51 @@ Candidate solve_automatic(const detail::RiccatiData& d, const RiccatiOptions& op
   return best;
 }
 
-RiccatiResult solve(const RiccatiProblem& problem, const RiccatiOptions& options, bool discrete) {
+// X = D^-1 X_s D^-1, K = K_s D^-1: the solution of the balanced problem in the original
+// coordinates (exact: D is a power of 2).
+void unbalance(const Vector& d, RiccatiResult& r) {
+  const Vector d_inv = d.cwiseInverse();
+  if (r.X.rows() == d.size() && r.X.cols() == d.size())
+    r.X = d_inv.asDiagonal() * r.X * d_inv.asDiagonal();
+  if (r.K.cols() == d.size()) r.K = r.K * d_inv.asDiagonal();
+  r.balanced = true;
+  r.balancing = d;
+}
+
+// A refusal stays only where it is true: when the backends found no stabilizing X but the
+// existence theory says there is one (riccati_existence.hpp), the status is ill_conditioned
+// (X cannot be computed to working precision), not no_stabilizing_solution; when the theory
+// confirms the refusal, its reason is added.
+void check_refusal(const detail::RiccatiData& d, RiccatiResult& r) {
+  if (r.status != Status::no_stabilizing_solution) return;
+  const detail::ExistenceEvidence e = detail::care_existence(d);
+  using Verdict = detail::ExistenceEvidence::Verdict;
+  if (e.verdict == Verdict::exists) {
+    r.status = Status::ill_conditioned;
+    r.message += "; yet a stabilizing solution exists (" + e.reason +
+                 "): it is too ill-conditioned to be computed in double precision";
+  } else if (e.verdict == Verdict::does_not_exist) {
+    r.message += "; confirmed: " + e.reason;
+  }
+}
+
+// An empty balancing: solve the equation as given.
+const Vector kNoBalancing;
+
+// a before b: ok before not ok, then the smaller gain bound (both estimated), then the
+// smaller componentwise residual. Both are independent of the coordinates.
+bool better_certified(const RiccatiResult& a, const RiccatiResult& b) {
+  if (a.ok() != b.ok()) return a.ok();
+  if (std::isfinite(a.gain_error_bound) && std::isfinite(b.gain_error_bound) &&
+      a.gain_error_bound != b.gain_error_bound)
+    return a.gain_error_bound < b.gain_error_bound;
+  return a.componentwise_residual < b.componentwise_residual;
+}
+
+// balancing: the D of the balanced problem this is (empty: none), so that no further
+// balancing is tried; null: balance when worthwhile.
+RiccatiResult solve(const RiccatiProblem& problem, const RiccatiOptions& options, bool discrete,
+                    const Vector* balancing = nullptr) {
   const double start = detail::now_seconds();
   detail::RiccatiData d;
   try {
@@ -613,6 +813,31 @@ RiccatiResult solve(const RiccatiProblem& problem, const RiccatiOptions& options
     RiccatiResult r = invalid(e.what());
     r.seconds = detail::now_seconds() - start;
     return r;
+  }
+  // Badly scaled states: solve the balanced equation instead (riccati_balancing.hpp).
+  if (balancing != nullptr) {
+    d.balancing = *balancing;  // empty for the equation as given
+  } else if (d.has_reduced && d.n > 0) {
+    const Vector D = detail::symplectic_balancing(d.At, d.Gt, d.Qt);
+    if (detail::balancing_is_worthwhile(D)) {
+      RiccatiOptions balanced_options = options;
+      if (options.initial_gain.size() > 0)
+        balanced_options.initial_gain = options.initial_gain * D.asDiagonal();
+      RiccatiResult r = solve(detail::balanced_problem(problem, D), balanced_options, discrete, &D);
+      unbalance(D, r);
+      // Balancing the Hamiltonian's norms can unbalance X itself (DAREX 2.5 at tau = 1e12:
+      // X = I, X_s = D^2 over 2^80). When the balanced solve does not certify X entry by
+      // entry, the equation as given is solved too, and the better certificate kept: the
+      // componentwise residual and the gain bound do not depend on the coordinates.
+      const double accept = componentwise_acceptance(
+          d, std::max(options.target_residual, 10.0 * double(d.n) * kEps));
+      if (!(r.ok() && r.componentwise_residual <= accept)) {
+        RiccatiResult plain = solve(problem, options, discrete, &kNoBalancing);
+        if (better_certified(plain, r)) r = std::move(plain);
+      }
+      r.seconds = detail::now_seconds() - start;
+      return r;
+    }
   }
   RiccatiResult r;
   if (d.n == 0) {  // nothing to solve: X is 0 x 0, K is m x 0
@@ -627,6 +852,7 @@ RiccatiResult solve(const RiccatiProblem& problem, const RiccatiOptions& options
   } else {
     r = complete(d, solve_automatic(d, options), options);
   }
+  check_refusal(d, r);
   r.seconds = detail::now_seconds() - start;
   return r;
 }

@@ -30,6 +30,9 @@ struct RiccatiData {
   std::string no_reduced_reason;  // why has_reduced is false: R singular to working precision
   Matrix At, Gt, Qt;
   Matrix Bt;  // E^-1 B, with Gt = Bt R^-1 Bt' (empty in the G form)
+  // The diagonal of the balancing D when these are the data of a balanced problem
+  // (riccati_balancing.hpp), else empty: the certificate reports K's rows unbalanced.
+  Vector balancing;
 };
 
 // X = E^-T Y E^-1 and back.

@@ -99,7 +99,7 @@ BackendOutput riccati_generalized_schur(const RiccatiData& d, const RiccatiOptio
                     (d.discrete ? " lies on the unit circle" : " lies on the imaginary axis") +
                     " to working precision (chordal distance " + message_number(distance(i)) +
                     " <= its error bound " + message_number(bound(i)) +
-                    "): no stabilizing solution";
+                    "): no stabilizing solution that double precision can certify";
       return out;
     }
   }

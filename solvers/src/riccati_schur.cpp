@@ -39,7 +39,7 @@ BackendOutput solution_from_basis(const Matrix& U1, const Matrix& U2, const char
     out.status = Status::no_stabilizing_solution;
     out.message = std::string(backend) + ": U11 of the stable subspace basis is singular (rcond " +
                   message_number(rc) + " < " + message_number(kU11Rcond) +
-                  "): no stabilizing solution, or (A, B) not stabilizable";
+                  "): no stabilizing solution ((A, B) not stabilizable), or an X too ill-conditioned to compute";
     return out;
   }
   out.X = lu.solve(U2.transpose()).transpose();
@@ -50,8 +50,8 @@ BackendOutput riccati_schur(const RiccatiData& d, const RiccatiOptions&) {
   if (!d.has_reduced) return needs_reduced(d, "schur");
   const Index n = d.n;
   // Symplectic scaling X = rho Xs (the similarity diag(sqrt(rho) I, I / sqrt(rho)) of H is
-  // symplectic): Qt / rho and rho Gt get equal norms. Full symplectic balancing
-  // (Benner 2001) is not done.
+  // symplectic): Qt / rho and rho Gt get equal norms. The diagonal symplectic balancing of
+  // badly scaled states is done before any backend runs (riccati_balancing.hpp).
   const double qn = d.Qt.norm(), gn = d.Gt.norm();
   const double rho = (qn > 0.0 && gn > 0.0) ? std::sqrt(qn / gn) : 1.0;
   const Matrix Qs = d.Qt / rho, Gs = rho * d.Gt;
@@ -115,7 +115,7 @@ BackendOutput riccati_schur(const RiccatiData& d, const RiccatiOptions&) {
           out.message = "schur: Hamiltonian eigenvalue " + format_complex(Complex(wr(i), wi(i))) +
                         " lies on the imaginary axis to working precision (|Re| <= " +
                         message_number(bound(i)) +
-                        ", its error bound eps ||H||_1 / s): no stabilizing solution";
+                        ", its error bound eps ||H||_1 / s): no stabilizing solution that double precision can certify";
           return out;
         }
       }
@@ -141,7 +141,7 @@ BackendOutput riccati_schur(const RiccatiData& d, const RiccatiOptions&) {
         out.message = "schur: symplectic pencil eigenvalue " + format_complex(z) +
                       " lies on the unit circle to working precision (chordal distance " +
                       message_number(distance(i)) + " <= its error bound " +
-                      message_number(bound(i)) + "): no stabilizing solution";
+                      message_number(bound(i)) + "): no stabilizing solution that double precision can certify";
         return out;
       }
     }

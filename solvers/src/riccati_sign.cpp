@@ -85,7 +85,7 @@ BackendOutput riccati_sign(const RiccatiData& d, const RiccatiOptions& options) 
   if (info != 0 || rank < n) {
     out.status = Status::no_stabilizing_solution;
     out.message = "sign: [W12; W22 + I] has rank " + std::to_string(rank) + " < " +
-                  std::to_string(n) + ": no stabilizing solution";
+                  std::to_string(n) + ": no stabilizing solution, or an X too ill-conditioned to compute";
     return out;
   }
   out.X = x_from_reduced(d, rho * Matrix(rhs.topRows(n)));

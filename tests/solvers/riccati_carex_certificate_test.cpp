@@ -1,8 +1,8 @@
 // The certificate (rcond, forward_error_bound, status) of `auto` on the CAREX defaults,
 // against independent references: the Kronecker form of Byers' condition number, the exact X
 // of the collection, and X from Newton's method in quadruple precision where the collection
-// gives none. CAREX 4.4 (badly scaled, ||A||_F = 6e11): normwise ill-conditioned (rcond 2e-16,
-// which is Byers' number, not an artefact) but certified to about 5 digits componentwise.
+// gives none. Where auto balanced the equation (riccati_balancing.hpp) the certificate is that
+// of the balanced equation, and so are the references.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -63,6 +63,25 @@ double byers_condition(const RiccatiProblem& p, const Matrix& X) {
   return (p.A.norm() * theta + p.Q.norm() * norm1(Oinv) + G.norm() * pi) / X.norm();
 }
 
+// The equation the certificate describes: the balanced one (x = D x_s: A_s = D^-1 A D,
+// B_s = D^-1 B, Q_s = D Q D, X_s = D X D) when auto balanced it, else the one given.
+struct Certified {
+  RiccatiProblem problem;
+  Matrix X;
+};
+Certified certified_equation(const RiccatiProblem& p, const RiccatiResult& r, const Matrix& X) {
+  if (!r.balanced) return {p, X};
+  const Vector& d = r.balancing;
+  const Vector di = d.cwiseInverse();
+  Certified c;
+  c.problem = p;
+  c.problem.A = di.asDiagonal() * p.A * d.asDiagonal();
+  c.problem.B = di.asDiagonal() * p.B;
+  c.problem.Q = d.asDiagonal() * p.Q * d.asDiagonal();
+  c.X = d.asDiagonal() * X * d.asDiagonal();
+  return c;
+}
+
 // Every CAREX default small enough for the n^2 x n^2 Kronecker form: the reported rcond is
 // 1 / (3 ||L||_1) for the joint operator L, so within [1/3, 1] x (estimator factor) of
 // 1 / Byers' sum. (SLICOT SB02RD is no reference here: it reports 1.6e-8 on 1.6 and 7e-6
@@ -72,7 +91,8 @@ TEST(CarexCertificate, RcondMatchesTheKroneckerFormOnTheDefaults) {
     SCOPED_TRACE(e.name);
     const RiccatiResult r = solve_care(e.problem);
     ASSERT_TRUE(r.ok()) << r.message;
-    const double exact_rcond = 1.0 / byers_condition(e.problem, r.X);
+    const Certified c = certified_equation(e.problem, r, r.X);
+    const double exact_rcond = 1.0 / byers_condition(c.problem, c.X);
     // 5 %: rounding in the explicit n^2 x n^2 inverse (4.1: cond 2e9, 2 % apart).
     EXPECT_GE(r.rcond, exact_rcond / 3.0 * 0.95);
     EXPECT_LE(r.rcond, 10.0 * exact_rcond);
@@ -89,7 +109,9 @@ TEST(CarexCertificate, ForwardErrorBoundCoversTheKnownSolutions) {
     ++known;
     const RiccatiResult r = solve_care(e.problem);
     ASSERT_TRUE(r.ok()) << r.message;
-    EXPECT_LE(testing::relative_difference(r.X, e.X), 10.0 * r.forward_error_bound);
+    EXPECT_LE(testing::relative_difference(certified_equation(e.problem, r, r.X).X,
+                                           certified_equation(e.problem, r, e.X).X),
+              10.0 * r.forward_error_bound);
     EXPECT_LT(r.forward_error_bound, 1.0);
   }
   EXPECT_GE(known, 8);  // 1.1, 1.2, 2.1, 2.3-2.6, 3.2
@@ -163,20 +185,25 @@ TEST(CarexCertificate, ForwardErrorBoundAgainstQuadPrecisionNewton) {
     const RiccatiResult r = solve_care(e.problem);
     ASSERT_TRUE(r.ok()) << r.message;
     const Matrix X = quad_newton(e.problem, r.X, 3);
-    const double error = testing::relative_difference(r.X, X);
+    const double error = testing::relative_difference(certified_equation(e.problem, r, r.X).X,
+                                                      certified_equation(e.problem, r, X).X);
     EXPECT_LE(error, 10.0 * r.forward_error_bound);
     if (group == 2 && number == 7) {
-      EXPECT_LT(kEps / r.rcond, 1e-1);  // the old floor, for the record
-      EXPECT_LE(r.forward_error_bound, 1e3 * error + 1e-13);
+      // Balanced, Byers' number of 2.7 falls from 1.5e14 to 6e7 (rcond 7e-15 -> 1.7e-8);
+      // the bound stays within three digits of the error it bounds (1.3e-8 against 1e-10..).
+      EXPECT_TRUE(r.balanced);
+      EXPECT_GT(r.rcond, 1e-10);
+      EXPECT_LE(r.forward_error_bound, 1e3 * error + 1e-7);
     }
   }
 }
 #endif
 
 // CAREX 4.4 (Lang/Penzl 1994, n = 421, ||A||_F = 6e11, ||X||_F = 1e8): Byers' normwise number
-// is ~5e15, so rcond < eps is the right estimate (SB02RD's 1.2e-10 comes from Lyapunov solves it
-// had to perturb, INFO = 7). The componentwise bound still certifies X (first-order error
-// 1.3e-5 from the Newton correction): status ok, not ill_conditioned.
+// of the equation as given is ~5e15 (rcond < eps; SB02RD's 1.2e-10 comes from Lyapunov solves
+// it had to perturb, INFO = 7). auto balances it (the states span many decades): the balanced
+// equation's rcond is 1.6e-11 and its bound 9e-7 (before balancing, the componentwise floor
+// gave 3e-5): status ok.
 TEST(CarexCertificate, Example44IsOkWithAComponentwiseBound) {
   if (data_dir().empty()) GTEST_SKIP() << "../shared/slicot_benchmark_data not present";
   ExampleOptions o;
@@ -184,10 +211,11 @@ TEST(CarexCertificate, Example44IsOkWithAComponentwiseBound) {
   const auto e = carex(4, 4, o);
   const RiccatiResult r = solve_care(e.problem);
   ASSERT_EQ(r.status, Status::ok) << r.message;
-  EXPECT_LT(r.rcond, kEps);
-  EXPECT_GT(r.rcond, 0.0);
-  EXPECT_LT(r.forward_error_bound, 1e-3);
-  EXPECT_GT(r.forward_error_bound, 1e-6);  // the Newton correction alone is 1.3e-5
+  EXPECT_TRUE(r.balanced);
+  EXPECT_GT(r.rcond, 1e-13);
+  EXPECT_LT(r.forward_error_bound, 1e-5);
+  EXPECT_GT(r.forward_error_bound, 0.0);
+  EXPECT_LT(r.gain_error_bound, 1e-3);
 }
 
 }  // namespace

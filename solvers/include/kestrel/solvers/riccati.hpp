@@ -61,7 +61,19 @@ struct RiccatiResult {
   // (with E: 2 ||A||_F ||E||_F ||X||_F; when rcond(R) < 1e-12 the last term is the norm of
   // the quadratic term itself). DARE: ||Res||_F / (||Q||_F + ||A'XA||_F + ||E'XE||_F +
   // ||(A'XB + S) K||_F), the sum of the norms of its terms.
+  // When the problem was balanced (see `balanced`), the norms are those of the balanced
+  // equation, in which X's entries are of comparable size.
   double relative_residual = 0.0;
+  // max_ij |Res_ij| / max(T_ij, sqrt(T_ii T_jj)), T_ij the sum of the magnitudes of the terms
+  // that make up Res_ij (the second: the max-norm residual in the coordinates where each
+  // state's own terms are of unit size, so that entries of X that vanish in exact arithmetic
+  // are judged by their row's and column's scale, not by their own rounding):
+  // CARE |Q| + |A'||XE| + |XE|'|A| + |F|'|K| (F = B'XE + S' formed as |B|'|XE| + |S|';
+  // G form |XE|'|G||XE|), DARE |Q| + |A'||X||A| + |E'||X||E| + |F|'|K| (0/0 counts as 0).
+  // Invariant under any diagonal scaling of the states, so a badly scaled X cannot hide an
+  // O(1) residual in its small entries behind the norm of its large ones, as the normwise
+  // residual can (X with entries 1e10 beside 1e-5).
+  double componentwise_residual = 0.0;
   // Reciprocal condition estimate (Byers 1985 / Sun 1998) for the equivalent equation in
   // E'XE, S eliminated: 1 / (3 ||L||_1) for the joint perturbation operator L, estimated by
   // the 1-norm estimator with about five Lyapunov solves; within [1/3, 3] of the reciprocal
@@ -73,9 +85,20 @@ struct RiccatiResult {
   // the componentwise floor of SLICOT SB02QD's FERR, which is invariant under diagonal
   // scaling (NaN with rcond). Status ill_conditioned when it is >= 1.
   double forward_error_bound = 0.0;
+  // First-order estimate of max_i ||K_i - K*_i|| / ||K_i|| over the rows of K (each row
+  // drives one input): the gain change of the Newton correction, row by row, plus the
+  // rounding floor of forward_error_bound. A normwise bound on X is dominated by X's largest
+  // entries and can be small while a row of K that they do not touch is wrong. NaN with
+  // rcond, and in the G form. Status ill_conditioned when it is >= 1.
+  double gain_error_bound = 0.0;
   // CARE: -max Re lambda(Ac); DARE: 1 - max |lambda(Ac)|. Positive means stabilizing.
   double closed_loop_margin = 0.0;
   double symmetry_defect = 0.0;  // ||X - X'||_F / ||X||_F before symmetrization
+  // Solved in the coordinates x = D x_s of a symplectic diagonal balancing D (powers of 2:
+  // exact) because the data span more than 2^4 between states; X and K are returned in the
+  // original coordinates, the residual, rcond and bound are those of the balanced equation.
+  bool balanced = false;
+  Vector balancing;  // the diagonal of that D (x = D x_s); empty when not balanced
   // The path taken: the backend ("schur", "gschur", ...), "+newton" when a refinement
   // improved it, "->gschur" when automatic fell back.
   std::string method;
