@@ -59,7 +59,8 @@ void register_codegen(CLI::App& app) {
   command->add_option("--compensation", args->compensation, "dual-stage: model compensation")
       ->check(CLI::IsMember({"adaptive", "nominal_linear", "none"}));
   command->add_option("--out,-o", args->out, "output directory")->required();
-  command->add_option("--name", args->name, "symbol prefix and file name (C identifier)");
+  command->add_option("--name", args->name,
+                      "symbol prefix and file name (an identifier, not a C++ keyword)");
   command->add_option("--namespace", args->name_space, "C++ namespace (\"\" for none)");
   command->add_option("--precision", args->precision, "real type")
       ->check(CLI::IsMember({"double", "float"}));

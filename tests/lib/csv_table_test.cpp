@@ -47,5 +47,34 @@ TEST(CsvTable, RejectsDefectsWithLineAndColumn) {
   EXPECT_THROW(parse_csv_table("t\n1\n").column("u"), InvalidInput);
 }
 
+// RFC 4180 on the header: names with separators, quotes and line breaks round-trip; plain
+// names stay unquoted (the files of every other writer and reader are unchanged).
+TEST(CsvTable, QuotesHeaderNamesThatNeedItAndReadsThemBack) {
+  EXPECT_EQ(quote_csv_field("y1"), "y1");
+  EXPECT_EQ(quote_csv_field("y,evil"), "\"y,evil\"");
+  EXPECT_EQ(quote_csv_field("say \"hi\""), "\"say \"\"hi\"\"\"");
+  EXPECT_EQ(quote_csv_field(" padded"), "\" padded\"");
+  EXPECT_EQ(quote_csv_field("#1"), "\"#1\"");
+  const std::vector<std::string> header = {"#t",        "y,evil",      "a;b",
+                                           "tab\there", "line\nbreak", "cr\r\nlf",
+                                           "q\"uote\"", " edge ",      "plain"};
+  const Matrix values = testing::random_matrix(3, static_cast<Index>(header.size()), 11);
+  const std::string text = format_csv_table(header, values);
+  const CsvTable back = parse_csv_table(text);
+  EXPECT_EQ(back.header, header);
+  EXPECT_EQ(back.values, values);
+  // The separator is found outside quotes: a quoted ';' or tab does not make it one.
+  const CsvTable comma = parse_csv_table("\"a;b\",\"c\td\"\n1,2\n");
+  EXPECT_EQ(comma.header, (std::vector<std::string>{"a;b", "c\td"}));
+  // Blanks around a quoted name are dropped, those inside kept; CRLF endings are fine.
+  EXPECT_EQ(parse_csv_table(" \" y \" ,z\r\n1,2\r\n").header,
+            (std::vector<std::string>{" y ", "z"}));
+  // A line break inside quotes counts for the line numbers of later errors.
+  EXPECT_EQ(csv_error("t,\"y\nz\"\n0,1\n1\n"), "u.csv:4: expected 2 columns, got 1");
+  EXPECT_EQ(csv_error("t,\"y\n0,1\n"), "u.csv:1: unterminated quote in the header");
+  EXPECT_EQ(csv_error("t,\"y\"z\n0,1\n"), "u.csv:1: text after the closing quote of column 2");
+  EXPECT_EQ(csv_error("t,\"\"\n0,1\n"), "u.csv:1: empty column name in the header");
+}
+
 }  // namespace
 }  // namespace kestrel::io

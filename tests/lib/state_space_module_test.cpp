@@ -12,6 +12,8 @@
 #include <fstream>
 #include <limits>
 #include <random>
+#include <set>
+#include <sstream>
 
 #include "kestrel/io/atomic_file.hpp"
 #include "kestrel/lti/discretization.hpp"
@@ -94,6 +96,56 @@ TEST(StateSpaceModule, BadInputIsNamed) {
   bad.output_min = Vector::Constant(1, 1.0);
   bad.output_max = Vector::Constant(1, -1.0);
   expect_error(sys, bad, "min <= max");
+}
+
+// The keyword check against the compiler itself: a word is refused as a namespace exactly when
+// the system C++ compiler (-std=c++20) refuses `namespace WORD {}`. The words: every C++20
+// keyword and alternative token, the identifiers with special meaning, and ordinary names.
+TEST(StateSpaceModule, KeywordsAreRefusedExactlyWhenTheCompilerRefusesThem) {
+  const std::vector<std::string> words = {
+      "alignas", "alignof", "and", "and_eq", "asm", "auto", "bitand", "bitor", "bool", "break",
+      "case", "catch", "char", "char8_t", "char16_t", "char32_t", "class", "compl", "concept",
+      "const", "consteval", "constexpr", "constinit", "const_cast", "continue", "co_await",
+      "co_return", "co_yield", "decltype", "default", "delete", "do", "double", "dynamic_cast",
+      "else", "enum", "explicit", "export", "extern", "false", "float", "for", "friend", "goto",
+      "if", "inline", "int", "long", "mutable", "namespace", "new", "noexcept", "not", "not_eq",
+      "nullptr", "operator", "or", "or_eq", "private", "protected", "public", "register",
+      "reinterpret_cast", "requires", "return", "short", "signed", "sizeof", "static",
+      "static_assert", "static_cast", "struct", "switch", "template", "this", "thread_local",
+      "throw", "true", "try", "typedef", "typeid", "typename", "union", "unsigned", "using",
+      "virtual", "void", "volatile", "wchar_t", "while", "xor", "xor_eq",
+      // not keywords: identifiers with special meaning, and ordinary names
+      "final", "override", "import", "module", "main", "ctl", "controller", "int8_t", "Int",
+      "classic", "do_", "for1"};
+  // One file per word and one compiler run for all (each file is compiled on its own).
+  const fs::path dir =
+      fs::temp_directory_path() / ("kestrel_keywords_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  std::string command = std::string(KESTREL_CXX_COMPILER) + " -std=c++20 -fsyntax-only";
+  for (const auto& w : words) {
+    std::ofstream(dir / ("w_" + w + ".cpp")) << "namespace " << w << " {}\n";
+    command += " " + (dir / ("w_" + w + ".cpp")).string();
+  }
+  command += " 2> " + (dir / "errors.txt").string();
+  const int status = std::system(command.c_str());
+  const std::string errors = io::read_file(dir / "errors.txt");
+  fs::remove_all(dir);
+  ASSERT_NE(status, 0);  // the keywords failed
+  std::set<std::string> refused_by_compiler;
+  for (const auto& w : words)
+    if (errors.find("w_" + w + ".cpp:") != std::string::npos) refused_by_compiler.insert(w);
+  EXPECT_EQ(refused_by_compiler.size(), 92u);  // the C++20 keywords and alternative tokens
+  for (const auto& w : words) {
+    ModuleOptions options;
+    options.name_space = w;
+    bool refused = false;
+    try {
+      validate_names(options);
+    } catch (const InvalidInput&) {
+      refused = true;
+    }
+    EXPECT_EQ(refused, refused_by_compiler.count(w) == 1) << w;
+  }
 }
 
 // Compiles the module and a driver that steps it over inputs.bin and writes outputs.bin.

@@ -1,11 +1,15 @@
 #include "kestrel/codegen/state_space_module.hpp"
 
+#include <algorithm>
+#include <array>
+#include <cctype>
 #include <cinttypes>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 #include <regex>
 #include <sstream>
+#include <string_view>
 
 #include "kestrel/solvers/common.hpp"
 
@@ -15,6 +19,62 @@ namespace {
 bool is_identifier(const std::string& text) {
   static const std::regex pattern("[A-Za-z_][A-Za-z0-9_]{0,62}");
   return std::regex_match(text, pattern);
+}
+
+// The C++20 keywords and alternative tokens ([lex.key], [lex.digraph]): none can name a
+// namespace or begin a declaration.
+bool is_keyword(std::string_view word) {
+  static constexpr std::array<std::string_view, 92> kKeywords = {
+      "alignas",       "alignof",     "and",
+      "and_eq",        "asm",         "auto",
+      "bitand",        "bitor",       "bool",
+      "break",         "case",        "catch",
+      "char",          "char8_t",     "char16_t",
+      "char32_t",      "class",       "compl",
+      "concept",       "const",       "consteval",
+      "constexpr",     "constinit",   "const_cast",
+      "continue",      "co_await",    "co_return",
+      "co_yield",      "decltype",    "default",
+      "delete",        "do",          "double",
+      "dynamic_cast",  "else",        "enum",
+      "explicit",      "export",      "extern",
+      "false",         "float",       "for",
+      "friend",        "goto",        "if",
+      "inline",        "int",         "long",
+      "mutable",       "namespace",   "new",
+      "noexcept",      "not",         "not_eq",
+      "nullptr",       "operator",    "or",
+      "or_eq",         "private",     "protected",
+      "public",        "register",    "reinterpret_cast",
+      "requires",      "return",      "short",
+      "signed",        "sizeof",      "static",
+      "static_assert", "static_cast", "struct",
+      "switch",        "template",    "this",
+      "thread_local",  "throw",       "true",
+      "try",           "typedef",     "typeid",
+      "typename",      "union",       "unsigned",
+      "using",         "virtual",     "void",
+      "volatile",      "wchar_t",     "while",
+      "xor",           "xor_eq"};
+  return std::find(kKeywords.begin(), kKeywords.end(), word) != kKeywords.end();
+}
+
+// Why `word` cannot name a generated entity, or "" when it can. Reserved to the implementation
+// ([lex.name]): a double underscore anywhere, an underscore and a capital first, an underscore
+// first in the global namespace (where the first namespace, or the symbols without one, live).
+std::string identifier_problem(const std::string& word, bool global_scope) {
+  if (!is_identifier(word))
+    return "expected a C identifier (letters, digits and '_', not a digit first, at most 63), got "
+           "'" +
+           word + "'";
+  if (is_keyword(word)) return "'" + word + "' is a C++ keyword";
+  if (word.find("__") != std::string::npos)
+    return "'" + word + "' contains '__' (reserved to the C++ implementation)";
+  if (word[0] == '_' && word.size() > 1 && std::isupper(static_cast<unsigned char>(word[1])))
+    return "'" + word + "' starts with '_' and a capital (reserved to the C++ implementation)";
+  if (word[0] == '_' && global_scope)
+    return "'" + word + "' starts with '_' (reserved in the global namespace)";
+  return "";
 }
 
 void validate(const lti::StateSpace& sys, const ModuleOptions& options) {
@@ -70,20 +130,26 @@ std::string row_major_list(const Matrix& M, Precision precision) {
 }
 
 void validate_names(const ModuleOptions& options) {
-  if (!is_identifier(options.name))
-    throw InvalidInput("name: expected a C identifier, got '" + options.name + "'");
-  if (!options.name_space.empty()) {
-    std::string part;
-    std::size_t start = 0;
-    while (start <= options.name_space.size()) {
-      const std::size_t end = options.name_space.find("::", start);
-      part = options.name_space.substr(start, end == std::string::npos ? end : end - start);
-      if (!is_identifier(part))
-        throw InvalidInput("namespace: expected identifiers separated by ::, got '" +
-                           options.name_space + "'");
-      if (end == std::string::npos) break;
-      start = end + 2;
-    }
+  // The name prefixes every symbol as name + "_params": a trailing '_' would make "__".
+  std::string problem = identifier_problem(options.name, options.name_space.empty());
+  if (problem.empty() && options.name.back() == '_')
+    problem = "'" + options.name + "' ends with '_' (the symbols " + options.name +
+              "_params ... would contain '__')";
+  if (!problem.empty()) throw InvalidInput("name: " + problem);
+  if (options.name_space.empty()) return;
+  std::size_t start = 0;
+  for (bool outermost = true;; outermost = false) {
+    const std::size_t end = options.name_space.find("::", start);
+    const std::string part =
+        options.name_space.substr(start, end == std::string::npos ? end : end - start);
+    problem = identifier_problem(part, outermost);
+    if (problem.empty() && outermost && part == "std")
+      problem = "'std' is reserved to the C++ standard library";
+    if (!problem.empty())
+      throw InvalidInput("namespace: identifiers separated by '::' expected in '" +
+                         options.name_space + "': " + problem);
+    if (end == std::string::npos) break;
+    start = end + 2;
   }
 }
 

@@ -36,6 +36,61 @@ char detect_separator(std::string_view header) {
   return ',';  // a single column
 }
 
+// The header record starting at `position` (RFC 4180: a field in double quotes may hold
+// separators, doubled quotes and line breaks), its separator detected outside quotes. Advances
+// `position` past the record and `line_number` by the line breaks inside quotes.
+std::vector<std::string> parse_header(std::string_view text, std::size_t& position,
+                                      std::size_t& line_number, char& separator,
+                                      std::string_view source) {
+  auto fail = [&](const std::string& what) {
+    throw InvalidInput(std::string(source) + ":" + std::to_string(line_number) + ": " + what);
+  };
+  std::size_t end = position;
+  std::string unquoted;  // what the separator is detected from
+  for (bool quoted = false; end < text.size() && (quoted || text[end] != '\n'); ++end) {
+    if (text[end] == '"')
+      quoted = !quoted;
+    else if (!quoted)
+      unquoted += text[end];
+    if (end + 1 == text.size() && quoted) fail("unterminated quote in the header");
+  }
+  separator = detect_separator(unquoted);
+  const std::string_view record = text.substr(position, end - position);
+  position = end + 1;
+  std::vector<std::string> fields(1);
+  bool quoted = false, was_quoted = false, after_quote = false;
+  for (std::size_t k = 0; k < record.size(); ++k) {
+    const char c = record[k];
+    if (quoted) {
+      if (c == '"' && k + 1 < record.size() && record[k + 1] == '"') {
+        fields.back() += '"';
+        ++k;
+      } else if (c == '"') {
+        quoted = false;
+        after_quote = true;
+      } else {
+        if (c == '\n') ++line_number;
+        fields.back() += c;
+      }
+    } else if (c == separator) {
+      fields.emplace_back();
+      was_quoted = after_quote = false;
+    } else if (c == '"' && !was_quoted && trim(fields.back()).empty()) {
+      fields.back().clear();
+      quoted = was_quoted = true;
+    } else if (after_quote && c != ' ' && c != '\t' && c != '\r') {
+      fail("text after the closing quote of column " + std::to_string(fields.size()));
+    } else if (!after_quote) {
+      fields.back() += c;
+    }
+    if (k + 1 == record.size() || record[k + 1] == separator)
+      if (!was_quoted) fields.back() = std::string(trim(fields.back()));
+  }
+  for (const auto& field : fields)
+    if (field.empty()) fail("empty column name in the header");
+  return fields;
+}
+
 }  // namespace
 
 Index CsvTable::column(std::string_view name) const {
@@ -56,17 +111,15 @@ CsvTable parse_csv_table(std::string_view text, std::string_view source) {
   std::size_t position = 0, line_number = 0, rows = 0;
   if (text.size() >= 3 && text.substr(0, 3) == "\xEF\xBB\xBF") position = 3;  // UTF-8 BOM
   while (position < text.size()) {
+    const std::size_t start = position;
     const std::size_t end = std::min(text.find('\n', position), text.size());
     const std::string_view line = trim(text.substr(position, end - position));
     position = end + 1;
     ++line_number;
     if (line.empty() || line.front() == '#') continue;
     if (table.header.empty()) {
-      separator = detect_separator(line);
-      for (auto field : split(line, separator)) {
-        if (field.empty()) fail(line_number, "empty column name in the header");
-        table.header.emplace_back(field);
-      }
+      position = start;
+      table.header = parse_header(text, position, line_number, separator, source);
       continue;
     }
     const auto fields = split(line, separator);
@@ -107,13 +160,31 @@ CsvTable read_csv_table(const std::filesystem::path& path) {
   return parse_csv_table(read_file(path), path.string());
 }
 
+std::string quote_csv_field(std::string_view field) {
+  // Quoted when the reader would otherwise split, trim or skip it: a separator it detects
+  // (',' ';' tab), a quote, a line break, edge blanks, a leading '#' (a comment line).
+  const bool plain = !field.empty() &&
+                     field.find_first_of(",;\t\"\r\n") == std::string_view::npos &&
+                     field.front() != ' ' && field.back() != ' ' && field.front() != '#';
+  if (plain) return std::string(field);
+  std::string out = "\"";
+  for (char c : field) {
+    if (c == '"') out += '"';
+    out += c;
+  }
+  return out + '"';
+}
+
 std::string format_csv_table(const std::vector<std::string>& header, const Matrix& values) {
   if (static_cast<Index>(header.size()) != values.cols()) {
     throw_invalid("header", "expected " + std::to_string(values.cols()) + " names, got " +
                                 std::to_string(header.size()));
   }
   std::string out;
-  for (std::size_t j = 0; j < header.size(); ++j) out += (j ? "," : "") + header[j];
+  for (std::size_t j = 0; j < header.size(); ++j) {
+    if (j) out += ',';
+    out += quote_csv_field(header[j]);
+  }
   out += '\n';
   for (Index i = 0; i < values.rows(); ++i) {
     for (Index j = 0; j < values.cols(); ++j) {

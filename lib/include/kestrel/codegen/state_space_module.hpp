@@ -32,7 +32,7 @@ enum class Precision { float64, float32 };
 Precision precision_from_string(const std::string& name);
 
 struct ModuleOptions {
-  std::string name = "controller";               // C identifier: prefix of every generated symbol
+  std::string name = "controller";               // identifier: prefix of every generated symbol
   std::string name_space = "kestrel_generated";  // C++ namespace ("" = global)
   Precision precision = Precision::float64;
   Vector output_min, output_max;  // size p or empty (= no clipping); -inf/+inf allowed
@@ -51,8 +51,10 @@ struct GeneratedModule {
 GeneratedModule generate_state_space_module(const lti::StateSpace& discrete,
                                             const ModuleOptions& options);
 
-// Throws InvalidInput unless options.name is a C identifier and options.name_space is empty or
-// identifiers joined by "::".
+// Throws InvalidInput unless options.name and each "::"-separated part of options.name_space
+// (empty: none) is an identifier that is no C++20 keyword or alternative token and not reserved
+// (no "__", no "_" + capital first, no "_" first at global scope, no outermost "std"), and the
+// name does not end with "_" (it prefixes "_params", ...).
 void validate_names(const ModuleOptions& options);
 
 // "{a, b, ...}" of M in row-major order with format_constant; an empty M gives "{0}" (the

@@ -26,7 +26,12 @@ struct CsvTable {
 CsvTable parse_csv_table(std::string_view text, std::string_view source = "csv");
 CsvTable read_csv_table(const std::filesystem::path& path);
 
-// Header row, then one row per matrix row in shortest round-trip form.
+// The field as RFC 4180 writes it: as it is, or in double quotes (inner quotes doubled) when it
+// holds a separator, quote or line break, starts with '#', has edge blanks or is empty.
+std::string quote_csv_field(std::string_view field);
+
+// Header row (names quoted by quote_csv_field), then one row per matrix row in shortest
+// round-trip form.
 std::string format_csv_table(const std::vector<std::string>& header, const Matrix& values);
 
 }  // namespace kestrel::io
