@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <functional>
 #include <iostream>
+#include <set>
 
 #include "cli_support.hpp"
 #include "design_report.hpp"
@@ -17,6 +18,7 @@
 #include "kestrel/dualstage/parameter_corners.hpp"
 #include "kestrel/dualstage/simulation_io.hpp"
 #include "kestrel/io/atomic_file.hpp"
+#include "kestrel/io/staged_directory.hpp"
 #include "kestrel/lti/frequency_response.hpp"
 #include "kestrel/lti/interconnect.hpp"
 #include "kestrel/weights/frf_readers.hpp"
@@ -34,6 +36,7 @@ constexpr int kStages = 6;
 constexpr double kTwoPi = 6.283185307179586;
 constexpr int kGoldenSteps = 3000;     // 0.3 s of Case 2 at 10 kHz
 constexpr int kMaxSeriesPoints = 600;  // per time series in summary.json
+constexpr const char* kSummaryFormat = "kestrel-design-summary";
 
 struct DesignArgs {
   std::string config, out = "out/design";
@@ -152,19 +155,36 @@ json paper_comparison(const json& summary) {
            cases["case2"]["nominal_linear"]["max_error_deg"])});
 }
 
+// A directory `kestrel design` wrote before it kept a manifest: its summary.json, and nothing at
+// the top beyond what a run writes. Such a directory may be replaced (io::StagedDirectory).
+bool is_earlier_design_output(const fs::path& dir) {
+  static const std::set<std::string> kEntries = {
+      "design", "simulation", "montecarlo", "controller", "report", "summary.json", "report.html"};
+  for (const auto& entry : fs::directory_iterator(dir))
+    if (kEntries.count(entry.path().filename().string()) == 0) return false;
+  try {
+    const json summary = io::parse_json(io::read_file(dir / "summary.json"));
+    return summary.is_object() && summary.value("format", "") == kSummaryFormat;
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
 void run_design(const DesignArgs& args) {
   if (args.runs < 1) throw_invalid("--runs", "expected >= 1, got " + std::to_string(args.runs));
   ds::MonteCarloBounds checked;  // bad --bound values fail before any stage runs
   for (const std::string& spec : args.bounds) ds::set_bound(checked, spec);
   if (args.duration < 0.0)
     throw_invalid("--duration", "expected > 0, got " + format_double(args.duration));
-  const fs::path out = args.out;
+  // The run is written beside DIR and takes its place only once complete: a failed or
+  // interrupted run leaves the previous DIR as it was, and no file of an earlier run survives.
+  io::StagedDirectory run_directory(args.out, is_earlier_design_output);
+  const fs::path out = run_directory.path();
   const fs::path config_path = args.config.empty()
                                    ? fs::path(KESTREL_DATA_DIR) / "dualstage" / "default.json"
                                    : fs::path(args.config);
-  json summary = {{"format", "kestrel-design-summary"},
-                  {"version", 1},
-                  {"config", config_path.filename().string()}};
+  json summary = {
+      {"format", kSummaryFormat}, {"version", 1}, {"config", config_path.filename().string()}};
 
   ds::DesignConfig config;
   ds::DesignReport report;
@@ -296,6 +316,8 @@ void run_design(const DesignArgs& args) {
     // The report sees only what summary.json holds.
     write_design_report(io::parse_json(io::read_file(out / "summary.json")), out, gnuplot);
   });
+  run_directory.commit();
+  const fs::path shown = args.out;
   const json& loop = summary["design"]["closed_loop"];
   const json& case2 = summary["simulation"]["case2"];
   std::cout << "bandwidths " << loop["coarse_bandwidth_hz"].get<double>() << " Hz coarse, "
@@ -305,7 +327,8 @@ void run_design(const DesignArgs& args) {
             << "Monte-Carlo " << summary["monte_carlo"]["failures"].get<int>() << "/" << args.runs
             << " failed; controller "
             << summary["controller"]["verification"]["status"].get<std::string>() << "\nwrote "
-            << (out / "report.html").string() << " and " << (out / "summary.json").string() << "\n";
+            << (shown / "report.html").string() << " and " << (shown / "summary.json").string()
+            << "\n";
 }
 
 }  // namespace

@@ -66,12 +66,15 @@ void write_columns(const fs::path& path, const std::vector<const json*>& columns
 // prefixed with the plot's name so that several SVGs can share the page.
 std::string render(const std::string& gnuplot, const fs::path& scratch, const std::string& name,
                    const std::string& body) {
+  // Paths relative to the scratch directory, where gnuplot runs: the scripts stay valid once
+  // the run directory has moved into place (io::StagedDirectory).
   const fs::path script = scratch / (name + ".gp"), svg = scratch / (name + ".svg");
   io::write_file_atomically(
       script, "set terminal svg size 720,420 dynamic enhanced font 'Arial,12'\nset output '" +
-                  svg.string() + "'\nset grid\nset key outside right top\n" + body + "\n");
-  const std::string command = "'" + gnuplot + "' '" + script.string() + "' 2> '" +
-                              (scratch / (name + ".log")).string() + "'";
+                  name + ".svg'\nset grid\nset key outside right top\n" + body + "\n");
+  const std::string command = "cd '" + scratch.string() + "' && '" +
+                              fs::absolute(gnuplot).string() + "' '" + name + ".gp' 2> '" + name +
+                              ".log'";
   if (std::system(command.c_str()) != 0 || !fs::exists(svg)) {
     std::string log = io::read_file(scratch / (name + ".log"));
     for (char& c : log)
@@ -104,9 +107,10 @@ struct Page {
   }
 };
 
-std::string dat(const fs::path& scratch, const std::string& name) {
+// A data file of the scratch directory, as the scripts name it (relative: see render).
+std::string dat(const std::string& name) {
   std::string quoted = "'";
-  quoted += (scratch / (name + ".dat")).string();
+  quoted += name + ".dat";
   quoted += '\'';
   return quoted;
 }
@@ -126,10 +130,9 @@ void frequency_plots(Page& page, const json& frequency, const json& design) {
     plot << "set logscale xy\nset format y '10^{%T}'\nset xlabel 'frequency [Hz]'\n"
          << "set ylabel '|G| [rad/V]'\nplot ";
     for (std::size_t r = 0; r < data["runs"].size(); ++r)
-      plot << dat(page.scratch, "frf_" + s) << " using 1:" << 5 + r
-           << " with lines lw 1 title 'run " << r + 1 << "', ";
-    plot << dat(page.scratch, "frf_" + s)
-         << " using 1:2 with lines lw 3 lc 'black' title 'nominal'";
+      plot << dat("frf_" + s) << " using 1:" << 5 + r << " with lines lw 1 title 'run " << r + 1
+           << "', ";
+    plot << dat("frf_" + s) << " using 1:2 with lines lw 3 lc 'black' title 'nominal'";
     page.figure("frf_" + s, "Measured FRFs (" + s + ") against the nominal model", plot.str());
 
     std::ostringstream radius;
@@ -141,11 +144,10 @@ void frequency_plots(Page& page, const json& frequency, const json& design) {
              << number(weight["tightest_frequency_hz"])
              << ", graph 1 nohead dt 2 lc 'red'\nset label 'tightest point' at "
              << number(weight["tightest_frequency_hz"]) << ", graph 0.95 tc 'red'\n";
-    radius << "plot " << dat(page.scratch, "frf_" + s)
-           << " using 1:3 with lines lw 2 title '|Delta| radius', " << dat(page.scratch, "frf_" + s)
-           << " using 1:4 with lines lw 2 title '|W1| / rho'";
+    radius << "plot " << dat("frf_" + s) << " using 1:3 with lines lw 2 title '|Delta| radius', "
+           << dat("frf_" + s) << " using 1:4 with lines lw 2 title '|W1| / rho'";
     if (has_target)
-      radius << ", " << dat(page.scratch, "frf_" + s) << " using 1:" << 5 + data["runs"].size()
+      radius << ", " << dat("frf_" + s) << " using 1:" << 5 + data["runs"].size()
              << " with lines lw 1 dt 2 title 'fit target (certified)'";
     page.figure("radius_" + s,
                 "Additive uncertainty radius of the measured runs and the weight (" + s + ")",
@@ -159,9 +161,9 @@ void loop_plots(Page& page, const json& loop, const json& closed) {
   page.figure("sensitivity", "1/|W2| against |S| = |e/yd| and |T| = |yT/yd|",
               "set logscale xy\nset format y '10^{%T}'\nset xlabel 'frequency [Hz]'\n"
               "set ylabel 'magnitude'\nplot " +
-                  dat(page.scratch, "loop") + " using 1:4 with lines lw 2 title '|S|', " +
-                  dat(page.scratch, "loop") + " using 1:3 with lines lw 2 title '|T|', " +
-                  dat(page.scratch, "loop") + " using 1:5 with lines lw 2 dt 2 title '1/|W2|'");
+                  dat("loop") + " using 1:4 with lines lw 2 title '|S|', " + dat("loop") +
+                  " using 1:3 with lines lw 2 title '|T|', " + dat("loop") +
+                  " using 1:5 with lines lw 2 dt 2 title '1/|W2|'");
   std::ostringstream plot;
   const double coarse = number(closed["coarse_bandwidth_hz"]);
   const double overall = number(closed["overall_bandwidth_hz"]);
@@ -176,9 +178,9 @@ void loop_plots(Page& page, const json& loop, const json& closed) {
        << ", graph 1 nohead dt 2 lc 'red'\n"
        << "set label sprintf('overall %.1f Hz', " << overall << ") at " << overall
        << ", graph 0.2 tc 'red' offset 0.5,0\n"
-       << "plot " << dat(page.scratch, "loop")
+       << "plot " << dat("loop")
        << " using 1:(20*log10($2)) with lines lw 2 lc 'blue' title '|theta/yd| (coarse)', "
-       << dat(page.scratch, "loop")
+       << dat("loop")
        << " using 1:(20*log10($3)) with lines lw 2 lc 'red' title '|yT/yd| (overall)'";
   page.figure("closed_loop", "Closed-loop magnitudes of both stages with the bandwidths",
               plot.str());
@@ -191,19 +193,18 @@ void time_plots(Page& page, const json& simulation) {
     const std::string c = id;
     write_columns(page.scratch / ("track_" + c + "_ah.dat"), {&ah["t"], &ah["e_deg"]});
     write_columns(page.scratch / ("track_" + c + "_lin.dat"), {&lin["t"], &lin["e_deg"]});
-    page.figure(
-        "tracking_" + c, "Tracking error e = yd - yT, " + c + ": AH vs conventional (H-lin)",
-        "set xlabel 't [s]'\nset ylabel 'e [deg]'\nplot " +
-            dat(page.scratch, "track_" + c + "_lin") +
-            " using 1:2 with lines lw 1 title 'H-lin', " + dat(page.scratch, "track_" + c + "_ah") +
-            " using 1:2 with lines lw 2 title 'AH'");
+    page.figure("tracking_" + c,
+                "Tracking error e = yd - yT, " + c + ": AH vs conventional (H-lin)",
+                "set xlabel 't [s]'\nset ylabel 'e [deg]'\nplot " + dat("track_" + c + "_lin") +
+                    " using 1:2 with lines lw 1 title 'H-lin', " + dat("track_" + c + "_ah") +
+                    " using 1:2 with lines lw 2 title 'AH'");
   }
   const json& case3 = simulation["case3"]["adaptive"];
   write_columns(page.scratch / "coulomb.dat",
                 {&case3["time_series"]["t"], &case3["time_series"]["theta_y2"]});
   page.figure("coulomb", "Case 3: the Coulomb coefficient estimate theta_y2 against the truth",
-              "set xlabel 't [s]'\nset ylabel 'theta_y2 [1/s^2]'\nplot " +
-                  dat(page.scratch, "coulomb") + " using 1:2 with lines lw 2 title 'estimate', " +
+              "set xlabel 't [s]'\nset ylabel 'theta_y2 [1/s^2]'\nplot " + dat("coulomb") +
+                  " using 1:2 with lines lw 2 title 'estimate', " +
                   format(case3["coulomb_truth"], 17) + " with lines dt 2 lw 2 title 'truth'");
 }
 
@@ -229,7 +230,7 @@ void monte_carlo_plot(Page& page, const json& mc) {
        << "set xlabel 'log_{10} max |e| [deg]'\nset ylabel 'draws'\nset yrange [0:*]\n"
        << "set arrow from " << limit << ", graph 0 to " << limit
        << ", graph 1 nohead dt 2 lc 'red'\nset label 'limit' at " << limit
-       << ", graph 0.95 tc 'red' offset 0.5,0\nplot " << dat(page.scratch, "montecarlo")
+       << ", graph 0.95 tc 'red' offset 0.5,0\nplot " << dat("montecarlo")
        << " using (bin(log10($1))):(1.0) smooth frequency with boxes title 'draws'";
   page.figure("montecarlo",
               "Monte-Carlo: max |e| of " + format(mc["runs"]) + " random truth plants (" +

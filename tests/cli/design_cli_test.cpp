@@ -1,15 +1,20 @@
 // kestrel design, run as a user would: the whole pipeline on the bundled default (short
 // simulations, a few Monte-Carlo draws), byte-identical summary.json across runs, every plot of
-// report.html with data, and failing stages that name themselves and keep earlier stages' files.
+// report.html with data, failing stages that name themselves; DIR replaced whole or not at all,
+// never over files Kestrel did not write, one run at a time.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cstdlib>
 #include <iomanip>
+#include <map>
 #include <set>
 #include <sstream>
+#include <thread>
 
 #include "cli_fixture.hpp"
 #include "kestrel/io/model_json.hpp"
+#include "spawned_process.hpp"
 
 namespace kestrel {
 namespace {
@@ -173,6 +178,15 @@ TEST_F(DesignCli, RunsThePipelineOnTheBundledDefault) {
     }
   }
   EXPECT_EQ(found, expected);
+
+  // A --skip-compile rerun into the same directory replaces it whole: no verify/ of the first.
+  ASSERT_TRUE(fs::is_directory(out / "controller" / "verify"));
+  const RunResult rerun = run("design --skip-compile --out " + out.string() + kQuick);
+  ASSERT_EQ(rerun.exit_code, 0) << rerun.err;
+  EXPECT_FALSE(fs::exists(out / "controller" / "verify"));
+  EXPECT_EQ(
+      io::parse_json(io::read_file(out / "summary.json"))["controller"]["verification"]["status"],
+      "skipped");
 }
 
 TEST_F(DesignCli, SummaryIsIdenticalAcrossRuns) {
@@ -212,8 +226,40 @@ TEST_F(DesignCli, ImpossibleSampleTimeStopsTheDesignStage) {
   EXPECT_FALSE(fs::exists(dir_ / "out" / "summary.json"));
 }
 
-TEST_F(DesignCli, ABrokenCompilerStopsTheControllerStageAndKeepsEarlierFiles) {
+// Every file under dir with its bytes: what a failed run must leave exactly as it was.
+std::map<std::string, std::string> snapshot(const fs::path& dir) {
+  std::map<std::string, std::string> out;
+  for (const auto& entry : fs::recursive_directory_iterator(dir))
+    out[entry.path().lexically_relative(dir).string()] =
+        entry.is_regular_file() ? io::read_file(entry.path()) : "<dir>";
+  return out;
+}
+
+// Hidden entries beside DIR other than lock files: staging directories left behind.
+std::vector<std::string> leftovers_beside(const fs::path& dir) {
+  const std::string lock = ".kestrel-lock";
+  std::vector<std::string> out;
+  for (const auto& entry : fs::directory_iterator(dir.parent_path())) {
+    const std::string name = entry.path().filename().string();
+    const bool is_lock = name.size() > lock.size() &&
+                         name.compare(name.size() - lock.size(), lock.size(), lock) == 0;
+    if (name.front() == '.' && !is_lock) out.push_back(name);
+  }
+  return out;
+}
+
+TEST_F(DesignCli, AFailedRunLeavesThePreviousDirectoryAsItWas) {
   const fs::path out = dir_ / "out";
+  // A run killed outright before (its writer is gone) left its staging directory.
+  const std::string dead_run = ".out.kestrel-new-" + std::to_string(dead_pid());
+  fs::create_directories(dir_ / dead_run / "design");
+  write(dead_run + "/design/design.json", "{}");
+  const RunResult first = run("design --skip-compile --out " + out.string() + kQuick);
+  ASSERT_EQ(first.exit_code, 0) << first.err;
+  EXPECT_TRUE(fs::is_regular_file(out / ".kestrel-manifest"));
+  EXPECT_EQ(leftovers_beside(out), std::vector<std::string>{});
+  const auto before = snapshot(out);
+
   ::setenv("CXX", "false", 1);
   const RunResult r = run("design --out " + out.string() + kQuick);
   ::unsetenv("CXX");
@@ -224,12 +270,73 @@ TEST_F(DesignCli, ABrokenCompilerStopsTheControllerStageAndKeepsEarlierFiles) {
                                    0),
             0u)
       << r.err;
-  EXPECT_TRUE(fs::is_regular_file(out / "design" / "design.json"));
-  EXPECT_TRUE(fs::is_regular_file(out / "simulation" / "metrics.json"));
-  EXPECT_TRUE(fs::is_regular_file(out / "montecarlo" / "montecarlo.json"));
-  EXPECT_TRUE(fs::is_regular_file(out / "controller" / "kestrel_controller.cpp"));
-  EXPECT_FALSE(fs::exists(out / "summary.json"));
-  EXPECT_FALSE(fs::exists(out / "report.html"));
+  // Stages 1-3 of the failed run were complete, but none of their files replaced the old ones.
+  EXPECT_EQ(snapshot(out), before);
+  EXPECT_EQ(leftovers_beside(out), std::vector<std::string>{});
+
+  // A failed first run leaves no directory at all.
+  ::setenv("CXX", "false", 1);
+  const RunResult fresh = run("design --out " + (dir_ / "fresh").string() + kQuick);
+  ::unsetenv("CXX");
+  EXPECT_EQ(fresh.exit_code, 1);
+  EXPECT_FALSE(fs::exists(dir_ / "fresh"));
+}
+
+TEST_F(DesignCli, FilesKestrelDidNotWriteAreNeverDeleted) {
+  // A directory of someone else's files.
+  const fs::path theirs = dir_ / "theirs";
+  fs::create_directories(theirs);
+  write("theirs/notes.txt", "mine\n");
+  expect_one_line_error(run("design --out " + theirs.string() + kQuick),
+                        "theirs: exists and is not a Kestrel output directory (no "
+                        ".kestrel-manifest)");
+  EXPECT_EQ(io::read_file(theirs / "notes.txt"), "mine\n");
+
+  // A Kestrel directory to which a file was added after the run (a fake one: the manifest is
+  // all that decides, and a real run would take a minute).
+  const fs::path ours = dir_ / "ours";
+  fs::create_directories(ours);
+  write("ours/summary.json", "{}\n");
+  write("ours/.kestrel-manifest", "# Written by Kestrel\nsummary.json\n");
+  write("ours/plot.png", "added by hand");
+  expect_one_line_error(run("design --out " + ours.string() + kQuick),
+                        "ours: holds plot.png, which Kestrel did not write");
+  EXPECT_EQ(io::read_file(ours / "plot.png"), "added by hand");
+
+  // A file where the directory would go.
+  write("file", "x");
+  expect_one_line_error(run("design --out " + (dir_ / "file").string() + kQuick),
+                        "exists and is not a directory");
+  EXPECT_EQ(io::read_file(dir_ / "file"), "x");
+  EXPECT_EQ(leftovers_beside(theirs).size(), 0u);
+}
+
+TEST_F(DesignCli, ASecondRunIntoTheSameDirectoryRefuses) {
+  const fs::path out = dir_ / "out";
+  SpawnedProcess first({"design", "--out", out.string(), "--runs", "3", "--duration", "1.5"},
+                       dir_ / "first.log");
+  // The first run holds the lock once its staging directory exists.
+  const fs::path staging = dir_ / (".out.kestrel-new-" + std::to_string(first.pid));
+  for (int k = 0; k < 2000 && !fs::exists(staging); ++k)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  ASSERT_TRUE(fs::exists(staging)) << io::read_file(dir_ / "first.log");
+  expect_one_line_error(
+      run("design --out " + out.string() + kQuick),
+      "out: another Kestrel run (pid " + std::to_string(first.pid) + ") is writing it");
+  EXPECT_TRUE(fs::exists(staging));  // the second run touched nothing of the first's
+  ::kill(first.pid, SIGTERM);
+  const int status = first.wait();
+  EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGTERM) << status;
+  EXPECT_FALSE(fs::exists(out));
+  // The lock went with the process: a third run may start (it then removes the dead staging
+  // directory); it is stopped at once by a bad configuration, which needs no full run.
+  write("broken.json", "{");
+  const RunResult third =
+      run("design --config " + (dir_ / "broken.json").string() + " --out " + out.string());
+  EXPECT_EQ(third.exit_code, 1);
+  EXPECT_NE(third.err.find("stage 1/6 (design) failed"), std::string::npos) << third.err;
+  EXPECT_FALSE(fs::exists(staging));
+  EXPECT_FALSE(fs::exists(out));
 }
 
 TEST_F(DesignCli, BadArgumentsAreOneLine) {
