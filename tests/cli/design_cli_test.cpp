@@ -92,6 +92,28 @@ std::vector<Plot> plots(const std::string& html) {
   return out;
 }
 
+// Every file under dir with its bytes: what a failed run must leave exactly as it was.
+std::map<std::string, std::string> snapshot(const fs::path& dir) {
+  std::map<std::string, std::string> out;
+  for (const auto& entry : fs::recursive_directory_iterator(dir))
+    out[entry.path().lexically_relative(dir).string()] =
+        entry.is_regular_file() ? io::read_file(entry.path()) : "<dir>";
+  return out;
+}
+
+// Hidden entries beside DIR other than lock files: staging directories left behind.
+std::vector<std::string> leftovers_beside(const fs::path& dir) {
+  const std::string lock = ".kestrel-lock";
+  std::vector<std::string> out;
+  for (const auto& entry : fs::directory_iterator(dir.parent_path())) {
+    const std::string name = entry.path().filename().string();
+    const bool is_lock = name.size() > lock.size() &&
+                         name.compare(name.size() - lock.size(), lock.size(), lock) == 0;
+    if (name.front() == '.' && !is_lock) out.push_back(name);
+  }
+  return out;
+}
+
 class DesignCli : public Cli {};
 
 TEST_F(DesignCli, RunsThePipelineOnTheBundledDefault) {
@@ -222,30 +244,9 @@ TEST_F(DesignCli, ImpossibleSampleTimeStopsTheDesignStage) {
                        0),
             0u)
       << r.err;
-  EXPECT_FALSE(fs::exists(dir_ / "out" / "design"));
-  EXPECT_FALSE(fs::exists(dir_ / "out" / "summary.json"));
-}
-
-// Every file under dir with its bytes: what a failed run must leave exactly as it was.
-std::map<std::string, std::string> snapshot(const fs::path& dir) {
-  std::map<std::string, std::string> out;
-  for (const auto& entry : fs::recursive_directory_iterator(dir))
-    out[entry.path().lexically_relative(dir).string()] =
-        entry.is_regular_file() ? io::read_file(entry.path()) : "<dir>";
-  return out;
-}
-
-// Hidden entries beside DIR other than lock files: staging directories left behind.
-std::vector<std::string> leftovers_beside(const fs::path& dir) {
-  const std::string lock = ".kestrel-lock";
-  std::vector<std::string> out;
-  for (const auto& entry : fs::directory_iterator(dir.parent_path())) {
-    const std::string name = entry.path().filename().string();
-    const bool is_lock = name.size() > lock.size() &&
-                         name.compare(name.size() - lock.size(), lock.size(), lock) == 0;
-    if (name.front() == '.' && !is_lock) out.push_back(name);
-  }
-  return out;
+  // A failed first run leaves no directory at all, and nothing beside it.
+  EXPECT_FALSE(fs::exists(dir_ / "out"));
+  EXPECT_EQ(leftovers_beside(dir_ / "out"), std::vector<std::string>{});
 }
 
 TEST_F(DesignCli, AFailedRunLeavesThePreviousDirectoryAsItWas) {
@@ -273,13 +274,6 @@ TEST_F(DesignCli, AFailedRunLeavesThePreviousDirectoryAsItWas) {
   // Stages 1-3 of the failed run were complete, but none of their files replaced the old ones.
   EXPECT_EQ(snapshot(out), before);
   EXPECT_EQ(leftovers_beside(out), std::vector<std::string>{});
-
-  // A failed first run leaves no directory at all.
-  ::setenv("CXX", "false", 1);
-  const RunResult fresh = run("design --out " + (dir_ / "fresh").string() + kQuick);
-  ::unsetenv("CXX");
-  EXPECT_EQ(fresh.exit_code, 1);
-  EXPECT_FALSE(fs::exists(dir_ / "fresh"));
 }
 
 TEST_F(DesignCli, FilesKestrelDidNotWriteAreNeverDeleted) {

@@ -88,6 +88,9 @@ TEST_F(OutputFiles, AFifoIsWrittenInPlace) {
 TEST_F(OutputFiles, ACharacterDeviceIsWrittenInPlace) {
   // A null device of the test's own (mknod needs root or CAP_MKNOD): the machine's /dev/null is
   // only looked at, so that a wrong fix cannot replace it.
+  // (Something else on the machine may have broken /dev/null already, e.g. an older kestrel
+  // run as root with --out /dev/null: then only this test's own device is checked.)
+  const bool machine_null_was_a_device = S_ISCHR(mode_of("/dev/null"));
   const fs::path device = dir_ / "null";
   if (::mknod(device.c_str(), S_IFCHR | 0666, ::makedev(1, 3)) != 0)
     GTEST_SKIP() << "mknod: " << std::strerror(errno);
@@ -96,7 +99,7 @@ TEST_F(OutputFiles, ACharacterDeviceIsWrittenInPlace) {
   EXPECT_TRUE(S_ISCHR(mode_of(device)));
   EXPECT_EQ(io::read_file(device), "");  // still the null device
   EXPECT_TRUE(hidden_files().empty());
-  EXPECT_TRUE(S_ISCHR(mode_of("/dev/null")));
+  if (machine_null_was_a_device) EXPECT_TRUE(S_ISCHR(mode_of("/dev/null")));
 }
 
 TEST_F(OutputFiles, ASymbolicLinkKeepsPointingAtTheNewFile) {
