@@ -26,6 +26,10 @@ void register_norm(CLI::App& app) {
     // JSON has no infinity: an unbounded norm is the string "inf", as formats.md specifies.
     result["h2"] = number_to_json(h2.value);
     emit_json(args->out, result);
+    // An unstable model has the answer inf; any other non-ok status has no answer (NaN).
+    if (!h2.ok() && h2.status != solvers::Status::unstable) {
+      throw NoSolution(std::string(solvers::to_string(h2.status)) + ": " + h2.message);
+    }
   });
 }
 

@@ -1,9 +1,11 @@
 #include "kestrel/lti/discretization.hpp"
 
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numbers>
 #include <sstream>
+#include <Eigen/Eigenvalues>
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "kestrel/lti/analysis.hpp"
@@ -47,7 +49,12 @@ double tustin_scale(DiscretizationMethod method, const DiscretizationOptions& op
     }
     return 0.0;
   }
-  if (w == 0.0) return 2.0 / Ts;
+  if (w == 0.0) {
+    if (std::isfinite(2.0 / Ts)) return 2.0 / Ts;
+    std::ostringstream os;
+    os << "expected a sample time with 2/Ts finite for tustin, got " << Ts;
+    throw_invalid("Ts", os.str());
+  }
   const double nyquist = std::numbers::pi / Ts;
   if (!std::isfinite(w) || w <= 0.0 || w >= nyquist) {
     std::ostringstream os;
@@ -63,11 +70,37 @@ void require_invertible(const Matrix& M, std::string_view what) {
   if (n == 0) return;
   Eigen::JacobiSVD<Matrix> svd(M);
   const double sigma_min = svd.singularValues()(n - 1);
-  const double tolerance = 10.0 * double(n) * kEps * M.norm();
+  const double tolerance = 10.0 * double(n) * kEps * M.stableNorm();
   if (sigma_min > tolerance) return;
   std::ostringstream os;
   os << what << " (sigma_min = " << sigma_min << " <= " << tolerance << ")";
   throw_invalid("sys.A", os.str());
+}
+
+// Throws unless every entry of M is finite; names the matrix and the cause.
+void require_representable(const Matrix& M, std::string_view name, std::string_view cause) {
+  if (M.allFinite()) return;
+  std::ostringstream os;
+  os << "the result " << name << " overflows a double (" << cause << ")";
+  throw_invalid("sys", os.str());
+}
+
+// Largest real part of the eigenvalues of A (for overflow messages).
+double max_real_eigenvalue(const Matrix& A) {
+  const ComplexVector lambda = sorted_eigenvalues(A);
+  double max_real = -std::numeric_limits<double>::infinity();
+  for (Index i = 0; i < lambda.size(); ++i) max_real = std::max(max_real, lambda(i).real());
+  return max_real;
+}
+
+// Exponent e of the largest |entry| (2^e <= max|M_ij| < 2^(e+1)); 0 for a zero matrix.
+int max_exponent(const Matrix& M) {
+  const double largest = M.size() == 0 ? 0.0 : M.cwiseAbs().maxCoeff();
+  return largest == 0.0 ? 0 : std::ilogb(largest);
+}
+
+Matrix scaled_by_power_of_two(const Matrix& M, int exponent) {
+  return M.unaryExpr([exponent](double x) { return std::ldexp(x, exponent); });
 }
 
 StateSpace with_signals(const StateSpace& sys, Matrix A, Matrix B, Matrix C, Matrix D, double Ts) {
@@ -76,6 +109,120 @@ StateSpace with_signals(const StateSpace& sys, Matrix A, Matrix B, Matrix C, Mat
 }
 
 }  // namespace
+
+namespace {
+
+// phi0(z) = e^z, phi1(z) = (e^z - 1)/z, phi2(z) = (e^z - 1 - z)/z^2 for one complex z, without
+// the cancellation of those formulas near 0 (Taylor series for |z| < 1) and without forming
+// z^2, which overflows for |z| > 1e154 while phi2(z) ~ -1/z does not.
+std::array<Complex, 3> scalar_phi(Complex z) {
+  if (std::abs(z) < 1.0) {
+    Complex term = 0.5, phi2 = 0.0;  // phi2 = sum_j z^j / (j + 2)!
+    for (int j = 0; j < 20; ++j) {
+      phi2 += term;
+      term *= z / double(j + 3);
+    }
+    return {std::exp(z), 1.0 + z * phi2, phi2};
+  }
+  // e^z - 1 = (expm1(x) cos y - 2 sin^2(y/2)) + i e^x sin y.
+  const double x = z.real(), y = z.imag(), half_sine = std::sin(y / 2.0);
+  const Complex expm1_z(std::expm1(x) * std::cos(y) - 2.0 * half_sine * half_sine,
+                        std::exp(x) * std::sin(y));
+  const Complex phi1 = expm1_z / z;
+  return {std::exp(z), phi1, (phi1 - 1.0) / z};
+}
+
+}  // namespace
+
+HoldIntegrals hold_integrals(const Matrix& A, const Matrix& B, double t, bool with_ramp,
+                             std::string_view what) {
+  if (!std::isfinite(t) || t <= 0.0) {
+    std::ostringstream os;
+    os << "expected a positive finite step, got " << t;
+    throw_invalid(what, os.str());
+  }
+  const Index n = A.rows(), m = B.cols();
+  HoldIntegrals result;
+  if (n == 0) {
+    result = {Matrix(0, 0), Matrix(0, 0), Matrix(0, m), with_ramp ? Matrix(0, m) : Matrix()};
+    return result;
+  }
+  // A t = U (T t) U^H (complex Schur): the phi functions of the triangular T t have the
+  // scalar phi functions of its eigenvalues on their diagonal, which each doubling below
+  // resets exactly (Al-Mohy & Higham 2009, for exp). Without that, a stiff pole forces
+  // s ~ log2(|lambda_max| t) doublings and the slow modes' e^{lambda t / 2^s} ~ 1 lose
+  // their digits 2^s-fold (1e-22 of e^{-0.1} is lost beside a pole at 1e20).
+  // The entries are first brought to [1, 2) by a power of 2 so that A t is never formed
+  // (it may overflow when the results do not).
+  int s = 0;
+  double scale = 0.0;  // X = T_unit * scale, X t-scaled and divided by 2^s
+  ComplexMatrix U = ComplexMatrix::Identity(n, n), T = ComplexMatrix::Zero(n, n);
+  if (!A.isZero(0.0)) {
+    const int ea = max_exponent(A);
+    const Eigen::ComplexSchur<ComplexMatrix> schur(
+        scaled_by_power_of_two(A, -ea).cast<Complex>());
+    if (schur.info() != Eigen::Success) {
+      throw_invalid("sys.A", "the complex Schur form of A did not converge");
+    }
+    U = schur.matrixU();
+    T = schur.matrixT().triangularView<Eigen::Upper>();
+    const double unit_norm = T.cwiseAbs().colwise().sum().maxCoeff();
+    const double log2_norm = double(ea) + std::log2(unit_norm) + std::log2(t);
+    s = std::max(0, static_cast<int>(std::ceil(log2_norm)) + 1);
+    scale = std::ldexp(t, ea - s);
+  }
+  // X = T scale with ||X||_1 <= 1/2. exp([X I 0; 0 0 I; 0 0 0]) = [phi0 phi1 phi2; 0 I I; 0 0 I];
+  // its 1-norm is <= 3/2, where Eigen's Pade approximant needs no squaring.
+  const ComplexMatrix X = T * scale;
+  const Index blocks = with_ramp ? 3 : 2;
+  ComplexMatrix W = ComplexMatrix::Zero(blocks * n, blocks * n);
+  W.topLeftCorner(n, n) = X;
+  for (Index b = 1; b < blocks; ++b) W.block((b - 1) * n, b * n, n, n).setIdentity();
+  const ComplexMatrix E = W.exp();
+  ComplexMatrix phi0 = E.topLeftCorner(n, n).triangularView<Eigen::Upper>();
+  ComplexMatrix phi1 = E.block(0, n, n, n).triangularView<Eigen::Upper>();
+  ComplexMatrix phi2 = with_ramp ? ComplexMatrix(E.block(0, 2 * n, n, n).triangularView<Eigen::Upper>())
+                                 : ComplexMatrix();
+  // Doubling X -> 2X: phi0 <- phi0^2, phi1 <- (phi0 phi1 + phi1)/2, phi2 <- (phi1^2 + 2 phi2)/4,
+  // then the diagonals from the scalar functions of 2^k x_ii.
+  const auto reset_diagonal = [&](int level) {
+    for (Index i = 0; i < n; ++i) {
+      const Complex x = X(i, i);  // 2^level x without forming 2^level (> 1e308 for level > 1023)
+      const std::array<Complex, 3> f =
+          scalar_phi({std::ldexp(x.real(), level), std::ldexp(x.imag(), level)});
+      phi0(i, i) = f[0];
+      phi1(i, i) = f[1];
+      if (with_ramp) phi2(i, i) = f[2];
+    }
+  };
+  reset_diagonal(0);
+  for (int k = 1; k <= s && phi0.allFinite(); ++k) {
+    if (with_ramp) {
+      phi2 = 0.25 * ComplexMatrix(phi1.triangularView<Eigen::Upper>() * phi1) + 0.5 * phi2;
+    }
+    phi1 = 0.5 * (ComplexMatrix(phi0.triangularView<Eigen::Upper>() * phi1) + phi1);
+    phi0 = ComplexMatrix(phi0.triangularView<Eigen::Upper>() * phi0);
+    reset_diagonal(k);
+  }
+  // Back to the original coordinates; Gamma = U phi(X) U^H B t with B scaled to unit entries
+  // first (exact), so that only a result that is itself beyond the double range overflows.
+  const int eb = max_exponent(B);
+  const ComplexMatrix unit_b = U.adjoint() * scaled_by_power_of_two(B, -eb).cast<Complex>();
+  result.Phi = (U * phi0 * U.adjoint()).real();
+  result.Phi1 = (U * phi1 * U.adjoint()).real();
+  result.Gamma0 = scaled_by_power_of_two(Matrix((U * (phi1 * unit_b)).real()) * t, eb);
+  if (with_ramp) {
+    result.Gamma1 = scaled_by_power_of_two(Matrix((U * (phi2 * unit_b)).real()) * t, eb);
+  }
+  if (!result.Phi.allFinite() || !result.Phi1.allFinite() || !result.Gamma0.allFinite() ||
+      !result.Gamma1.allFinite()) {
+    std::ostringstream os;
+    os << "expected a step over which e^{A t} and its integrals fit in a double, got t = " << t
+       << " with max Re lambda(A) = " << max_real_eigenvalue(A) << " (e^{A t} overflows)";
+    throw_invalid(what, os.str());
+  }
+  return result;
+}
 
 StateSpace c2d(const StateSpace& sys, double Ts, DiscretizationMethod method,
                const DiscretizationOptions& options) {
@@ -91,7 +238,7 @@ StateSpace c2d(const StateSpace& sys, double Ts, DiscretizationMethod method,
     throw_invalid("Ts", os.str());
   }
   const double k = tustin_scale(method, options, Ts);
-  const Index n = sys.num_states(), m = sys.num_inputs();
+  const Index n = sys.num_states();
   const Matrix& A = sys.A();
   const Matrix& B = sys.B();
   const Matrix& C = sys.C();
@@ -100,35 +247,37 @@ StateSpace c2d(const StateSpace& sys, double Ts, DiscretizationMethod method,
 
   switch (method) {
     case DiscretizationMethod::kZoh: {
-      Matrix M = Matrix::Zero(n + m, n + m);
-      M.topLeftCorner(n, n) = A * Ts;
-      M.topRightCorner(n, m) = B * Ts;
-      const Matrix E = M.exp();
-      return with_signals(sys, E.topLeftCorner(n, n), E.topRightCorner(n, m), C, D, Ts);
+      HoldIntegrals hold = hold_integrals(A, B, Ts, false, "Ts");
+      return with_signals(sys, std::move(hold.Phi), std::move(hold.Gamma0), C, D, Ts);
     }
     case DiscretizationMethod::kFoh: {
-      Matrix M = Matrix::Zero(n + 2 * m, n + 2 * m);
-      M.topLeftCorner(n, n) = A * Ts;
-      M.block(0, n, n, m) = B * Ts;
-      M.block(n, n + m, m, m) = Matrix::Identity(m, m);
-      const Matrix E = M.exp();
-      const Matrix Phi = E.topLeftCorner(n, n);
-      const Matrix G1 = E.block(0, n, n, m);
-      const Matrix G2 = E.block(0, n + m, n, m);
-      return with_signals(sys, Phi, G1 + Phi * G2 - G2, C, D + C * G2, Ts);
+      const HoldIntegrals hold = hold_integrals(A, B, Ts, true, "Ts");
+      // G1 + (Phi - I) G2 = phi1 (I + X phi2) B Ts = phi1 G1.
+      Matrix Bd = hold.Phi1 * hold.Gamma0;
+      Matrix Dd = D + C * hold.Gamma1;
+      require_representable(Bd, "Bd = phi1(A Ts) G1", "foh");
+      require_representable(Dd, "Dd = D + C G2", "foh");
+      return with_signals(sys, hold.Phi, std::move(Bd), C, std::move(Dd), Ts);
     }
     case DiscretizationMethod::kTustin: {
       const double h = 2.0 / k;
-      Matrix M = Matrix::Identity(n, n) - (h / 2.0) * A;
+      const Matrix half_step_a = (h / 2.0) * A;
+      require_representable(half_step_a, "(Ts/2) A", "tustin needs (h/2) A with h = 2/k");
+      Matrix M = Matrix::Identity(n, n) - half_step_a;
       std::ostringstream what;
       what << "expected no eigenvalue at s = " << k << " (maps to z = infinity under tustin)";
       require_invertible(M, what.str());
       const auto lu = M.partialPivLu();
       const Matrix MinvB = lu.solve(B);
       const Matrix CMinv = M.transpose().partialPivLu().solve(C.transpose()).transpose();
-      const Matrix Ad = lu.solve(Matrix(Matrix::Identity(n, n) + (h / 2.0) * A));
-      return with_signals(sys, Ad, std::sqrt(h) * MinvB, std::sqrt(h) * CMinv,
-                          D + (h / 2.0) * C * MinvB, Ts);
+      Matrix Ad = lu.solve(Matrix(Matrix::Identity(n, n) + half_step_a));
+      Matrix Bd = std::sqrt(h) * MinvB, Cd = std::sqrt(h) * CMinv;
+      Matrix Dd = D + (h / 2.0) * C * MinvB;
+      for (const auto& [matrix, name] : {std::pair<const Matrix&, const char*>{Ad, "Ad"},
+                                         {Bd, "Bd"}, {Cd, "Cd"}, {Dd, "Dd"}}) {
+        require_representable(matrix, name, "tustin");
+      }
+      return with_signals(sys, std::move(Ad), std::move(Bd), std::move(Cd), std::move(Dd), Ts);
     }
   }
   return sys;  // unreachable: require_method rejected the rest
@@ -155,7 +304,7 @@ StateSpace d2c(const StateSpace& sys, DiscretizationMethod method,
   if (method == DiscretizationMethod::kZoh) {
     // A real principal logarithm exists only without eigenvalues on (-inf, 0].
     const ComplexVector lambda = sorted_eigenvalues(Ad);
-    const double zero_tolerance = 10.0 * double(n) * kEps * Ad.norm();
+    const double zero_tolerance = 10.0 * double(n) * kEps * Ad.stableNorm();
     for (Index i = 0; i < n; ++i) {
       const Complex z = lambda(i);
       const bool zero = std::abs(z) <= zero_tolerance;
@@ -172,7 +321,10 @@ StateSpace d2c(const StateSpace& sys, DiscretizationMethod method,
     E.topLeftCorner(n, n) = Ad;
     E.topRightCorner(n, m) = Bd;
     const Matrix L = E.log();
-    return with_signals(sys, L.topLeftCorner(n, n) / Ts, L.topRightCorner(n, m) / Ts, Cd, Dd, 0.0);
+    Matrix A = L.topLeftCorner(n, n) / Ts, B = L.topRightCorner(n, m) / Ts;
+    require_representable(A, "A = log(Ad) / Ts", "zoh d2c");
+    require_representable(B, "B", "zoh d2c");
+    return with_signals(sys, std::move(A), std::move(B), Cd, Dd, 0.0);
   }
 
   // Tustin: z = (1 + s/k) / (1 - s/k), the inverse of the c2d map.
@@ -185,7 +337,12 @@ StateSpace d2c(const StateSpace& sys, DiscretizationMethod method,
   const Matrix CNinv = N.transpose().partialPivLu().solve(Cd.transpose()).transpose();
   const Matrix A = k * lu.solve(Matrix(Ad - Matrix::Identity(n, n)));
   const double scale = 2.0 / std::sqrt(h);
-  return with_signals(sys, A, scale * NinvB, scale * CNinv, Dd - Cd * NinvB, 0.0);
+  Matrix B = scale * NinvB, C = scale * CNinv, D = Dd - Cd * NinvB;
+  for (const auto& [matrix, name] :
+       {std::pair<const Matrix&, const char*>{A, "A"}, {B, "B"}, {C, "C"}, {D, "D"}}) {
+    require_representable(matrix, name, "tustin d2c");
+  }
+  return with_signals(sys, A, std::move(B), std::move(C), std::move(D), 0.0);
 }
 
 }  // namespace kestrel::lti

@@ -211,5 +211,199 @@ TEST(D2c, RejectsContinuousModelsFohAndModelsOutsideTheDomain) {
   EXPECT_THROW(d2c(d, Method::kTustin, options), InvalidInput);
 }
 
+// ---- Extreme scales (issue 18): stiff poles, huge and tiny a Ts, overflow. ----
+
+using Real = long double;
+constexpr double kEps = std::numeric_limits<double>::epsilon();
+
+StateSpace scalar_lag(double a) {  // a / (s + a): DC gain 1 at every scale
+  return StateSpace(Matrix::Constant(1, 1, -a), Matrix::Constant(1, 1, a), Matrix::Ones(1, 1),
+                    Matrix::Zero(1, 1));
+}
+
+// phi2(-x) = (e^-x - 1 + x) / x^2 in long double, by its series where the formula cancels.
+Real phi2_of_minus(Real x) {
+  if (x > 0.1L) return (std::expm1(-x) + x) / (x * x);
+  Real term = 0.5L, sum = 0.0L;  // sum_k (-x)^k / (k+2)!
+  for (int k = 0; k < 30; ++k) {
+    sum += term;
+    term *= -x / Real(k + 3);
+  }
+  return sum;
+}
+
+// |computed - exact| <= rel |exact| + abs, with the numbers in the failure message.
+::testing::AssertionResult near_relative(double computed, Real exact, double rel, double abs) {
+  const Real error = std::abs(Real(computed) - exact);
+  if (error <= Real(rel) * std::abs(exact) + Real(abs)) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << "computed " << computed << ", exact "
+                                       << static_cast<double>(exact) << ", relative error "
+                                       << static_cast<double>(error / std::abs(exact));
+}
+
+constexpr double kTiny = 1e-300;  // absolute floor: e^{-x} is subnormal or 0 beyond x ~ 708
+
+TEST(C2d, ZohOfAStiffPoleKeepsTheDcGain) {
+  // Issue 18: Bd was 0.996 at a = 1e15 and 6.6e-112 at a = 1e20 (squaring the augmented
+  // matrix squared the rounding of its identity block 2^50 and 2^66 times).
+  for (double a : {1e15, 1e20, 1e100, 1e300}) {
+    const StateSpace d = c2d(scalar_lag(a), 1.0, Method::kZoh);
+    EXPECT_EQ(d.A()(0, 0), 0.0) << "a = " << a;
+    EXPECT_NEAR(d.B()(0, 0), 1.0, 4 * kEps) << "a = " << a;
+  }
+}
+
+TEST(C2d, ScalarZohFohAndTustinMatchClosedFormsFromTinyToHugeATs) {
+  // a / (s + a) with x = a Ts from 1e-16 to 1e300:
+  //   zoh:    Ad = e^-x, Bd = 1 - e^-x;
+  //   foh:    Ad = e^-x, Bd = (1 - e^-x)^2 / x, Dd = x phi2(-x)  (C = 1);
+  //   tustin: y = x/2: Ad = (1 - y)/(1 + y), Bd = sqrt(Ts) a/(1 + y), Cd = sqrt(Ts)/(1 + y),
+  //           Dd = y/(1 + y).
+  // Each entry is a well-conditioned function of x except e^-x, whose condition number is x:
+  // its tolerance grows with x (and it is checked absolutely once it underflows).
+  int checked = 0;
+  for (int ea = -10; ea <= 300; ea += 5) {
+    for (double Ts : {1e-6, 1e-3, 1.0}) {
+      const double a = std::pow(10.0, ea);
+      const Real x = Real(a) * Real(Ts);
+      const Real decay = std::exp(-x), rise = -std::expm1(-x);
+      const std::string where = "a = " + std::to_string(a) + ", Ts = " + std::to_string(Ts);
+      const double decay_tolerance = 16 * kEps * (1.0 + static_cast<double>(x));
+
+      const StateSpace zoh = c2d(scalar_lag(a), Ts, Method::kZoh);
+      EXPECT_TRUE(near_relative(zoh.A()(0, 0), decay, decay_tolerance, kTiny)) << where;
+      EXPECT_TRUE(near_relative(zoh.B()(0, 0), rise, 16 * kEps, 0.0)) << where;
+
+      const StateSpace foh = c2d(scalar_lag(a), Ts, Method::kFoh);
+      EXPECT_TRUE(near_relative(foh.A()(0, 0), decay, decay_tolerance, kTiny)) << where;
+      EXPECT_TRUE(near_relative(foh.B()(0, 0), rise * rise / x, 32 * kEps, 0.0)) << where;
+      EXPECT_TRUE(near_relative(foh.D()(0, 0), x * phi2_of_minus(x), 32 * kEps, 0.0)) << where;
+
+      const StateSpace tustin = c2d(scalar_lag(a), Ts, Method::kTustin);
+      const Real y = x / 2, root = std::sqrt(Real(Ts));
+      EXPECT_TRUE(near_relative(tustin.A()(0, 0), (1 - y) / (1 + y), 8 * kEps, 0.0)) << where;
+      EXPECT_TRUE(near_relative(tustin.B()(0, 0), root * Real(a) / (1 + y), 8 * kEps, 0.0))
+          << where;
+      EXPECT_TRUE(near_relative(tustin.C()(0, 0), root / (1 + y), 8 * kEps, 0.0)) << where;
+      EXPECT_TRUE(near_relative(tustin.D()(0, 0), y / (1 + y), 8 * kEps, 0.0)) << where;
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, 63 * 3);
+}
+
+TEST(C2d, ZohOfAStiffTriangularPairMatchesItsClosedForm) {
+  // A = [-a 1; 0 -b], B = [0; 1]: e^{At} = [e^-at, (e^-bt - e^-at)/(a - b); 0, e^-bt],
+  // Bd = [((1 - e^-bt)/b - (1 - e^-at)/a) / (a - b); (1 - e^-bt)/b]. One pole 1e15 times the
+  // other: the slow entries must keep their digits beside the stiff one.
+  const double b = 1.0, t = 0.1;
+  for (double a : {1e6, 1e15, 1e20, 1e200}) {
+    Matrix A(2, 2);
+    A << -a, 1.0, 0.0, -b;
+    const StateSpace sys(A, (Matrix(2, 1) << 0.0, 1.0).finished(), Matrix::Identity(2, 2),
+                         Matrix::Zero(2, 1));
+    const StateSpace d = c2d(sys, t, Method::kZoh);
+    const Real ea = std::exp(-Real(a) * t), eb = std::exp(-Real(b) * t);
+    const Real rise_a = -std::expm1(-Real(a) * t) / Real(a), rise_b = -std::expm1(-Real(b) * t);
+    const std::string where = "a = " + std::to_string(a);
+    EXPECT_TRUE(near_relative(d.A()(0, 0), ea, 16 * kEps * (1 + a * t), kTiny)) << where;
+    EXPECT_TRUE(near_relative(d.A()(0, 1), (eb - ea) / (Real(a) - b), 64 * kEps, 0.0)) << where;
+    EXPECT_EQ(d.A()(1, 0), 0.0);
+    EXPECT_TRUE(near_relative(d.A()(1, 1), eb, 16 * kEps, 0.0)) << where;
+    EXPECT_TRUE(near_relative(d.B()(0, 0), (rise_b / b - rise_a) / (Real(a) - b), 64 * kEps, 0.0))
+        << where;
+    EXPECT_TRUE(near_relative(d.B()(1, 0), rise_b / b, 16 * kEps, 0.0)) << where;
+  }
+}
+
+TEST(C2d, ZohOfScaledDiagonalizableFamiliesMatchesLongDouble) {
+  // A = V diag(-l1, -l2) V^-1 with a random well-conditioned V (fixed seeds), l1 = s,
+  // l2 = r s over s = 1e-8..1e280: Ad = V e^{-l t} V^-1, Bd = V (1 - e^{-l t})/l V^-1 B in
+  // long double. Relative Frobenius error <= 1e3 eps cond(V)^2 (1 + max l t): the exponential's
+  // conditioning times the similarity's.
+  for (std::uint64_t seed : {11u, 12u, 13u}) {
+    Matrix V = random_matrix(2, 2, seed);
+    V += 2.0 * Matrix::Identity(2, 2);
+    const Matrix Vinv = V.inverse();
+    const double cond_v = V.norm() * Vinv.norm();
+    const double r = std::pow(10.0, random_matrix(1, 1, seed + 1)(0, 0));  // ~1e-2..1e2
+    const Matrix B = random_matrix(2, 1, seed + 2);
+    for (int es = -8; es <= 280; es += 24) {
+      const double s = std::pow(10.0, es), t = 0.01;
+      const Real lambda[2] = {Real(s), Real(r) * Real(s)};
+      Eigen::Matrix<Real, 2, 2> Ve = V.cast<Real>(), Vi = Ve.inverse(), expo, integral;
+      expo.setZero();
+      integral.setZero();
+      for (int i = 0; i < 2; ++i) {
+        expo(i, i) = std::exp(-lambda[i] * t);
+        integral(i, i) = -std::expm1(-lambda[i] * t) / lambda[i];
+      }
+      const Matrix A = (Ve * Eigen::Matrix<Real, 2, 2>(Eigen::DiagonalMatrix<Real, 2>(
+                                 -lambda[0], -lambda[1])) *
+                        Vi)
+                           .cast<double>();
+      const StateSpace d =
+          c2d(StateSpace(A, B, Matrix::Ones(1, 2), Matrix::Zero(1, 1)), t, Method::kZoh);
+      const Matrix Ad = (Ve * expo * Vi).cast<double>();
+      const Matrix Bd = (Ve * integral * Vi * B.cast<Real>()).cast<double>();
+      const double x_max = std::max(1.0, std::max(s, r * s) * t);
+      const double tol = 1e3 * kEps * cond_v * cond_v * x_max;
+      const std::string where = "seed " + std::to_string(seed) + ", s = " + std::to_string(s);
+      EXPECT_LE((d.A() - Ad).norm(), tol * std::max(Ad.norm(), kTiny)) << where;
+      EXPECT_LT(relative_difference(d.B(), Bd), 1e3 * kEps * cond_v * cond_v) << where;
+    }
+  }
+}
+
+TEST(C2d, OverflowingResultsAreRejectedNamingTheCause) {
+  // e^{1 * 1000} = 2e434 does not fit in a double.
+  const StateSpace unstable(Matrix::Ones(1, 1), Matrix::Ones(1, 1), Matrix::Ones(1, 1),
+                            Matrix::Zero(1, 1));
+  for (Method method : {Method::kZoh, Method::kFoh}) {
+    try {
+      c2d(unstable, 1000.0, method);
+      FAIL() << "expected InvalidInput";
+    } catch (const InvalidInput& e) {
+      EXPECT_NE(std::string(e.what()).find("overflows"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("max Re lambda(A) = 1"), std::string::npos)
+          << e.what();
+    }
+  }
+  // tustin: (Ts/2) A = 2e308.
+  try {
+    c2d(scalar_lag(1e308), 4.0, Method::kTustin);
+    FAIL() << "expected InvalidInput";
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("(Ts/2) A overflows"), std::string::npos) << e.what();
+  }
+  // The same step is fine for a stable model: e^{-1000} underflows to 0 harmlessly.
+  const StateSpace stable = c2d(scalar_lag(1.0), 1000.0, Method::kZoh);
+  EXPECT_EQ(stable.A()(0, 0), 0.0);
+  EXPECT_EQ(stable.B()(0, 0), 1.0);
+}
+
+TEST(D2c, ExtremeScalesRoundTripOrAreRejectedNamingTheOverflow) {
+  // zoh round trip from a slow to a fast pole (Ad = e^-30 ~ 9e-14). Rounding Ad = e^{-a Ts}
+  // to a double already perturbs log(Ad) by eps / (a Ts) relative: that bounds the round trip.
+  for (double a : {1e-8, 1e-3, 1.0, 30.0}) {
+    const StateSpace c = d2c(c2d(scalar_lag(a), 1.0, Method::kZoh), Method::kZoh);
+    const double tolerance = 1e-13 + 4 * kEps / std::min(a, 1.0);
+    EXPECT_NEAR(c.A()(0, 0) / -a, 1.0, tolerance) << "a = " << a;
+    EXPECT_NEAR(c.B()(0, 0) / a, 1.0, tolerance) << "a = " << a;
+  }
+  // log(0.5) / 1e-310 = -6.9e309: no double holds it.
+  const StateSpace tiny_step(Matrix::Constant(1, 1, 0.5), Matrix::Ones(1, 1), Matrix::Ones(1, 1),
+                             Matrix::Zero(1, 1), 1e-310);
+  try {
+    d2c(tiny_step, Method::kZoh);
+    FAIL() << "expected InvalidInput";
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("log(Ad) / Ts overflows"), std::string::npos)
+        << e.what();
+  }
+  // tustin: k = 2/Ts = 2e310 overflows the same way.
+  EXPECT_THROW(d2c(tiny_step, Method::kTustin), InvalidInput);
+}
+
 }  // namespace
 }  // namespace kestrel::lti

@@ -193,5 +193,104 @@ TEST(H2Norm, BilinearTransformCrossCheck) {
               rc.value * 20 * (n + m) * kEps * (1 / rcond_d + 1 / rcond_c + cond_m));
 }
 
+// ---- Extreme scales (issue 18) ----
+
+std::string h2_error(const StateSpace& sys) {
+  try {
+    h2_norm(sys);
+  } catch (const InvalidInput& e) {
+    return e.what();
+  }
+  return "no exception";
+}
+
+StateSpace scalar(double a, double b, double c, double Ts = 0.0) {
+  return StateSpace(Matrix::Constant(1, 1, a), Matrix::Constant(1, 1, b),
+                    Matrix::Constant(1, 1, c), Matrix::Zero(1, 1), Ts);
+}
+
+TEST(H2Norm, OverflowingNormIsAClearErrorNotZero) {
+  // Issue 18: A = -1e308, B = C = 1e308 gave h2 = 0 and a NaN residual. The norm is
+  // sqrt(b^2 c^2 / (2a)) = 1e462 / sqrt(2): no double holds it.
+  const std::string message = h2_error(scalar(-1e308, 1e308, 1e308));
+  EXPECT_NE(message.find("sys: the H2 norm 7.07e461 overflows a double"), std::string::npos)
+      << message;
+  // 1e-400 / sqrt(2) is below the normal range.
+  const std::string tiny = h2_error(scalar(-1.0, 1e-200, 1e-200));
+  EXPECT_NE(tiny.find("underflows"), std::string::npos) << tiny;
+}
+
+TEST(H2Norm, ScalarClosedFormHoldsAcrossTheDoubleRange) {
+  // b c / (s + a): ||G||_2 = |b c| / sqrt(2a), evaluated in long double; the discrete
+  // b c / (z - a) has |b c| / sqrt(1 - a^2). Entries from 1e-300 to 1e300.
+  using Real = long double;
+  int checked = 0;
+  for (int ea = -300; ea <= 300; ea += 30) {
+    for (int eb = -300; eb <= 300; eb += 60) {
+      for (int ec : {-150, 0, 150}) {
+        const double a = std::pow(10.0, ea), b = std::pow(10.0, eb), c = std::pow(10.0, ec);
+        const Real exact = Real(b) * Real(c) / std::sqrt(2 * Real(a));
+        const StateSpace sys = scalar(-a, b, c);
+        // Outside the double range the error must name it; inside, the value is exact to rounding.
+        if (exact > Real(1e300) || exact < Real(1e-300)) {
+          if (exact > Real(2e308) || exact < Real(2e-308)) {
+            EXPECT_NE(h2_error(sys), "no exception") << a << " " << b;
+          }
+          continue;
+        }
+        const NormResult r = h2_norm(sys);
+        ASSERT_TRUE(r.ok()) << r.message;
+        EXPECT_NEAR(r.value / double(exact), 1.0, 8 * kEps) << a << " " << b << " " << c;
+        ++checked;
+      }
+    }
+  }
+  EXPECT_GT(checked, 200);
+  for (double b : {1e-300, 1e-100, 1e100, 1e300}) {
+    const NormResult r = h2_norm(scalar(0.6, b, 1.0, 0.1));
+    ASSERT_TRUE(r.ok()) << r.message;
+    EXPECT_NEAR(r.value / (b / 0.8), 1.0, 8 * kEps) << b;
+  }
+}
+
+TEST(H2Norm, ScaledRandomFamiliesObeyTheScalingLaws) {
+  // ||G||_2 of (alpha A, beta B, gamma C) = |beta gamma| / sqrt(alpha) ||G(A, B, C)||_2, and a
+  // diagonal similarity D A D^-1, D B, C D^-1 over 12 decades leaves it unchanged. The base
+  // norm is the quadrature-checked one of the test above; alpha, beta, gamma are powers of 10
+  // (not of 2), so no scaling inside h2_norm is exact by construction.
+  const Index n = 5;
+  for (std::uint64_t seed : {61u, 62u, 63u}) {
+    const StateSpace base(testing::random_stable_matrix(n, seed, 0.5, 5.0),
+                          testing::random_matrix(n, 2, seed + 1),
+                          testing::random_matrix(2, n, seed + 2), Matrix::Zero(2, 2));
+    const NormResult reference = h2_norm(base);
+    ASSERT_TRUE(reference.ok()) << reference.message;
+    const double quadrature = std::sqrt(continuous_h2_squared_by_quadrature(base, 1024));
+    const double rcond = gramian(base, GramianType::controllability).rcond;
+    const double tolerance = 1e3 * kEps + 20 * n * kEps / rcond;
+    EXPECT_NEAR(reference.value / quadrature, 1.0, tolerance);
+    for (double alpha : {1e-250, 1e-40, 1e40, 1e250}) {
+      for (double beta : {1e-150, 1e150}) {
+        const double gamma = 1.0 / (beta * 1e10);
+        const StateSpace scaled(alpha * base.A(), beta * base.B(), gamma * base.C(),
+                                base.D());
+        const NormResult r = h2_norm(scaled);
+        ASSERT_TRUE(r.ok()) << r.message;
+        const double expected = reference.value * beta * gamma / std::sqrt(alpha);
+        EXPECT_NEAR(r.value / expected, 1.0, tolerance)
+            << "seed " << seed << ", alpha " << alpha << ", beta " << beta;
+      }
+    }
+    Vector d(n);
+    for (Index i = 0; i < n; ++i) d(i) = std::pow(10.0, -6.0 + 12.0 * double(i) / double(n - 1));
+    const StateSpace similar(d.asDiagonal() * base.A() * d.cwiseInverse().asDiagonal(),
+                             d.asDiagonal() * base.B(), base.C() * d.cwiseInverse().asDiagonal(),
+                             base.D());
+    const NormResult r = h2_norm(similar);
+    ASSERT_TRUE(r.ok()) << r.message;
+    EXPECT_NEAR(r.value / reference.value, 1.0, tolerance) << "seed " << seed;
+  }
+}
+
 }  // namespace
 }  // namespace kestrel::lti

@@ -290,5 +290,58 @@ TEST(TimeResponse, AcceptsLinspaceRoundingOnLongGrids) {
   EXPECT_NO_THROW(lsim(sys, Matrix::Ones(1001, 1), t));
 }
 
+// ---- Extreme scales (issue 18): never a non-finite sample, never a silent wrong one. ----
+
+std::string message_of_lsim(const StateSpace& sys, const Matrix& u, const Vector& t) {
+  try {
+    lsim(sys, u, t);
+  } catch (const InvalidInput& e) {
+    return e.what();
+  }
+  return "no exception";
+}
+
+TEST(Lsim, HugeStepOfAStablePoleIsExact) {
+  // Issue 18: a 1e308 time step printed -nan. x' = -x + u, u = 1: x(1e308) = 1 - e^{-1e308} = 1.
+  const StateSpace sys(Matrix::Constant(1, 1, -1.0), Matrix::Ones(1, 1), Matrix::Ones(1, 1),
+                       Matrix::Zero(1, 1));
+  const Vector t = (Vector(2) << 0.0, 1e308).finished();
+  const TimeResponse r = lsim(sys, Matrix::Ones(2, 1), t);
+  EXPECT_EQ(r.y(0, 0), 0.0);
+  EXPECT_NEAR(r.y(1, 0), 1.0, 4 * kEps);
+  // A stiff pole on an ordinary grid: y = 1 - e^{-a t} = 1 from the first step on.
+  for (double a : {1e15, 1e20, 1e300}) {
+    const StateSpace stiff(Matrix::Constant(1, 1, -a), Matrix::Constant(1, 1, a),
+                           Matrix::Ones(1, 1), Matrix::Zero(1, 1));
+    const std::vector<TimeResponse> s = step(stiff, grid(0.0, 1e-3, 4));
+    for (Index k = 1; k < 4; ++k) EXPECT_NEAR(s[0].y(k, 0), 1.0, 4 * kEps) << "a = " << a;
+  }
+}
+
+TEST(Lsim, OverflowIsRejectedNamingTheSample) {
+  // x' = x + u from 0: x(k) = e^k - 1 passes 1.8e308 between k = 709 and 710.
+  const StateSpace unstable(Matrix::Ones(1, 1), Matrix::Ones(1, 1), Matrix::Ones(1, 1),
+                            Matrix::Zero(1, 1));
+  const std::string long_run = message_of_lsim(unstable, Matrix::Ones(800, 1), grid(0, 1, 800));
+  EXPECT_NE(long_run.find("lsim: the response overflows a double at sample 710 (t = 710)"),
+            std::string::npos)
+      << long_run;
+  // One step of e^{1000}: the one-step map itself overflows.
+  const std::string one_step = message_of_lsim(unstable, Matrix::Ones(2, 1), grid(0, 1000, 2));
+  EXPECT_NE(one_step.find("lsim: t: expected a step over which e^{A t}"), std::string::npos)
+      << one_step;
+  EXPECT_THROW(step(unstable, grid(0, 1, 800)), InvalidInput);
+  EXPECT_THROW(impulse(unstable, grid(0, 1, 800)), InvalidInput);
+  // Discrete: x[k+1] = 2 x[k] + u overflows at k ~ 1024.
+  const StateSpace doubling(Matrix::Constant(1, 1, 2.0), Matrix::Ones(1, 1), Matrix::Ones(1, 1),
+                            Matrix::Zero(1, 1), 1.0);
+  EXPECT_THROW(lsim(doubling, Matrix::Ones(1100, 1), grid(0, 1, 1100)), InvalidInput);
+  EXPECT_NO_THROW(lsim(doubling, Matrix::Ones(1000, 1), grid(0, 1, 1000)));
+  // A grid whose span t[end] - t[0] is not a double.
+  const std::string span = message_of_lsim(unstable, Matrix::Ones(2, 1),
+                                           (Vector(2) << -1e308, 1e308).finished());
+  EXPECT_NE(span.find("span"), std::string::npos) << span;
+}
+
 }  // namespace
 }  // namespace kestrel::lti

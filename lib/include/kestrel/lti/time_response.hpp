@@ -33,14 +33,17 @@ struct TimeResponse {
 //   y[k] = C x[k] + D u[k],  x[k+1] = Phi x[k] + Gamma u[k].
 // t: nt >= 1 finite, strictly increasing and uniform (kTimeGridTolerance);
 // x0: n entries, or empty for x0 = 0. Throws InvalidInput on a bad grid, wrong
-// sizes of u or x0, NaN/Inf, or (discrete) a spacing that is not Ts.
+// sizes of u or x0, NaN/Inf, (discrete) a spacing that is not Ts, a step over which
+// e^{A dt} overflows, and a response that overflows a double (an unstable model run long
+// enough): it never returns a non-finite sample. Phi and Gamma come from hold_integrals
+// (discretization.hpp), accurate for stiff poles (|lambda| dt up to ~1e308).
 TimeResponse lsim(const StateSpace& sys, const Matrix& u, const Vector& t,
                   const Vector& x0 = Vector());
 
 // Unit step response for each input channel j = 0..m-1 (element j of the
 // result): u = e_j for t >= 0, x(0) = 0. t must start at 0 (same grid rules as
 // lsim). Continuous: y(t) = C A^-1 (e^{At} - I) B e_j + D e_j (computed by the
-// ZOH recursion, which is exact for a step).
+// ZOH recursion, which is exact for a step). Overflow is rejected as in lsim.
 std::vector<TimeResponse> step(const StateSpace& sys, const Vector& t);
 
 // Impulse response for each input channel j (element j of the result); t must
