@@ -132,6 +132,36 @@ std::array<Complex, 3> scalar_phi(Complex z) {
   return {std::exp(z), phi1, (phi1 - 1.0) / z};
 }
 
+
+// phi0, phi1, phi2 (the last only with_ramp) of 2^s X for ||X||_1 <= 1/2: Pade on
+// exp([X I 0; 0 0 I; 0 0 0]) = [phi0 phi1 phi2; 0 I I; 0 0 I] (1-norm <= 3/2, where Eigen's
+// approximant needs no squaring), then s doublings X -> 2X:
+//   phi0 <- phi0^2, phi1 <- (phi0 phi1 + phi1)/2, phi2 <- (phi1^2 + 2 phi2)/4,
+// each followed by after_doubling(level, phi0, phi1, phi2). Stops early once phi0 overflows.
+template <typename MatrixType, typename AfterDoubling>
+std::array<MatrixType, 3> phi_by_doubling(const MatrixType& X, int s, bool with_ramp,
+                                          AfterDoubling after_doubling) {
+  const Index n = X.rows(), blocks = with_ramp ? 3 : 2;
+  MatrixType W = MatrixType::Zero(blocks * n, blocks * n);
+  W.topLeftCorner(n, n) = X;
+  for (Index b = 1; b < blocks; ++b) W.block((b - 1) * n, b * n, n, n).setIdentity();
+  const MatrixType E = W.exp();
+  std::array<MatrixType, 3> phi{E.topLeftCorner(n, n), E.block(0, n, n, n),
+                                with_ramp ? MatrixType(E.block(0, 2 * n, n, n)) : MatrixType()};
+  after_doubling(0, phi);
+  for (int level = 1; level <= s && phi[0].allFinite(); ++level) {
+    if (with_ramp) phi[2] = 0.25 * (phi[1] * phi[1]) + 0.5 * phi[2];
+    phi[1] = 0.5 * (phi[0] * phi[1] + phi[1]);
+    phi[0] = phi[0] * phi[0];
+    after_doubling(level, phi);
+  }
+  return phi;
+}
+
+// Up to this many doublings the dense real recursion loses at most ~2^s eps of a slow
+// mode's e^{lambda t} (see hold_integrals); beyond it the Schur form pays for itself.
+constexpr int kMaxDenseDoublings = 8;
+
 }  // namespace
 
 HoldIntegrals hold_integrals(const Matrix& A, const Matrix& B, double t, bool with_ramp,
@@ -147,73 +177,75 @@ HoldIntegrals hold_integrals(const Matrix& A, const Matrix& B, double t, bool wi
     result = {Matrix(0, 0), Matrix(0, 0), Matrix(0, m), with_ramp ? Matrix(0, m) : Matrix()};
     return result;
   }
-  // A t = U (T t) U^H (complex Schur): the phi functions of the triangular T t have the
-  // scalar phi functions of its eigenvalues on their diagonal, which each doubling below
-  // resets exactly (Al-Mohy & Higham 2009, for exp). Without that, a stiff pole forces
-  // s ~ log2(|lambda_max| t) doublings and the slow modes' e^{lambda t / 2^s} ~ 1 lose
-  // their digits 2^s-fold (1e-22 of e^{-0.1} is lost beside a pole at 1e20).
-  // The entries are first brought to [1, 2) by a power of 2 so that A t is never formed
-  // (it may overflow when the results do not).
+  // X = A t / 2^s with ||X||_1 <= 1/2, formed as (A / 2^ea) (t 2^(ea - s)): the entries of
+  // A / 2^ea lie in [-2, 2], so A t is never formed (it may overflow when the results do not).
   int s = 0;
-  double scale = 0.0;  // X = T_unit * scale, X t-scaled and divided by 2^s
-  ComplexMatrix U = ComplexMatrix::Identity(n, n), T = ComplexMatrix::Zero(n, n);
+  double scale = 0.0;
+  Matrix unit_a = Matrix::Zero(n, n);
   if (!A.isZero(0.0)) {
     const int ea = max_exponent(A);
-    const Eigen::ComplexSchur<ComplexMatrix> schur(
-        scaled_by_power_of_two(A, -ea).cast<Complex>());
-    if (schur.info() != Eigen::Success) {
-      throw_invalid("sys.A", "the complex Schur form of A did not converge");
-    }
-    U = schur.matrixU();
-    T = schur.matrixT().triangularView<Eigen::Upper>();
-    const double unit_norm = T.cwiseAbs().colwise().sum().maxCoeff();
+    unit_a = scaled_by_power_of_two(A, -ea);
+    const double unit_norm = unit_a.cwiseAbs().colwise().sum().maxCoeff();  // in [1, 2n]
     const double log2_norm = double(ea) + std::log2(unit_norm) + std::log2(t);
     s = std::max(0, static_cast<int>(std::ceil(log2_norm)) + 1);
     scale = std::ldexp(t, ea - s);
   }
-  // X = T scale with ||X||_1 <= 1/2. exp([X I 0; 0 0 I; 0 0 0]) = [phi0 phi1 phi2; 0 I I; 0 0 I];
-  // its 1-norm is <= 3/2, where Eigen's Pade approximant needs no squaring.
-  const ComplexMatrix X = T * scale;
-  const Index blocks = with_ramp ? 3 : 2;
-  ComplexMatrix W = ComplexMatrix::Zero(blocks * n, blocks * n);
-  W.topLeftCorner(n, n) = X;
-  for (Index b = 1; b < blocks; ++b) W.block((b - 1) * n, b * n, n, n).setIdentity();
-  const ComplexMatrix E = W.exp();
-  ComplexMatrix phi0 = E.topLeftCorner(n, n).triangularView<Eigen::Upper>();
-  ComplexMatrix phi1 = E.block(0, n, n, n).triangularView<Eigen::Upper>();
-  ComplexMatrix phi2 = with_ramp ? ComplexMatrix(E.block(0, 2 * n, n, n).triangularView<Eigen::Upper>())
-                                 : ComplexMatrix();
-  // Doubling X -> 2X: phi0 <- phi0^2, phi1 <- (phi0 phi1 + phi1)/2, phi2 <- (phi1^2 + 2 phi2)/4,
-  // then the diagonals from the scalar functions of 2^k x_ii.
-  const auto reset_diagonal = [&](int level) {
-    for (Index i = 0; i < n; ++i) {
-      const Complex x = X(i, i);  // 2^level x without forming 2^level (> 1e308 for level > 1023)
-      const std::array<Complex, 3> f =
-          scalar_phi({std::ldexp(x.real(), level), std::ldexp(x.imag(), level)});
-      phi0(i, i) = f[0];
-      phi1(i, i) = f[1];
-      if (with_ramp) phi2(i, i) = f[2];
-    }
-  };
-  reset_diagonal(0);
-  for (int k = 1; k <= s && phi0.allFinite(); ++k) {
-    if (with_ramp) {
-      phi2 = 0.25 * ComplexMatrix(phi1.triangularView<Eigen::Upper>() * phi1) + 0.5 * phi2;
-    }
-    phi1 = 0.5 * (ComplexMatrix(phi0.triangularView<Eigen::Upper>() * phi1) + phi1);
-    phi0 = ComplexMatrix(phi0.triangularView<Eigen::Upper>() * phi0);
-    reset_diagonal(k);
-  }
-  // Back to the original coordinates; Gamma = U phi(X) U^H B t with B scaled to unit entries
-  // first (exact), so that only a result that is itself beyond the double range overflows.
+  // Gamma = phi(X) B t with B scaled to unit entries first (exact), so that only a result
+  // that is itself beyond the double range overflows.
   const int eb = max_exponent(B);
-  const ComplexMatrix unit_b = U.adjoint() * scaled_by_power_of_two(B, -eb).cast<Complex>();
-  result.Phi = (U * phi0 * U.adjoint()).real();
-  result.Phi1 = (U * phi1 * U.adjoint()).real();
-  result.Gamma0 = scaled_by_power_of_two(Matrix((U * (phi1 * unit_b)).real()) * t, eb);
-  if (with_ramp) {
-    result.Gamma1 = scaled_by_power_of_two(Matrix((U * (phi2 * unit_b)).real()) * t, eb);
+  const Matrix unit_b = scaled_by_power_of_two(B, -eb);
+  if (s <= kMaxDenseDoublings && !with_ramp) {
+    // exp([X Y; 0 0]) = [phi0(X) phi1(X) Y; 0 I] with Y = B t / 2^s, doubled with the
+    // identity block kept exact: [E F; 0 I]^2 = [E^2, E F + F; 0 I] (F for 2Y at 2X).
+    Matrix W = Matrix::Zero(n + m, n + m);
+    W.topLeftCorner(n, n) = unit_a * scale;
+    W.topRightCorner(n, m) = unit_b * std::ldexp(t, -s);
+    const Matrix E = W.exp();
+    Matrix phi0 = E.topLeftCorner(n, n), gamma = E.topRightCorner(n, m);
+    for (int level = 1; level <= s && phi0.allFinite(); ++level) {
+      gamma += phi0 * gamma;
+      phi0 = phi0 * phi0;
+    }
+    result.Phi = std::move(phi0);
+    result.Gamma0 = scaled_by_power_of_two(gamma, eb);
+  } else if (s <= kMaxDenseDoublings) {
+    const std::array<Matrix, 3> phi =
+        phi_by_doubling(Matrix(unit_a * scale), s, with_ramp, [](int, std::array<Matrix, 3>&) {});
+    result.Phi = phi[0];
+    result.Phi1 = phi[1];
+    result.Gamma0 = scaled_by_power_of_two((phi[1] * unit_b) * t, eb);
+    if (with_ramp) result.Gamma1 = scaled_by_power_of_two((phi[2] * unit_b) * t, eb);
+  } else {
+    // Many doublings: a stiff pole sets s ~ log2(|lambda_max| t), and the slow modes'
+    // e^{lambda t / 2^s} ~ 1 would lose their digits 2^s-fold (all of e^{-0.1} beside a pole
+    // at 1e20). In the complex Schur form A = U T U^H the phi functions of the triangular
+    // X = T t / 2^s have the scalar phi functions of its eigenvalues on their diagonal, which
+    // each doubling resets exactly (Al-Mohy & Higham 2009, for exp).
+    const Eigen::ComplexSchur<ComplexMatrix> schur(unit_a.cast<Complex>());
+    if (schur.info() != Eigen::Success) {
+      throw_invalid("sys.A", "the complex Schur form of A did not converge");
+    }
+    const ComplexMatrix& U = schur.matrixU();
+    const ComplexMatrix X =
+        ComplexMatrix(schur.matrixT().triangularView<Eigen::Upper>()) * Complex(scale);
+    const auto reset_diagonal = [&](int level, std::array<ComplexMatrix, 3>& phi) {
+      for (Index i = 0; i < n; ++i) {
+        const Complex x = X(i, i);  // 2^level x without forming 2^level (inf past 1023)
+        const std::array<Complex, 3> f =
+            scalar_phi({std::ldexp(x.real(), level), std::ldexp(x.imag(), level)});
+        for (std::size_t k = 0; k < (with_ramp ? 3u : 2u); ++k) phi[k](i, i) = f[k];
+      }
+    };
+    const std::array<ComplexMatrix, 3> phi = phi_by_doubling(X, s, with_ramp, reset_diagonal);
+    const ComplexMatrix Ub = U.adjoint() * unit_b.cast<Complex>();
+    result.Phi = (U * phi[0] * U.adjoint()).real();
+    result.Phi1 = (U * phi[1] * U.adjoint()).real();
+    result.Gamma0 = scaled_by_power_of_two(Matrix((U * (phi[1] * Ub)).real()) * t, eb);
+    if (with_ramp) {
+      result.Gamma1 = scaled_by_power_of_two(Matrix((U * (phi[2] * Ub)).real()) * t, eb);
+    }
   }
+  if (!with_ramp) result.Phi1 = Matrix();  // only foh needs it
   if (!result.Phi.allFinite() || !result.Phi1.allFinite() || !result.Gamma0.allFinite() ||
       !result.Gamma1.allFinite()) {
     std::ostringstream os;

@@ -253,6 +253,25 @@ TEST(H2Norm, ScalarClosedFormHoldsAcrossTheDoubleRange) {
   }
 }
 
+TEST(H2Norm, PolesThreeHundredDecadesApartBothCount) {
+  // G = b1/(s + a1) + b2/(s + a2): ||G||_2^2 = b1^2/(2 a1) + 2 b1 b2/(a1 + a2) + b2^2/(2 a2).
+  // With a1 = 1e300, b1 = 1e150 both modes give 1/2. (Balancing this system underflowed the
+  // slow pole to 0 and made it "unstable".)
+  using Real = long double;
+  for (double b1 : {1e150, 1e100, 1e200}) {
+    const double a1 = 1e300, a2 = 1.0, b2 = 1.0;
+    Matrix A(2, 2), B(2, 1), C(1, 2);
+    A << -a1, 0.0, 0.0, -a2;
+    B << b1, b2;
+    C << 1.0, 1.0;
+    const NormResult r = h2_norm(StateSpace(A, B, C, Matrix::Zero(1, 1)));
+    ASSERT_TRUE(r.ok()) << r.message;
+    const Real exact = std::sqrt(Real(b1) * b1 / (2 * Real(a1)) + 2 * Real(b1) * b2 / (Real(a1) + a2) +
+                                 Real(b2) * b2 / (2 * Real(a2)));
+    EXPECT_NEAR(r.value / double(exact), 1.0, 16 * kEps) << "b1 = " << b1;
+  }
+}
+
 TEST(H2Norm, ScaledRandomFamiliesObeyTheScalingLaws) {
   // ||G||_2 of (alpha A, beta B, gamma C) = |beta gamma| / sqrt(alpha) ||G(A, B, C)||_2, and a
   // diagonal similarity D A D^-1, D B, C D^-1 over 12 decades leaves it unchanged. The base

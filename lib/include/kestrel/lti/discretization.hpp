@@ -30,10 +30,13 @@ enum class DiscretizationMethod {
 // then s doublings phi0(2X) = phi0^2, phi1(2X) = (phi0 phi1 + phi1)/2,
 // phi2(2X) = (phi1^2 + 2 phi2)/4 (Skaflestad & Wright 2009). Squaring the augmented matrix
 // instead would square its identity block's rounding error 2^s times: with a stiff pole
-// (|lambda| t = 1e15) that loses every digit of Gamma0.
+// (|lambda| t = 1e15) that loses every digit of Gamma0. Beyond 8 doublings (||A t||_1 > 128)
+// the doublings run on the triangular factor of the complex Schur form with the diagonal
+// reset from scalar phi functions each time (Al-Mohy & Higham 2009), so that slow modes
+// beside a stiff one keep their digits; that costs a complex Schur form (~5x the dense path).
 struct HoldIntegrals {
   Matrix Phi;     // n x n, e^{A t}
-  Matrix Phi1;    // n x n, phi1(A t)
+  Matrix Phi1;    // n x n, phi1(A t); empty unless with_ramp
   Matrix Gamma0;  // n x m
   Matrix Gamma1;  // n x m; empty unless asked for
 };
