@@ -1,11 +1,11 @@
 #include "kestrel/lti/discretization.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <array>
 #include <cmath>
 #include <limits>
 #include <numbers>
 #include <sstream>
-#include <Eigen/Eigenvalues>
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "kestrel/lti/analysis.hpp"
@@ -131,7 +131,6 @@ std::array<Complex, 3> scalar_phi(Complex z) {
   const Complex phi1 = expm1_z / z;
   return {std::exp(z), phi1, (phi1 - 1.0) / z};
 }
-
 
 // phi0, phi1, phi2 (the last only with_ramp) of 2^s X for ||X||_1 <= 1/2: Pade on
 // exp([X I 0; 0 0 I; 0 0 0]) = [phi0 phi1 phi2; 0 I I; 0 0 I] (1-norm <= 3/2, where Eigen's
@@ -305,8 +304,8 @@ StateSpace c2d(const StateSpace& sys, double Ts, DiscretizationMethod method,
       Matrix Ad = lu.solve(Matrix(Matrix::Identity(n, n) + half_step_a));
       Matrix Bd = std::sqrt(h) * MinvB, Cd = std::sqrt(h) * CMinv;
       Matrix Dd = D + (h / 2.0) * C * MinvB;
-      for (const auto& [matrix, name] : {std::pair<const Matrix&, const char*>{Ad, "Ad"},
-                                         {Bd, "Bd"}, {Cd, "Cd"}, {Dd, "Dd"}}) {
+      for (const auto& [matrix, name] :
+           {std::pair<const Matrix&, const char*>{Ad, "Ad"}, {Bd, "Bd"}, {Cd, "Cd"}, {Dd, "Dd"}}) {
         require_representable(matrix, name, "tustin");
       }
       return with_signals(sys, std::move(Ad), std::move(Bd), std::move(Cd), std::move(Dd), Ts);

@@ -61,8 +61,8 @@ double to_double(ScaledValue v) {
     throw_invalid("sys", "the H2 norm " + decimal(v) + " overflows a double (largest 1.8e308)");
   }
   if (total < std::numeric_limits<double>::min_exponent - 1) {
-    throw_invalid("sys", "the H2 norm " + decimal(v) +
-                             " underflows a double (smallest normal 2.2e-308)");
+    throw_invalid("sys",
+                  "the H2 norm " + decimal(v) + " underflows a double (smallest normal 2.2e-308)");
   }
   return std::ldexp(mantissa, static_cast<int>(total));
 }
@@ -82,8 +82,7 @@ bool lost_an_entry(const StateSpace& before, const StateSpace& after) {
   const auto lost = [](const Matrix& x, const Matrix& y) {
     return ((x.array() != 0.0) && (y.array() == 0.0)).any();
   };
-  return lost(before.A(), after.A()) || lost(before.B(), after.B()) ||
-         lost(before.C(), after.C());
+  return lost(before.A(), after.A()) || lost(before.B(), after.B()) || lost(before.C(), after.C());
 }
 
 ScaledSystem scale_for_h2(const StateSpace& sys) {
@@ -95,8 +94,7 @@ ScaledSystem scale_for_h2(const StateSpace& sys) {
     exponent -= k;
   }
   const int b = max_exponent(sys.B()), c = max_exponent(sys.C());
-  const StateSpace unit(A, scaled_by_power_of_two(sys.B(), -b),
-                        scaled_by_power_of_two(sys.C(), -c),
+  const StateSpace unit(A, scaled_by_power_of_two(sys.B(), -b), scaled_by_power_of_two(sys.C(), -c),
                         Matrix::Zero(sys.num_outputs(), sys.num_inputs()), sys.sample_time());
   exponent += static_cast<long>(b) + c;
   // Balancing may move weight between A and B, C; bring B and C back to unit entries.
@@ -143,8 +141,7 @@ NormResult h2_norm(const StateSpace& sys) {
   }
   const double state_part = (rc.R * scaled.system.C().transpose()).stableNorm();
   // NaN fails every comparison: the test is written so that a NaN residual or factor fails it.
-  if (!rc.ok() || !(rc.relative_residual <= kH2MaxRelativeResidual) ||
-      !std::isfinite(state_part)) {
+  if (!rc.ok() || !(rc.relative_residual <= kH2MaxRelativeResidual) || !std::isfinite(state_part)) {
     result.value = std::numeric_limits<double>::quiet_NaN();
     result.status = rc.ok() ? Status::ill_conditioned : rc.status;
     std::ostringstream os;

@@ -150,9 +150,9 @@ TimeResponse lsim(const StateSpace& sys, const Matrix& u, const Vector& t, const
 std::vector<TimeResponse> step(const StateSpace& sys, const Vector& t) {
   const double dt = require_uniform_grid(sys, t, "step: t");
   require_starts_at_zero(t, "step: t");
-  return channel_responses(sys, t, one_step_map(sys, dt, "step: t"),
-                           Matrix::Zero(sys.num_states(), sys.num_inputs()),
-                           [](Index) { return true; }, "step");
+  return channel_responses(
+      sys, t, one_step_map(sys, dt, "step: t"), Matrix::Zero(sys.num_states(), sys.num_inputs()),
+      [](Index) { return true; }, "step");
 }
 
 std::vector<TimeResponse> impulse(const StateSpace& sys, const Vector& t) {
@@ -161,12 +161,14 @@ std::vector<TimeResponse> impulse(const StateSpace& sys, const Vector& t) {
   const OneStepMap map = one_step_map(sys, dt, "impulse: t");
   if (sys.is_discrete()) {
     // Unit pulse u[0] = e_j: y[0] = D, x[1] = B, then x[k+1] = A x[k].
-    return channel_responses(sys, t, map, Matrix::Zero(sys.num_states(), sys.num_inputs()),
-                             [](Index k) { return k == 0; }, "impulse");
+    return channel_responses(
+        sys, t, map, Matrix::Zero(sys.num_states(), sys.num_inputs()),
+        [](Index k) { return k == 0; }, "impulse");
   }
   // The Dirac impulse moves the state to x(0+) = B at once; afterwards x = e^{At} B
   // with no input. The D delta(t) term is omitted (it has no samples).
-  return channel_responses(sys, t, map, sys.B(), [](Index) { return false; }, "impulse");
+  return channel_responses(
+      sys, t, map, sys.B(), [](Index) { return false; }, "impulse");
 }
 
 }  // namespace kestrel::lti

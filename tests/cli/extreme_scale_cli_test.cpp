@@ -20,8 +20,8 @@ class ExtremeScaleCli : public Cli {
   // x' = a x + b u, y = c x (continuous).
   std::string scalar_model(const std::string& name, const std::string& a, const std::string& b,
                            const std::string& c) {
-    return write(name, "{\"A\": [[" + a + "]], \"B\": [[" + b + "]], \"C\": [[" + c +
-                           "]], \"D\": [[0]]}")
+    return write(name,
+                 "{\"A\": [[" + a + "]], \"B\": [[" + b + "]], \"C\": [[" + c + "]], \"D\": [[0]]}")
         .string();
   }
 };
@@ -34,8 +34,8 @@ TEST_F(ExtremeScaleCli, NormOfAnOverflowingH2NormIsOneLineNotZero) {
   expect_one_line_error(r, "the H2 norm 7.07e461 overflows a double");
   EXPECT_FALSE(fs::exists(out));
   // The same pole with B = C = 1e100 has the representable norm 1e200 / sqrt(2e308) = 7.07e45.
-  const RunResult ok = run("norm --h2 --model " + scalar_model("big.json", "-1e308", "1e100",
-                                                               "1e100"));
+  const RunResult ok =
+      run("norm --h2 --model " + scalar_model("big.json", "-1e308", "1e100", "1e100"));
   ASSERT_EQ(ok.exit_code, 0) << ok.err;
   const auto result = io::parse_json(ok.out);
   EXPECT_EQ(result["status"], "ok");
@@ -77,10 +77,10 @@ TEST_F(ExtremeScaleCli, LsimWithAHugeStepIsExactAndOverflowIsOneLine) {
                         "overflows");
   EXPECT_FALSE(fs::exists(out));
   // step of the same model over 1000 s in 1001 samples overflows at t = 710.
-  expect_one_line_error(run("step --tfinal 1000 --model " +
-                            scalar_model("unstable.json", "1", "1", "1") + " --out " +
-                            out.string()),
-                        "step: the response overflows a double at sample 710");
+  expect_one_line_error(
+      run("step --tfinal 1000 --model " + scalar_model("unstable.json", "1", "1", "1") + " --out " +
+          out.string()),
+      "step: the response overflows a double at sample 710");
   EXPECT_FALSE(fs::exists(out));
 }
 

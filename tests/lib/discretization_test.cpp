@@ -236,9 +236,9 @@ Real phi2_of_minus(Real x) {
 ::testing::AssertionResult near_relative(double computed, Real exact, double rel, double abs) {
   const Real error = std::abs(Real(computed) - exact);
   if (error <= Real(rel) * std::abs(exact) + Real(abs)) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << "computed " << computed << ", exact "
-                                       << static_cast<double>(exact) << ", relative error "
-                                       << static_cast<double>(error / std::abs(exact));
+  return ::testing::AssertionFailure()
+         << "computed " << computed << ", exact " << static_cast<double>(exact)
+         << ", relative error " << static_cast<double>(error / std::abs(exact));
 }
 
 constexpr double kTiny = 1e-300;  // absolute floor: e^{-x} is subnormal or 0 beyond x ~ 708
@@ -338,10 +338,10 @@ TEST(C2d, ZohOfScaledDiagonalizableFamiliesMatchesLongDouble) {
         expo(i, i) = std::exp(-lambda[i] * t);
         integral(i, i) = -std::expm1(-lambda[i] * t) / lambda[i];
       }
-      const Matrix A = (Ve * Eigen::Matrix<Real, 2, 2>(Eigen::DiagonalMatrix<Real, 2>(
-                                 -lambda[0], -lambda[1])) *
-                        Vi)
-                           .cast<double>();
+      const Matrix A =
+          (Ve * Eigen::Matrix<Real, 2, 2>(Eigen::DiagonalMatrix<Real, 2>(-lambda[0], -lambda[1])) *
+           Vi)
+              .cast<double>();
       const StateSpace d =
           c2d(StateSpace(A, B, Matrix::Ones(1, 2), Matrix::Zero(1, 1)), t, Method::kZoh);
       const Matrix Ad = (Ve * expo * Vi).cast<double>();
@@ -365,8 +365,7 @@ TEST(C2d, OverflowingResultsAreRejectedNamingTheCause) {
       FAIL() << "expected InvalidInput";
     } catch (const InvalidInput& e) {
       EXPECT_NE(std::string(e.what()).find("overflows"), std::string::npos) << e.what();
-      EXPECT_NE(std::string(e.what()).find("max Re lambda(A) = 1"), std::string::npos)
-          << e.what();
+      EXPECT_NE(std::string(e.what()).find("max Re lambda(A) = 1"), std::string::npos) << e.what();
     }
   }
   // tustin: (Ts/2) A = 2e308.
@@ -398,8 +397,7 @@ TEST(D2c, ExtremeScalesRoundTripOrAreRejectedNamingTheOverflow) {
     d2c(tiny_step, Method::kZoh);
     FAIL() << "expected InvalidInput";
   } catch (const InvalidInput& e) {
-    EXPECT_NE(std::string(e.what()).find("log(Ad) / Ts overflows"), std::string::npos)
-        << e.what();
+    EXPECT_NE(std::string(e.what()).find("log(Ad) / Ts overflows"), std::string::npos) << e.what();
   }
   // tustin: k = 2/Ts = 2e310 overflows the same way.
   EXPECT_THROW(d2c(tiny_step, Method::kTustin), InvalidInput);

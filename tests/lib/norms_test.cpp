@@ -205,8 +205,8 @@ std::string h2_error(const StateSpace& sys) {
 }
 
 StateSpace scalar(double a, double b, double c, double Ts = 0.0) {
-  return StateSpace(Matrix::Constant(1, 1, a), Matrix::Constant(1, 1, b),
-                    Matrix::Constant(1, 1, c), Matrix::Zero(1, 1), Ts);
+  return StateSpace(Matrix::Constant(1, 1, a), Matrix::Constant(1, 1, b), Matrix::Constant(1, 1, c),
+                    Matrix::Zero(1, 1), Ts);
 }
 
 TEST(H2Norm, OverflowingNormIsAClearErrorNotZero) {
@@ -266,8 +266,9 @@ TEST(H2Norm, PolesThreeHundredDecadesApartBothCount) {
     C << 1.0, 1.0;
     const NormResult r = h2_norm(StateSpace(A, B, C, Matrix::Zero(1, 1)));
     ASSERT_TRUE(r.ok()) << r.message;
-    const Real exact = std::sqrt(Real(b1) * b1 / (2 * Real(a1)) + 2 * Real(b1) * b2 / (Real(a1) + a2) +
-                                 Real(b2) * b2 / (2 * Real(a2)));
+    const Real exact =
+        std::sqrt(Real(b1) * b1 / (2 * Real(a1)) + 2 * Real(b1) * b2 / (Real(a1) + a2) +
+                  Real(b2) * b2 / (2 * Real(a2)));
     EXPECT_NEAR(r.value / double(exact), 1.0, 16 * kEps) << "b1 = " << b1;
   }
 }
@@ -291,8 +292,7 @@ TEST(H2Norm, ScaledRandomFamiliesObeyTheScalingLaws) {
     for (double alpha : {1e-250, 1e-40, 1e40, 1e250}) {
       for (double beta : {1e-150, 1e150}) {
         const double gamma = 1.0 / (beta * 1e10);
-        const StateSpace scaled(alpha * base.A(), beta * base.B(), gamma * base.C(),
-                                base.D());
+        const StateSpace scaled(alpha * base.A(), beta * base.B(), gamma * base.C(), base.D());
         const NormResult r = h2_norm(scaled);
         ASSERT_TRUE(r.ok()) << r.message;
         const double expected = reference.value * beta * gamma / std::sqrt(alpha);

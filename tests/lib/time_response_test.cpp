@@ -338,8 +338,8 @@ TEST(Lsim, OverflowIsRejectedNamingTheSample) {
   EXPECT_THROW(lsim(doubling, Matrix::Ones(1100, 1), grid(0, 1, 1100)), InvalidInput);
   EXPECT_NO_THROW(lsim(doubling, Matrix::Ones(1000, 1), grid(0, 1, 1000)));
   // A grid whose span t[end] - t[0] is not a double.
-  const std::string span = message_of_lsim(unstable, Matrix::Ones(2, 1),
-                                           (Vector(2) << -1e308, 1e308).finished());
+  const std::string span =
+      message_of_lsim(unstable, Matrix::Ones(2, 1), (Vector(2) << -1e308, 1e308).finished());
   EXPECT_NE(span.find("span"), std::string::npos) << span;
 }
 
