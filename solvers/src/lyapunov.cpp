@@ -14,6 +14,8 @@ namespace {
 constexpr double kEps = std::numeric_limits<double>::epsilon();
 constexpr double kIllConditionedRcond = 1e-12;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+// Hammarling's factor is backward stable: a relative residual above this is not rounding.
+constexpr double kFactorResidualLimit = 1e-8;
 
 // Relative residuals exactly as documented in LyapunovResult.
 double continuous_residual(const Matrix& A, const Matrix& X, const Matrix& Q, LyapunovForm form) {
@@ -302,13 +304,28 @@ LyapunovFactorResult solve_lyapunov_factor(const Matrix& A, const Matrix& B, Lya
   for (Index i = 0; i < n; ++i)
     if (result.R(i, i) < 0.0) result.R.row(i) *= -1.0;
 
-  const Matrix X = result.R.transpose() * result.R;
+  // The residual of X = R'R with R and B scaled by one power of 2 (the relative residual is
+  // invariant under it): R'R and B B' overflow where R and B are representable (entries of
+  // 1e160), and a NaN residual must not pass as a certificate.
+  const double largest = std::max(result.R.cwiseAbs().maxCoeff(), B.cwiseAbs().maxCoeff());
+  const double unit = largest > 0.0 && std::isfinite(largest)
+                          ? std::ldexp(1.0, -std::ilogb(largest))
+                          : 1.0;
+  const Matrix Rs = unit * result.R, Bs = unit * B;
+  const Matrix X = Rs.transpose() * Rs;
   const Matrix Q =
-      form == LyapunovForm::standard ? Matrix(B * B.transpose()) : Matrix(B.transpose() * B);
+      form == LyapunovForm::standard ? Matrix(Bs * Bs.transpose()) : Matrix(Bs.transpose() * Bs);
   result.relative_residual =
       discrete ? discrete_residual(A, X, Q, form) : continuous_residual(A, X, Q, form);
   std::ostringstream os;
-  os << "solved (Hammarling): relative residual " << result.relative_residual;
+  if (!(result.relative_residual <= kFactorResidualLimit)) {
+    result.status = Status::ill_conditioned;
+    os << "the factor does not solve the equation to working accuracy: relative residual "
+       << result.relative_residual << " > " << kFactorResidualLimit
+       << (std::isfinite(result.relative_residual) ? "" : " (the data overflow double precision)");
+  } else {
+    os << "solved (Hammarling): relative residual " << result.relative_residual;
+  }
   result.message = os.str();
   result.seconds = detail::now_seconds() - start;
   return result;

@@ -99,7 +99,9 @@ TEST_F(OutputFiles, ACharacterDeviceIsWrittenInPlace) {
   EXPECT_TRUE(S_ISCHR(mode_of(device)));
   EXPECT_EQ(io::read_file(device), "");  // still the null device
   EXPECT_TRUE(hidden_files().empty());
-  if (machine_null_was_a_device) EXPECT_TRUE(S_ISCHR(mode_of("/dev/null")));
+  if (machine_null_was_a_device) {
+    EXPECT_TRUE(S_ISCHR(mode_of("/dev/null")));
+  }
 }
 
 TEST_F(OutputFiles, ASymbolicLinkKeepsPointingAtTheNewFile) {

@@ -233,7 +233,7 @@ TEST(H2Norm, ScalarClosedFormHoldsAcrossTheDoubleRange) {
         const StateSpace sys = scalar(-a, b, c);
         // Outside the double range the error must name it; inside, the value is exact to rounding.
         if (exact > Real(1e300) || exact < Real(1e-300)) {
-          if (exact > Real(2e308) || exact < Real(2e-308)) {
+          if (exact > 2e308L || exact < 2e-308L) {
             EXPECT_NE(h2_error(sys), "no exception") << a << " " << b;
           }
           continue;

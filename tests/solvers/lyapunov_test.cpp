@@ -319,6 +319,19 @@ TEST(LyapunovFactor, RankDeficientRightHandSideClosedForm) {
   EXPECT_LT((d.R.transpose() * d.R - expected).norm(), 16 * kEps * expected.norm());
 }
 
+// B = 1e160: X = B B' / 2 overflows a double, its factor R = B / sqrt(2) does not. The
+// residual is evaluated on scaled R and B, so it certifies instead of coming back NaN.
+TEST(LyapunovFactor, FactorOfAnUnrepresentableSolutionIsCertified) {
+  Matrix A = Matrix::Zero(2, 2);
+  A.diagonal() << -1.0, -4.0;
+  const Matrix B = 1e160 * Matrix::Ones(2, 1);
+  const LyapunovFactorResult f = solve_continuous_lyapunov_factor(A, B);
+  ASSERT_TRUE(f.ok()) << f.message;
+  EXPECT_LE(f.relative_residual, 1e-14);
+  // X11 = b^2 / 2: R(0, 0) = b / sqrt(2) (R upper triangular, X = R'R).
+  EXPECT_NEAR(f.R(0, 0) / 1e160, 1.0 / std::sqrt(2.0), 1e-14);
+}
+
 TEST(LyapunovFactor, UnstableAIsReportedNamingTheEigenvalue) {
   Matrix A = Matrix::Zero(2, 2);
   A.diagonal() << -1.0, 0.5;

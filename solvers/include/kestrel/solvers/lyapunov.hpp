@@ -86,7 +86,9 @@ struct LyapunovFactorResult {
   std::string message;
   // Upper triangular n x n with nonnegative diagonal and X = R' R (MATLAB lyapchol convention).
   Matrix R;
-  // Relative residual of X = R' R in the equation, as in LyapunovResult.
+  // Relative residual of X = R' R in the equation, as in LyapunovResult (evaluated with R and B
+  // scaled by a power of 2, so that it stays finite where R'R would overflow). Above 1e-8, or
+  // not finite: Status::ill_conditioned.
   double relative_residual = 0.0;
   ComplexVector eigenvalues;  // of A, from its complex Schur form (n)
   double seconds = 0.0;
