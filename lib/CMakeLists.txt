@@ -5,5 +5,5 @@ add_library(kestrel::lti ALIAS kestrel_lti)
 target_include_directories(kestrel_lti PUBLIC include)
 target_link_libraries(kestrel_lti
   PUBLIC kestrel_solvers nlohmann_json::nlohmann_json
-  PRIVATE kestrel_options kestrel_lapack PkgConfig::MATIO Threads::Threads yaml-cpp
+  PRIVATE kestrel_options kestrel_lapack PkgConfig::MATIO ZLIB::ZLIB Threads::Threads yaml-cpp
           tomlplusplus::tomlplusplus)

@@ -12,6 +12,7 @@ packages=(
   libnlopt-dev libnlopt-cxx-dev      # weight-fit polishing
   coinor-libipopt-dev                # weight-fit convex start
   libmatio-dev                       # MATLAB .mat files
+  zlib1g-dev                         # checking compressed .mat variables before matio reads them
   nlohmann-json3-dev                 # JSON
   libyaml-cpp-dev libtomlplusplus-dev  # YAML / TOML configuration files
   libcli11-dev                       # command-line parsing

@@ -14,6 +14,7 @@
 #include <numbers>
 
 #include "kestrel/io/atomic_file.hpp"
+#include "kestrel/io/mat_file.hpp"
 
 namespace kestrel::weights {
 
@@ -1020,12 +1021,11 @@ bool is_vector(const matvar_t& v) {
 }  // namespace
 
 lti::FrequencyResponse read_frf_mat(const std::filesystem::path& path) {
-  const std::string source = path.string();
-  MatFile file(Mat_Open(source.c_str(), MAT_ACC_RDONLY));
-  if (!file) fail_file(source, "cannot open as a MATLAB .mat file (v5 or v7.3)");
-  MatVar w_var(Mat_VarRead(file.get(), "w"));
-  MatVar f_var;
-  if (!w_var) f_var.reset(Mat_VarRead(file.get(), "f"));
+  io::MatReader file(path);  // every variable's declared size checked against the file
+  const std::string& source = file.source();
+  io::MatVariable w_var = file.read("w");
+  io::MatVariable f_var;
+  if (!w_var) f_var = file.read("f");
   if (!w_var && !f_var) {
     fail_file(source, "no frequency variable: expected 'w' (rad/s) or 'f' (Hz)");
   }
@@ -1050,7 +1050,7 @@ lti::FrequencyResponse read_frf_mat(const std::filesystem::path& path) {
     }
     w(static_cast<Index>(k)) = w_var ? fre[k] : kTwoPi * fre[k];
   }
-  MatVar h_var(Mat_VarRead(file.get(), "H"));
+  io::MatVariable h_var = file.read("H");
   const std::string hwhere = source + ": variable 'H'";
   if (!h_var) fail_file(source, "no response variable 'H'");
   std::vector<double> hre, him;
@@ -1077,7 +1077,7 @@ lti::FrequencyResponse read_frf_mat(const std::filesystem::path& path) {
         response[k](i, j) = Complex(hre[at], him[at]);
       }
   std::vector<Matrix> coherence;
-  MatVar c_var(Mat_VarRead(file.get(), "coherence"));
+  io::MatVariable c_var = file.read("coherence");
   if (c_var) {
     const std::string cwhere = source + ": variable 'coherence'";
     if (c_var->isComplex) fail_file(cwhere, "expected a real array, got a complex one");

@@ -1,9 +1,13 @@
 #include "kestrel/io/model_json.hpp"
 
 #include <cmath>
+#include <functional>
+#include <set>
 #include <sstream>
+#include <vector>
 
 #include "kestrel/io/atomic_file.hpp"
+#include "kestrel/io/json_fields.hpp"
 
 namespace kestrel::io {
 
@@ -78,7 +82,20 @@ std::vector<std::string> names_field(const json& document, const char* field) {
   return names;
 }
 
+// A declared dimension must be carried by data: an entry of a matrix it sizes, or (for inputs
+// and outputs) one name each. Otherwise a 60-byte file could declare 10^12 inputs.
+void require_carried(const char* field, Index dimension, std::initializer_list<const Matrix*> users,
+                     std::size_t names, const char* matrices) {
+  if (dimension == 0 || static_cast<Index>(names) == dimension) return;
+  for (const Matrix* M : users)
+    if (M->size() > 0) return;
+  throw_invalid(field, std::to_string(dimension) + " declared, but " + matrices +
+                           " are empty and no names are given: a dimension needs its data");
+}
+
 ModelFile kestrel_model_from_json(const json& document) {
+  reject_near_miss_fields(document, {"A", "B", "C", "D", "Ts", "n", "m", "p", "inputs", "outputs",
+                                     "ncon", "nmeas", "name", "description"});
   const json& a = require_field(document, "A");
   const json& b = require_field(document, "B");
   const json& c = require_field(document, "C");
@@ -92,6 +109,12 @@ ModelFile kestrel_model_from_json(const json& document) {
   Matrix C = matrix_from_json(c, "C", p, n);
   Matrix D = matrix_from_json(d, "D", p, m);
 
+  std::vector<std::string> inputs = names_field(document, "inputs");
+  std::vector<std::string> outputs = names_field(document, "outputs");
+  require_carried("n", n, {&A, &B, &C}, 0, "A, B and C");
+  require_carried("m", m, {&B, &D}, inputs.size(), "B and D");
+  require_carried("p", p, {&C, &D}, outputs.size(), "C and D");
+
   double sample_time = 0.0;
   if (const json* ts = find_field(document, "Ts")) {
     if (!ts->is_number()) throw_invalid("Ts", "expected a number, got " + type_name(*ts));
@@ -99,7 +122,7 @@ ModelFile kestrel_model_from_json(const json& document) {
   }
   ModelFile file{
       lti::StateSpace(std::move(A), std::move(B), std::move(C), std::move(D), sample_time,
-                      names_field(document, "inputs"), names_field(document, "outputs")),
+                      std::move(inputs), std::move(outputs)),
       std::nullopt, "kestrel", ""};
   const Index ncon = optional_dimension(document, "ncon");
   const Index nmeas = optional_dimension(document, "nmeas");
@@ -119,6 +142,8 @@ ModelFile kestrel_model_from_json(const json& document) {
 
 // COMPleib: x' = A x + B1 w + B u; z = C1 x + D11 w + D12 u; y = C x + D21 w (D22 = 0).
 ModelFile compleib_from_json(const json& document) {
+  reject_near_miss_fields(document, {"nx", "nw", "nu", "nz", "ny", "A", "B1", "B", "C1", "C", "D11",
+                                     "D12", "D21", "name", "source", "description"});
   const Index nx = required_dimension(document, "nx");
   const Index nw = required_dimension(document, "nw");
   const Index nu = required_dimension(document, "nu");
@@ -132,6 +157,10 @@ ModelFile compleib_from_json(const json& document) {
   const Matrix D11 = matrix_from_json(require_field(document, "D11"), "D11", nz, nw);
   const Matrix D12 = matrix_from_json(require_field(document, "D12"), "D12", nz, nu);
   const Matrix D21 = matrix_from_json(require_field(document, "D21"), "D21", ny, nw);
+  require_carried("nw", nw, {&B1, &D11, &D21}, 0, "B1, D11 and D21");
+  require_carried("nu", nu, {&B2, &D12}, 0, "B and D12");
+  require_carried("nz", nz, {&C1, &D11, &D12}, 0, "C1, D11 and D12");
+  require_carried("ny", ny, {&C2, &D21}, 0, "C and D21");
 
   Matrix B(nx, nw + nu), C(nz + ny, nx), D = Matrix::Zero(nz + ny, nw + nu);
   B << B1, B2;
@@ -218,9 +247,51 @@ ModelFile model_from_json(const json& document) {
   return file;
 }
 
+namespace {
+
+// Rejects a key seen twice in one object (nlohmann keeps the last: a second "A" would silently
+// replace the first). One key set per open object; the path names where the repeat is.
+class DuplicateKeyCheck {
+ public:
+  bool operator()(int /*depth*/, json::parse_event_t event, json& parsed) {
+    switch (event) {
+      case json::parse_event_t::object_start:
+        open_.emplace_back();
+        break;
+      case json::parse_event_t::key: {
+        Open& object = open_.back();
+        object.key = parsed.get<std::string>();
+        if (!object.seen.insert(object.key).second) {
+          std::string path;
+          for (std::size_t k = 0; k + 1 < open_.size(); ++k) path += "/" + open_[k].key;
+          throw InvalidInput("duplicate key \"" + object.key + "\" in the object at " +
+                             (path.empty() ? "the top level" : path));
+        }
+        break;
+      }
+      case json::parse_event_t::object_end:
+        open_.pop_back();
+        break;
+      default:
+        break;
+    }
+    return true;
+  }
+
+ private:
+  struct Open {
+    std::set<std::string> seen;
+    std::string key;  // the latest key: the path to a nested object
+  };
+  std::vector<Open> open_;
+};
+
+}  // namespace
+
 json parse_json(std::string_view text) {
   try {
-    return json::parse(text.begin(), text.end());
+    DuplicateKeyCheck check;
+    return json::parse(text.begin(), text.end(), std::ref(check));
   } catch (const json::exception& e) {  // parse_error, or out_of_range for 1e999
     // Drop nlohmann's "[json.exception.parse_error.101] " prefix: users want the position.
     std::string what = e.what();

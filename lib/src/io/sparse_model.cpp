@@ -8,6 +8,7 @@
 #include <string>
 
 #include "kestrel/io/atomic_file.hpp"
+#include "kestrel/io/mat_file.hpp"
 #include "kestrel/io/matrix_market.hpp"
 #include "kestrel/io/model_json.hpp"
 
@@ -19,41 +20,30 @@ namespace {
   throw InvalidInput(where + ": " + what);
 }
 
-struct MatFileCloser {
-  void operator()(mat_t* m) const {
-    if (m) Mat_Close(m);
-  }
-};
-struct MatVarFree {
-  void operator()(matvar_t* v) const {
-    if (v) Mat_VarFree(v);
-  }
-};
-
 // A real double variable, sparse or full, as a sparse matrix.
-SparseMatrix mat_variable(mat_t* file, const char* name, const std::string& source, bool required,
-                          bool* found) {
-  std::unique_ptr<matvar_t, MatVarFree> v(Mat_VarRead(file, name));
+SparseMatrix mat_variable(MatReader& file, const char* name, bool required, bool* found) {
+  const MatVariable v = file.read(name);
   *found = v != nullptr;
-  const std::string where = source + ": variable '" + name + "'";
+  const std::string where = file.source() + ": variable '" + name + "'";
   if (!v) {
-    if (required) fail(source, std::string("no variable '") + name + "'");
+    if (required) fail(file.source(), std::string("no variable '") + name + "'");
     return SparseMatrix();
   }
   if (v->rank != 2) fail(where, "expected a matrix, got rank " + std::to_string(v->rank));
   if (v->isComplex) fail(where, "expected a real matrix, got a complex one");
   const auto rows = static_cast<Index>(v->dims[0]), cols = static_cast<Index>(v->dims[1]);
-  SparseMatrix M(rows, cols);
   if (v->class_type == MAT_C_SPARSE) {
     const auto* s = static_cast<const mat_sparse_t*>(v->data);
     if (s == nullptr || v->data_type != MAT_T_DOUBLE) fail(where, "expected double sparse data");
     if (static_cast<Index>(s->njc) != cols + 1) fail(where, "malformed column pointers");
+    SparseMatrix M(rows, cols);
     const auto* values = static_cast<const double*>(s->data);
     std::vector<Eigen::Triplet<double>> triplets;
     triplets.reserve(s->ndata);
     for (Index j = 0; j < cols; ++j) {
       for (auto k = s->jc[j]; k < s->jc[j + 1]; ++k) {
-        if (k >= s->nir || k >= s->ndata || static_cast<Index>(s->ir[k]) >= rows)
+        if (k >= s->nir || k >= s->ndata ||
+            static_cast<Index>(s->ir[k]) >= rows)
           fail(where, "malformed sparse data in column " + std::to_string(j + 1));
         if (!std::isfinite(values[k]))
           fail(where, "entry (" + std::to_string(s->ir[k] + 1) + ", " + std::to_string(j + 1) +
@@ -71,16 +61,33 @@ SparseMatrix mat_variable(mat_t* file, const char* name, const std::string& sour
   return full.sparseView(0.0, 0.0);
 }
 
+// B, C and D are held dense: a sparse B or C whose free dimension (inputs, outputs) no data
+// carry could ask for far more memory than the file's size. Allowed: 16 bytes of dense matrix
+// per byte of input, plus 64 MiB.
+void limit_dense_copies(const SparseMatrix& B, const SparseMatrix& C, const SparseMatrix& D,
+                        std::uintmax_t input_bytes, const std::string& source) {
+  const long double dense = 8.0L * (static_cast<long double>(B.rows()) * B.cols() +
+                                    static_cast<long double>(C.rows()) * C.cols() +
+                                    static_cast<long double>(D.rows()) * D.cols());
+  const long double allowed = 16.0L * input_bytes + 64.0L * (1 << 20);
+  if (dense > allowed)
+    fail(source, "B (" + std::to_string(B.rows()) + " x " + std::to_string(B.cols()) + "), C (" +
+                     std::to_string(C.rows()) + " x " + std::to_string(C.cols()) + ") and D (" +
+                     std::to_string(D.rows()) + " x " + std::to_string(D.cols()) +
+                     ") held dense would take " + std::to_string(static_cast<long long>(dense / (1 << 20))) +
+                     " MiB, more than 16 times the input's size: dimensions without data");
+}
+
 lti::SparseStateSpace read_mat(const std::filesystem::path& path) {
-  const std::string source = path.string();
-  std::unique_ptr<mat_t, MatFileCloser> file(Mat_Open(source.c_str(), MAT_ACC_RDONLY));
-  if (!file) fail(source, "cannot open as a MATLAB .mat file (v5 or v7.3)");
+  MatReader file(path);
+  const std::string& source = file.source();
   bool found = false, has_d = false;
-  SparseMatrix A = mat_variable(file.get(), "A", source, true, &found);
-  SparseMatrix B = mat_variable(file.get(), "B", source, true, &found);
-  SparseMatrix C = mat_variable(file.get(), "C", source, true, &found);
-  SparseMatrix E = mat_variable(file.get(), "E", source, false, &found);
-  SparseMatrix D = mat_variable(file.get(), "D", source, false, &has_d);
+  SparseMatrix A = mat_variable(file, "A", true, &found);
+  SparseMatrix B = mat_variable(file, "B", true, &found);
+  SparseMatrix C = mat_variable(file, "C", true, &found);
+  SparseMatrix E = mat_variable(file, "E", false, &found);
+  SparseMatrix D = mat_variable(file, "D", false, &has_d);
+  limit_dense_copies(B, C, D, file.file_size(), source);
   try {
     return lti::SparseStateSpace(std::move(A), std::move(E), Matrix(B), Matrix(C),
                                  has_d ? Matrix(D) : Matrix());
@@ -93,17 +100,26 @@ std::filesystem::path with_suffix(const std::filesystem::path& base, const char*
   return base.string() + suffix;
 }
 
+std::uintmax_t size_of(const std::filesystem::path& file) {
+  std::error_code error;
+  const std::uintmax_t size = std::filesystem::file_size(file, error);
+  return error ? 0 : size;
+}
+
 lti::SparseStateSpace read_matrix_market_set(const std::filesystem::path& base) {
+  std::uintmax_t input_bytes = 0;
   auto read = [&](const char* suffix, bool required) {
     const std::filesystem::path file = with_suffix(base, suffix);
     if (!std::filesystem::exists(file)) {
       if (required) fail(base.string(), "missing " + file.string());
       return SparseMatrix();
     }
+    input_bytes += size_of(file);
     return read_matrix_market(file);
   };
   SparseMatrix A = read(".A", true), B = read(".B", true), C = read(".C", true);
   SparseMatrix E = read(".E", false), D = read(".D", false);
+  limit_dense_copies(B, C, D, input_bytes, base.string());
   try {
     return lti::SparseStateSpace(std::move(A), std::move(E), Matrix(B), Matrix(C),
                                  D.size() ? Matrix(D) : Matrix());
@@ -132,6 +148,7 @@ lti::SparseStateSpace read_json_model(const std::filesystem::path& path) {
   if (document.contains("Ts") && !(document["Ts"].is_number() && document["Ts"] == 0))
     fail(source, "Ts: expected 0 (sparse models are continuous time)");
   const std::filesystem::path folder = path.parent_path();
+  std::uintmax_t input_bytes = size_of(path);
   auto matrix = [&](const std::string& name, bool required, bool* found) -> SparseMatrix {
     const std::string file_key = name + "_mtx";
     const bool inline_given = document.contains(name), file_given = document.contains(file_key);
@@ -147,6 +164,7 @@ lti::SparseStateSpace read_json_model(const std::filesystem::path& path) {
       if (!document[file_key].is_string()) throw_invalid(file_key, "expected a file name (string)");
       const std::filesystem::path file = folder / document[file_key].get<std::string>();
       if (!std::filesystem::exists(file)) throw_invalid(file_key, "no such file " + file.string());
+      input_bytes += size_of(file);
       return read_matrix_market(file);
     } catch (const InvalidInput& e) {
       fail(source, e.what());
@@ -156,6 +174,7 @@ lti::SparseStateSpace read_json_model(const std::filesystem::path& path) {
   SparseMatrix A = matrix("A", true, &found), E = matrix("E", false, &found);
   SparseMatrix B = matrix("B", true, &found), C = matrix("C", true, &found);
   SparseMatrix D = matrix("D", false, &has_d);
+  limit_dense_copies(B, C, D, input_bytes, source);
   auto names = [&](const char* field) {
     std::vector<std::string> list;
     if (!document.contains(field)) return list;

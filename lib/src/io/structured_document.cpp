@@ -1,6 +1,7 @@
 #include "kestrel/io/structured_document.hpp"
 
 #include <toml++/toml.h>
+#include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
 #include <cctype>
@@ -83,6 +84,56 @@ nlohmann::json from_yaml(const YAML::Node& node) {
   return nullptr;
 }
 
+// A configuration needs no anchors or aliases, and one alias of an alias of ... expands
+// exponentially ("billion laughs": ten lines, gigabytes of nodes). Scanning the parser's events
+// before building any node refuses them, and a second document, which YAML::Load would ignore.
+class AliasRefusal : public YAML::EventHandler {
+ public:
+  void OnDocumentStart(const YAML::Mark& mark) override {
+    if (++documents_ > 1)
+      throw InvalidInput(where(mark) + ": a second YAML document; a configuration is one document");
+  }
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark& mark, YAML::anchor_t anchor) override { check(mark, anchor); }
+  void OnAlias(const YAML::Mark& mark, YAML::anchor_t) override { refuse(mark); }
+  void OnScalar(const YAML::Mark& mark, const std::string&, YAML::anchor_t anchor,
+                const std::string&) override {
+    check(mark, anchor);
+  }
+  void OnSequenceStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t anchor,
+                       YAML::EmitterStyle::value) override {
+    check(mark, anchor);
+  }
+  void OnSequenceEnd() override {}
+  void OnMapStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t anchor,
+                  YAML::EmitterStyle::value) override {
+    check(mark, anchor);
+  }
+  void OnMapEnd() override {}
+  void OnAnchor(const YAML::Mark& mark, const std::string&) override { refuse(mark); }
+
+ private:
+  static void check(const YAML::Mark& mark, YAML::anchor_t anchor) {
+    if (anchor != YAML::NullAnchor) refuse(mark);
+  }
+  [[noreturn]] static void refuse(const YAML::Mark& mark) {
+    throw InvalidInput(where(mark) +
+                       ": YAML anchors and aliases (& and *) are not allowed in a configuration");
+  }
+  int documents_ = 0;
+};
+
+nlohmann::json from_yaml_text(const std::string& text) {
+  {
+    std::istringstream stream(text);
+    YAML::Parser parser(stream);
+    AliasRefusal refusal;
+    while (parser.HandleNextDocument(refusal)) {
+    }
+  }
+  return from_yaml(YAML::Load(text));
+}
+
 std::string where(const toml::source_region& source) {
   return "line " + std::to_string(source.begin.line) + ", column " +
          std::to_string(source.begin.column);
@@ -127,7 +178,7 @@ nlohmann::json parse_document(std::string_view text, DocumentFormat format) {
       return parse_json(text);
     case DocumentFormat::yaml:
       try {
-        return from_yaml(YAML::Load(std::string(text)));
+        return from_yaml_text(std::string(text));
       } catch (const YAML::Exception& error) {
         throw InvalidInput("malformed YAML: " + where(error.mark) + ": " + error.msg);
       }
