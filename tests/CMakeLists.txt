@@ -39,7 +39,7 @@ if(TARGET kestrel_dualstage)
     KESTREL_GENERATED_DIR="$<TARGET_PROPERTY:kestrel_generated_isp,BINARY_DIR>")
 endif()
 kestrel_test_suite(kestrel_campaign_tests campaign kestrel_campaign)
-kestrel_test_suite(kestrel_cli_tests cli kestrel_lti)
+kestrel_test_suite(kestrel_cli_tests cli kestrel_lti PkgConfig::MATIO)
 if(TARGET kestrel_cli_tests)
   add_dependencies(kestrel_cli_tests kestrel)
   # The MPI campaign tests run `mpirun --oversubscribe` on this machine; they skip without it.

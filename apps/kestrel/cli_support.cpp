@@ -1,12 +1,101 @@
 #include "cli_support.hpp"
 
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <new>
+#include <filesystem>
 #include <iostream>
 #include <sstream>
 
 #include "kestrel/io/atomic_file.hpp"
 
 namespace kestrel::cli {
+
+std::string one_line(std::string text) {
+  for (char& c : text)
+    if (c == '\n' || c == '\r') c = ' ';
+  return text;
+}
+
+namespace {
+
+std::vector<const CLI::App*> parsed_chain(const CLI::App& app) {
+  std::vector<const CLI::App*> chain{&app};
+  for (;;) {
+    const auto subs = chain.back()->get_subcommands();
+    if (subs.empty()) return chain;
+    chain.push_back(subs.front());
+  }
+}
+
+}  // namespace
+
+std::string command_line_name(const CLI::App& app) {
+  std::string name = app.get_name();
+  const auto chain = parsed_chain(app);
+  for (std::size_t k = 1; k < chain.size(); ++k) name += " " + chain[k]->get_name();
+  return name;
+}
+
+std::string input_files(const CLI::App& app) {
+  std::string list;
+  for (const CLI::App* command : parsed_chain(app)) {
+    for (const CLI::Option* option : command->get_options()) {
+      if (option->get_expected_min() == 0) continue;  // a flag
+      const std::string name = option->get_name();
+      if (name == "--out" || name == "--report" || name == "--plot" || name == "--json" ||
+          name == "--write-config")
+        continue;  // outputs
+      for (const std::string& value : option->results()) {
+        std::error_code error;
+        if (!std::filesystem::is_regular_file(value, error)) continue;
+        list += (list.empty() ? "" : ", ") + name + " " + value;
+      }
+    }
+  }
+  return list.empty() ? "the input" : list;
+}
+
+namespace {
+
+const CLI::App* g_app = nullptr;
+char* g_reserve = nullptr;
+constexpr std::size_t kReserveBytes = std::size_t{32} << 20;
+
+void release_reserve_and_throw() {
+  if (g_reserve == nullptr) throw std::bad_alloc();
+  delete[] g_reserve;
+  g_reserve = nullptr;
+  throw std::bad_alloc();
+}
+
+[[noreturn]] void report_and_exit() {
+  std::string what = "unexpected error";
+  try {
+    if (const std::exception_ptr error = std::current_exception()) std::rethrow_exception(error);
+  } catch (const std::bad_alloc&) {
+    what = "out of memory (std::bad_alloc)";
+  } catch (const std::exception& error) {
+    what = error.what();
+  } catch (...) {
+  }
+  const std::string line = (g_app ? command_line_name(*g_app) : std::string("kestrel")) + ": " +
+                           one_line(what) + " processing " +
+                           (g_app ? input_files(*g_app) : std::string("the input")) + "\n";
+  std::fwrite(line.data(), 1, line.size(), stderr);
+  std::_Exit(1);
+}
+
+}  // namespace
+
+void install_out_of_memory_handlers(const CLI::App& app) {
+  g_app = &app;
+  g_reserve = new char[kReserveBytes];
+  std::set_new_handler(release_reserve_and_throw);
+  std::set_terminate(report_and_exit);
+}
 
 CLI::Option* add_model_option(CLI::App& command, std::string& path) {
   return command.add_option("--model,-m", path, "model JSON (Kestrel format or a COMPleib plant)")

@@ -45,6 +45,21 @@ class NoSolution : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// Newlines become spaces: every error is one line on stderr.
+std::string one_line(std::string text);
+// "kestrel dualstage design": the program and the subcommands that were parsed.
+std::string command_line_name(const CLI::App& app);
+// The files named on the parsed subcommands' options ("--model M.json, --frf a.csv"), for a
+// message that must name the input without knowing which command failed; "the input" when none.
+std::string input_files(const CLI::App& app);
+
+// Out of memory is one line naming the input, exit status 1, wherever it happens: a reserve
+// freed at the first failed allocation (which then throws std::bad_alloc) leaves the unwinding
+// memory to release what was built (nlohmann's destructor allocates), and a terminate handler
+// turns an exception that still escapes (from a destructor or a noexcept function) into that
+// line. `app` names the command and its input files.
+void install_out_of_memory_handlers(const CLI::App& app);
+
 // Adds the required "--model FILE" option.
 CLI::Option* add_model_option(CLI::App& command, std::string& path);
 io::ModelFile load_model(const std::string& path);

@@ -14,6 +14,7 @@
 #include "kestrel/dualstage/monte_carlo.hpp"
 #include "kestrel/dualstage/simulation_io.hpp"
 #include "kestrel/io/atomic_file.hpp"
+#include "kestrel/io/model_json.hpp"
 
 namespace kestrel::cli {
 
@@ -201,6 +202,10 @@ void register_dualstage_montecarlo(CLI::App& group) {
       return ds::draw_to_json(ds::failed_draw(scenario, options, static_cast<int>(i), error))
           .dump();
     };
+    task.check_row = [&](std::int64_t i, const std::string& row) {
+      if (ds::draw_from_json(io::parse_json(row), scenario.truth).index != i)
+        throw InvalidInput("its index differs from the run's");
+    };
     const std::filesystem::path out = args->out;
     campaign::RunnerOptions runner;
     runner.threads = args->threads;
@@ -223,7 +228,7 @@ void register_dualstage_montecarlo(CLI::App& group) {
     draws.reserve(outcome.rows.size());
     std::string rows_text;
     for (const std::string& row : outcome.rows) {
-      draws.push_back(ds::draw_from_json(nlohmann::json::parse(row), scenario.truth));
+      draws.push_back(ds::draw_from_json(io::parse_json(row), scenario.truth));
       rows_text += row;
       rows_text += '\n';
     }

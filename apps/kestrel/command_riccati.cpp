@@ -8,43 +8,12 @@
 #include "kestrel/benchmarks/riccati_harness.hpp"
 #include "kestrel/io/atomic_file.hpp"
 #include "kestrel/solvers/riccati.hpp"
+#include "riccati_problem.hpp"
 #include "riccati_sweep.hpp"
 #include "sparse_commands.hpp"
 
 namespace kestrel::cli {
 namespace {
-
-// {"A", "B", "Q", "R"} with optional "S", "E"; or {"A", "G", "Q"}. Unknown fields are errors
-// (a misspelt "s" would otherwise silently drop the cross term).
-solvers::RiccatiProblem problem_from_json(const nlohmann::json& document, const std::string& path) {
-  if (!document.is_object()) throw InvalidInput(path + ": expected a JSON object with A, B, Q, R");
-  for (const auto& [key, value] : document.items()) {
-    (void)value;
-    if (key != "A" && key != "B" && key != "Q" && key != "R" && key != "S" && key != "E" &&
-        key != "G" && key != "name" && key != "description")
-      throw InvalidInput(path + ": unknown field \"" + key + "\" (expected A, B, Q, R, S, E or G)");
-  }
-  auto required = [&](const char* field) -> const nlohmann::json& {
-    if (!document.contains(field)) throw InvalidInput(path + ": missing field \"" + field + "\"");
-    return document.at(field);
-  };
-  solvers::RiccatiProblem p;
-  p.A = io::matrix_from_json(required("A"), "A");
-  const Index n = p.A.rows();
-  p.Q = io::matrix_from_json(required("Q"), "Q", n, n);
-  if (document.contains("G")) {
-    if (document.contains("B") || document.contains("R") || document.contains("S"))
-      throw InvalidInput(path + ": G form: expected no B, R or S next to G");
-    p.G = io::matrix_from_json(document.at("G"), "G", n, n);
-  } else {
-    p.B = io::matrix_from_json(required("B"), "B", n);
-    const Index m = p.B.cols();
-    p.R = io::matrix_from_json(required("R"), "R", m, m);
-    if (document.contains("S")) p.S = io::matrix_from_json(document.at("S"), "S", n, m);
-  }
-  if (document.contains("E")) p.E = io::matrix_from_json(document.at("E"), "E", n, n);
-  return p;
-}
 
 nlohmann::json result_to_json(const solvers::RiccatiResult& r) {
   return {{"status", solvers::to_string(r.status)},
@@ -115,8 +84,7 @@ void register_riccati(CLI::App& app, bool discrete) {
     solvers::RiccatiOptions options;
     options.method = solvers::riccati_method_from_string(args->method);
     options.refine = args->refine;
-    const solvers::RiccatiProblem problem =
-        problem_from_json(io::parse_json(io::read_file(args->in)), args->in);
+    const solvers::RiccatiProblem problem = read_problem(args->in);
     const solvers::RiccatiResult r =
         discrete ? solvers::solve_dare(problem, options) : solvers::solve_care(problem, options);
     // Invalid input: one line, no output file.

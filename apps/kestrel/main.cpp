@@ -1,31 +1,25 @@
 // kestrel: the command line of the Kestrel robust-control toolbox.
 //
-// Exit status: 0 success, 1 invalid input or a failed operation (one line on stderr),
-// 2 usage errors from the parser and results without a solution (care, dare: the JSON with
-// its status is still written).
+// Exit status: 0 success; 1 invalid input, a usage error or a failed operation (one line on
+// stderr); 2 results without a solution (care, dare: the JSON with its status is still written).
 #include <CLI/CLI.hpp>
+#include <cstdlib>
 #include <iostream>
+#include <new>
 
 #include "cli_support.hpp"
 #include "kestrel/solvers/memory_policy.hpp"
-
-namespace {
-
-std::string one_line(std::string text) {
-  for (char& c : text)
-    if (c == '\n') c = ' ';
-  return text;
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   kestrel::solvers::retain_freed_memory();  // see memory_policy.hpp: page faults at n >= 100
   CLI::App app{"Kestrel: robust-control design toolbox", "kestrel"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "kestrel 0.1.0");
+  app.footer(
+      "Exit status: 0 success; 1 invalid input, usage error or failure (one line on stderr); "
+      "2 no solution (care, dare: the result is still written).");
   app.failure_message([](const CLI::App*, const CLI::Error& e) {
-    return "kestrel: " + one_line(e.what()) + " (see --help)\n";
+    return "kestrel: " + kestrel::cli::one_line(e.what()) + " (see --help)\n";
   });
   kestrel::cli::register_info(app);
   kestrel::cli::register_poles(app);
@@ -46,19 +40,31 @@ int main(int argc, char** argv) {
   kestrel::cli::register_codegen(app);
   kestrel::cli::register_design_pipeline(app);
 
-  std::string command = "kestrel";
+  kestrel::cli::install_out_of_memory_handlers(app);
+  auto fail = [&](const std::string& message, int status) {
+    std::cerr << kestrel::cli::command_line_name(app) << ": " << kestrel::cli::one_line(message)
+              << '\n';
+    return status;
+  };
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help and --version exit 0; every usage error is status 1 like any other bad input.
+    return app.exit(e) == 0 ? 0 : 1;
   } catch (const kestrel::cli::NoSolution& e) {
-    for (const CLI::App* sub : app.get_subcommands()) command += " " + sub->get_name();
-    std::cerr << command << ": " << one_line(e.what()) << '\n';
-    return 2;
+    return fail(e.what(), 2);
+  } catch (const std::bad_alloc&) {
+    fail("out of memory reading or processing " + kestrel::cli::input_files(app) +
+             " (std::bad_alloc)",
+         1);
+    // Skip the exit handlers: OpenBLAS's shutdown waits for a worker that retries a failed
+    // buffer allocation for ever when the address space is exhausted.
+    std::cout.flush();
+    std::_Exit(1);
   } catch (const std::exception& e) {
-    for (const CLI::App* sub : app.get_subcommands()) command += " " + sub->get_name();
-    std::cerr << command << ": " << one_line(e.what()) << '\n';
-    return 1;
+    return fail(e.what(), 1);
+  } catch (...) {
+    return fail("unexpected error processing " + kestrel::cli::input_files(app), 1);
   }
   return 0;
 }

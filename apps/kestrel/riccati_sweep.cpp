@@ -232,6 +232,14 @@ void run_riccati_sweep(const RiccatiSweepArgs& args) {
     row["point"] = point_json(i);
     return row.dump();
   };
+  // A resumed row must be the one run(i) would write: its index and point, and the fields the
+  // summary reads.
+  task.check_row = [&](std::int64_t i, const std::string& text) {
+    const json row = io::parse_json(text);
+    if (row.at("index") != i || row.at("point") != point_json(i))
+      throw InvalidInput("its index or point differs from run " + std::to_string(i));
+    if (row.at("status").get<std::string>() != "error") row_from_json(row);
+  };
   task.error_row = [&](std::int64_t i, const std::string& error) {
     return json{{"index", i}, {"point", point_json(i)}, {"status", "error"}, {"error", error}}
         .dump();
@@ -260,7 +268,7 @@ void run_riccati_sweep(const RiccatiSweepArgs& args) {
     per_method[name] = {{"runs", 0}, {"ok", 0}, {"failed", 0}, {"max_relative_residual", 0.0}};
   for (const std::string& text : outcome.rows) {
     rows_text += text + "\n";
-    const json row = json::parse(text);
+    const json row = io::parse_json(text);
     const std::string method = row.at("point").at("method").get<std::string>();
     json& m = per_method[method];
     m["runs"] = m["runs"].get<int>() + 1;

@@ -143,7 +143,7 @@ TEST_F(Cli, BadInputGivesOneLineAndWritesNothing) {
                         "uniform");
   EXPECT_FALSE(fs::exists(out));
   const RunResult usage = run("freqresp --no-such-option");
-  EXPECT_NE(usage.exit_code, 0);
+  EXPECT_EQ(usage.exit_code, 1);  // usage errors exit 1 like other bad input (README)
   EXPECT_EQ(std::count(usage.err.begin(), usage.err.end(), '\n'), 1) << usage.err;
 }
 

@@ -134,8 +134,8 @@ TEST_F(WeightsCli, CentreOfTheCloudIsTheNominalWhenAsked) {
   EXPECT_LE(centre, nominal);
   expect_one_line_error(run("weights fit" + gimbal_runs(1) + " --order 1"),
                         "give --nominal MODEL.json or --centre minimax|mean");
-  // CLI11's own validation exits with its status (105), on one line naming the option.
-  expect_one_line(run("weights fit" + gimbal_runs(1) + " --centre median"), 105,
+  // CLI11's own validation is a usage error: exit status 1, on one line naming the option.
+  expect_one_line(run("weights fit" + gimbal_runs(1) + " --centre median"), 1,
                   "--centre: median not in {minimax,mean}");
 }
 
@@ -166,9 +166,9 @@ TEST_F(WeightsCli, ControllerGivesTheClosedLoopCostOfTheFit) {
   EXPECT_FALSE(unstable["stable"].get<bool>());
   EXPECT_TRUE(unstable["fit_hinf"].is_null());
   EXPECT_NE(unstable["message"].get<std::string>().find("unstable"), std::string::npos);
-  // The controller needs a nominal model (not the cloud's centre); CLI11 exits 107 for that.
+  // The controller needs a nominal model (not the cloud's centre); a usage error, status 1.
   expect_one_line(
-      run("weights fit" + gimbal_runs(1) + " --centre minimax --controller " + k.string()), 107,
+      run("weights fit" + gimbal_runs(1) + " --centre minimax --controller " + k.string()), 1,
       "--controller requires --nominal");
 }
 

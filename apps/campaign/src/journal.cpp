@@ -60,7 +60,16 @@ std::vector<std::string> read_journal(const std::filesystem::path& journal, cons
       throw InvalidInput(name + " line " + std::to_string(line) + ": expected '<run index below " +
                          std::to_string(task.runs) + "><TAB><row>'");
     std::string& row = rows[static_cast<std::size_t>(index)];
-    if (row.empty()) row = content.substr(tab + 1);  // a run written twice keeps its first row
+    if (!row.empty()) continue;  // a run written twice keeps its first row
+    row = content.substr(tab + 1);
+    if (task.check_row) {
+      try {
+        task.check_row(index, row);
+      } catch (const std::exception& error) {
+        throw InvalidInput(name + " line " + std::to_string(line) + ": not a row this campaign "
+                           "writes (" + error.what() + "); remove the journal or run without --resume");
+      }
+    }
   }
   if (line == 0) throw InvalidInput(name + ": empty journal (no header line)");
   return rows;

@@ -49,6 +49,9 @@ struct Task {
   std::function<std::string(std::int64_t index)> run;
   // The row recorded for run i when run(i) threw; error is the exception's what().
   std::function<std::string(std::int64_t index, const std::string& error)> error_row;
+  // Checks a row read back from the journal on --resume and throws on one that run() could
+  // not have written (an edited or damaged journal); unset: rows are taken as they are.
+  std::function<void(std::int64_t index, const std::string& row)> check_row;
 };
 
 struct RunnerOptions {
