@@ -31,6 +31,8 @@ endif()
 if(KESTREL_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
 endif()
-if(KESTREL_BUILD_FUZZERS)
+# The fuzz targets: libFuzzer programs (KESTREL_BUILD_FUZZERS) and, with the tests, their
+# corpus replayed by ctest.
+if(KESTREL_BUILD_FUZZERS OR KESTREL_BUILD_TESTS)
   add_subdirectory(fuzz)
 endif()

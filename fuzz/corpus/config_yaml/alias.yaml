@@ -1,0 +1,2 @@
+controller: &c {sample_time: 2e-4}
+other: *c
