@@ -427,7 +427,7 @@ TEST_F(MatFiles, BadVariablesAreNamed) {
             ": variable 'w': expected a vector, got 2 x 2");
   const auto text = directory_ / "not.mat";
   io::write_file_atomically(text, "freq_hz,re,im\n1,1,0\n");
-  EXPECT_EQ(message(text), ": cannot open as a MATLAB .mat file (v5 or v7.3)");
+  EXPECT_EQ(message(text), ": cannot open as a MATLAB .mat file (v4, v5 or v7.3)");
 }
 
 TEST_F(MatFiles, WriteThenReadIsBitExact) {
