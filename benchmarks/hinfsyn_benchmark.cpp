@@ -4,7 +4,13 @@
 // gamma is checked independently: the closed loop (SB10AD's AC..DC, Kestrel's lft_lower) must
 // be stable, and its ||T_zw||inf (hinf_norm) is printed next to the gamma claimed.
 //
-//   build/release/bin/kestrel_hinfsyn_benchmark [COMPleib json folder] [PLANT ...]
+// With --regularize (first argument) both get the same eps-regularized plant where the D12 or
+// D21 side is singular (Kestrel's --regularize auto, eps = 1e-4; SB10AD needs full-rank D12,
+// D21, so it gets the augmented plant built here by the same rule). PLANT "all" = every plant
+// in the folder up to n = 300.
+//
+//   build/release/bin/kestrel_hinfsyn_benchmark [--regularize] [COMPleib json folder] [PLANT ...]
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -13,6 +19,7 @@
 
 #include "kestrel/io/model_json.hpp"
 #include "kestrel/lti/analysis.hpp"
+#include "kestrel/lti/assumptions.hpp"
 #include "kestrel/lti/hinf_norm.hpp"
 #include "kestrel/lti/hinf_synthesis.hpp"
 #include "kestrel/lti/interconnect.hpp"
@@ -92,19 +99,66 @@ Sb10adRun run_sb10ad(const StateSpace& P, int ncon, int nmeas, double gamma0, do
 
 }  // namespace
 
+// The eps-regularized plant of hinf_output_feedback (z += [eps x; eps u] on a singular D12
+// side, w += [eps state noise, eps measurement noise] on a singular D21 side).
+StateSpace regularized(const StateSpace& P, Index nmeas, Index ncon, double eps, bool* changed) {
+  using namespace kestrel::lti;
+  const Index n = P.num_states(), nw = P.num_inputs() - ncon, nz = P.num_outputs() - nmeas;
+  const Matrix A = P.A(), B1 = P.B().leftCols(nw), B2 = P.B().rightCols(ncon);
+  const Matrix C1 = P.C().topRows(nz), C2 = P.C().bottomRows(nmeas);
+  const Matrix D11 = P.D().topLeftCorner(nz, nw), D12 = P.D().topRightCorner(nz, ncon);
+  const Matrix D21 = P.D().bottomLeftCorner(nmeas, nw), D22 = P.D().bottomRightCorner(nmeas, ncon);
+  const bool z_side = !check_full_column_rank("D12", D12, C1).holds ||
+                      !check_no_axis_zeros("z", A, B2, C1, D12).holds;
+  const bool w_side = !check_full_column_rank("D21", D21.transpose(), B1.transpose()).holds ||
+                      !check_no_axis_zeros("w", A, B1, C2, D21).holds;
+  *changed = z_side || w_side;
+  const Index rz = z_side ? n + ncon : 0, rw = w_side ? n + nmeas : 0;
+  Matrix B(n, nw + rw + ncon), C(nz + rz + nmeas, n), D = Matrix::Zero(C.rows(), B.cols());
+  B.setZero();
+  C.setZero();
+  B.leftCols(nw) = B1;
+  if (w_side) B.middleCols(nw, n) = eps * Matrix::Identity(n, n);
+  B.rightCols(ncon) = B2;
+  C.topRows(nz) = C1;
+  if (z_side) C.middleRows(nz, n) = eps * Matrix::Identity(n, n);
+  C.bottomRows(nmeas) = C2;
+  D.topLeftCorner(nz, nw) = D11;
+  D.topRightCorner(nz, ncon) = D12;
+  if (z_side) D.block(nz + n, nw + rw, ncon, ncon) = eps * Matrix::Identity(ncon, ncon);
+  D.bottomLeftCorner(nmeas, nw) = D21;
+  if (w_side) D.block(nz + rz, nw + n, nmeas, nmeas) = eps * Matrix::Identity(nmeas, nmeas);
+  D.bottomRightCorner(nmeas, ncon) = D22;
+  return StateSpace(A, B, C, D);
+}
+
 int main(int argc, char** argv) {
-  const std::filesystem::path dir = argc > 1 ? argv[1] : "../shared/compleib/json";
+  int first = 1;
+  const bool regularize = argc > 1 && std::string(argv[1]) == "--regularize";
+  if (regularize) ++first;
+  const std::filesystem::path dir = argc > first ? argv[first] : "../shared/compleib/json";
   std::vector<std::string> plants;
-  for (int i = 2; i < argc; ++i) plants.emplace_back(argv[i]);
+  for (int i = first + 1; i < argc; ++i) plants.emplace_back(argv[i]);
   if (plants.empty()) plants = {"AC4", "AC8", "HE5", "NN13", "NN14", "CDP"};
+  if (plants.size() == 1 && plants[0] == "all") {
+    plants.clear();
+    for (const auto& entry : std::filesystem::directory_iterator(dir))
+      if (entry.path().extension() == ".json") plants.push_back(entry.path().stem().string());
+    std::sort(plants.begin(), plants.end());
+  }
   std::printf("%-6s %4s | %13s %13s %9s | %13s %13s %9s %5s | %7s\n", "plant", "n", "kestrel gamma",
               "||T_zw||inf", "seconds", "SB10AD gamma", "||T_zw||inf", "seconds", "info", "ratio");
   for (const std::string& name : plants) {
     const kestrel::io::ModelFile file = kestrel::io::read_model(dir / (name + ".json"));
     const StateSpace& P = file.model;
+    if (P.num_states() > 300) continue;
     const Index ncon = file.partition->ncon, nmeas = file.partition->nmeas;
     kestrel::lti::HinfSynthesisOptions options;
     options.relative_tolerance = 1e-6;
+    options.suboptimality = 1e-3;
+    if (regularize) options.regularization = -1.0;
+    bool changed = false;
+    const StateSpace P_reference = regularize ? regularized(P, nmeas, ncon, 1e-4, &changed) : P;
     kestrel::lti::OutputFeedbackResult result;
     const double t_kestrel = seconds_per_call(
         [&] { result = kestrel::lti::hinf_output_feedback(P, nmeas, ncon, options); });
@@ -118,7 +172,7 @@ int main(int argc, char** argv) {
     const double gamma0 = 10.0 * (result.ok() ? result.gamma_opt : 1.0);
     const double gtol = 1e-6 * (result.ok() ? result.gamma_opt : 1.0);
     const double t_slicot = seconds_per_call(
-        [&] { sb = run_sb10ad(P, static_cast<int>(ncon), static_cast<int>(nmeas), gamma0, gtol); });
+        [&] { sb = run_sb10ad(P_reference, static_cast<int>(ncon), static_cast<int>(nmeas), gamma0, gtol); });
     std::printf(" %13.8g %13.8g %9.4f %5d | %7.2f\n", sb.gamma, sb.closed_loop, t_slicot, sb.info,
                 t_kestrel / t_slicot);
 #else

@@ -8,12 +8,18 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <sstream>
 
+#include <Eigen/SVD>
+
 #include "cli_support.hpp"
 #include "kestrel/io/synthesis_json.hpp"
+#include "kestrel/lti/hinf_norm.hpp"
 #include "kestrel/lti/hinf_synthesis.hpp"
+#include "kestrel/lti/interconnect.hpp"
+#include "kestrel/lti/analysis.hpp"
 
 namespace kestrel::cli {
 
@@ -147,15 +153,113 @@ const std::map<std::string, double>& compleib_references() {
 }
 
 struct BenchArgs {
-  std::string suite = "compleib", data = "../shared/compleib/json", plants, json;
+  std::string suite = "compleib", data = "../shared/compleib/json", plants, json, regularize;
   double rel_tol = 1e-6;
 };
 
+// Independent evidence for a refusal, computed here from the plant and the witness the
+// synthesis named (not by lti/assumptions): the smallest singular value, relative to the norm
+// of the data, of the matrix that must lose rank if the assumption really fails.
+//   stabilizable / detectable: PBH [A - lambda I, B2] / [A - lambda I; C2] at each named mode,
+//     which must also not be stable (Re lambda >= -1e-8 max(1, |lambda|));
+//   D12 / D21 rank: sigma_min(D12) / ||[C1 D12]||_2 (D21 with B1');
+//   axis zeros: the Rosenbrock matrix [A - jwI, B; C, D] at w = Im z.
+// Confirmed when that number is at most kEvidenceTolerance (1e-8, about sqrt(eps): a multiple
+// mode is only resolved to that).
+constexpr double kEvidenceTolerance = 1e-8;
+
+double sigma_min_relative(const ComplexMatrix& M, double scale) {
+  if (M.size() == 0) return 0.0;
+  const Eigen::BDCSVD<ComplexMatrix> svd(M);
+  const Index k = std::min(M.rows(), M.cols());
+  return svd.singularValues()(k - 1) / std::max(scale, std::numeric_limits<double>::min());
+}
+
+struct Evidence {
+  bool confirmed = false;
+  std::string text;
+};
+
+Evidence refusal_evidence(const lti::StateSpace& P, Index nmeas, Index ncon,
+                          const lti::AssumptionCheck& check) {
+  const Index n = P.num_states(), nw = P.num_inputs() - ncon, nz = P.num_outputs() - nmeas;
+  const Matrix& A = P.A();
+  const Matrix B1 = P.B().leftCols(nw), B2 = P.B().rightCols(ncon);
+  const Matrix C1 = P.C().topRows(nz), C2 = P.C().bottomRows(nmeas);
+  const Matrix D12 = P.D().topRightCorner(nz, ncon), D21 = P.D().bottomLeftCorner(nmeas, nw);
+  Evidence e;
+  char buffer[160];
+  auto worst = [&](double value, const std::string& what) {
+    std::snprintf(buffer, sizeof buffer, "%s%s = %.2e", e.text.empty() ? "" : "; ", what.c_str(),
+                  value);
+    e.text += buffer;
+    return value;
+  };
+  const std::string& name = check.name;
+  if (name.find("stabilizable") != std::string::npos ||
+      name.find("detectable") != std::string::npos) {
+    const bool dual = name.find("detectable") != std::string::npos;
+    const Matrix M = dual ? C2 : B2;
+    // [A B2] or [A; C2] (Eigen's comma initializer stacks by the target's shape).
+    Matrix data = dual ? Matrix(n + M.rows(), n) : Matrix(n, n + M.cols());
+    data << A, M;
+    e.confirmed = !check.witnesses.empty();
+    for (const Complex& lambda : check.witnesses) {
+      ComplexMatrix pencil = dual ? ComplexMatrix(n + M.rows(), n) : ComplexMatrix(n, n + M.cols());
+      ComplexMatrix shifted = A.cast<Complex>();
+      shifted.diagonal().array() -= lambda;
+      pencil << shifted, M.cast<Complex>();
+      const double pbh = worst(sigma_min_relative(pencil, data.norm()), "PBH");
+      const bool not_stable = lambda.real() >= -1e-8 * std::max(1.0, std::abs(lambda));
+      e.confirmed = e.confirmed && pbh <= kEvidenceTolerance && not_stable;
+    }
+    return e;
+  }
+  if (name.find("D12") == 0 || name.find("D21") == 0) {
+    const bool d12 = name.find("D12") == 0;
+    const Matrix D = d12 ? D12 : Matrix(D21.transpose());
+    const Matrix M = d12 ? C1 : Matrix(B1);
+    Matrix MD(D.rows(), M.cols() + D.cols());
+    MD << M, D;
+    if (D.rows() < D.cols()) {
+      e.confirmed = true;
+      e.text = "fewer rows than columns";
+      return e;
+    }
+    const double scale = Eigen::JacobiSVD<Matrix>(MD).singularValues()(0);
+    e.confirmed = worst(sigma_min_relative(D.cast<Complex>(), scale), "sigma_min") <= 1e-10;
+    return e;
+  }
+  if (name.find("zeros") != std::string::npos) {
+    const bool side12 = name.find("B2; C1, D12") != std::string::npos;
+    const Matrix& B = side12 ? B2 : B1;
+    const Matrix& C = side12 ? C1 : C2;
+    const Matrix& D = side12 ? D12 : D21;
+    Matrix S(n + C.rows(), n + B.cols());
+    S << A, B, C, D;
+    e.confirmed = !check.witnesses.empty();
+    for (const Complex& z : check.witnesses) {
+      ComplexMatrix R = S.cast<Complex>();
+      R.topLeftCorner(n, n).diagonal().array() -= Complex(0.0, z.imag());
+      const double value = worst(sigma_min_relative(R, S.norm()), "Rosenbrock sigma_min");
+      e.confirmed = e.confirmed && value <= kEvidenceTolerance;
+    }
+    return e;
+  }
+  e.text = "no independent test for this assumption";
+  return e;
+}
+
 // Every COMPleib plant (or the chosen ones) through hinf_output_feedback: the regular ones are
-// iterated, the others answered with the failed assumption; one table row per plant.
+// iterated, the others answered with the failed assumption; one table row per plant, classed
+//   solved   status ok and the controller passes the closed-loop check here (stable,
+//            ||T_zw||_inf <= gamma (1 + 1e-6) by hinf_norm on lft_lower of the plant as given);
+//   refused  an assumption failed and refusal_evidence confirms it;
+//   wrong    anything else (infeasible, not converged, verification failed, unconfirmed).
 void run_bench(const BenchArgs& args) {
   if (args.suite != "compleib")
     throw InvalidInput("--suite: expected compleib, got \"" + args.suite + "\"");
+  const double regularization = parse_regularization(args.regularize);
   const std::filesystem::path dir(args.data);
   if (!std::filesystem::is_directory(dir))
     throw InvalidInput("--data: no folder " + dir.string() + " (the COMPleib json folder)");
@@ -175,49 +279,80 @@ void run_bench(const BenchArgs& args) {
   }
   nlohmann::json rows = nlohmann::json::array();
   std::ostringstream table;
-  char line[512];
-  std::snprintf(line, sizeof line, "%-6s %4s  %-19s %14s %12s %10s %14s %6s %9s\n", "plant", "n",
-                "status", "gamma_opt", "reference", "rel.diff", "||T_zw||inf", "tests", "seconds");
+  char line[1024];
+  std::snprintf(line, sizeof line, "%-6s %4s  %-19s %-7s %14s %12s %10s %14s %8s %6s %9s  %s\n",
+                "plant", "n", "status", "class", "gamma_opt", "reference", "rel.diff",
+                "||T_zw||inf", "eps", "tests", "seconds", "evidence");
   table << line;
+  std::map<std::string, int> counts;
   for (const std::string& name : names) {
     const io::ModelFile file = io::read_model(dir / (name + ".json"));
+    const Index nmeas = file.partition->nmeas, ncon = file.partition->ncon;
     lti::HinfSynthesisOptions options;
     options.relative_tolerance = args.rel_tol;
     options.suboptimality = 1e-3;
+    options.regularization = regularization;
     const auto start = std::chrono::steady_clock::now();
     const lti::OutputFeedbackResult r =
-        lti::hinf_output_feedback(file.model, file.partition->nmeas, file.partition->ncon, options);
+        lti::hinf_output_feedback(file.model, nmeas, ncon, options);
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     const auto ref = compleib_references().find(name);
     const double reference = ref == compleib_references().end() ? lti::kNotComputed : ref->second;
     const double diff = r.gamma_opt / reference - 1.0;
-    std::string status = lti::to_string(r.status);
-    if (r.status == lti::HinfSynthesisStatus::assumption_failed)
+    std::string status = lti::to_string(r.status), verdict = "wrong", evidence;
+    double loop_norm = lti::kNotComputed;
+    if (r.ok()) {
+      const lti::StateSpace loop = lti::lft_lower(file.model, r.controller, nmeas, ncon);
+      if (lti::is_stable(loop)) loop_norm = lti::hinf_norm(loop).norm;
+      if (loop_norm <= r.gamma * (1.0 + 1e-6)) verdict = "solved";
+      evidence = "independent ||T_zw||inf / gamma = " + format_double(loop_norm / r.gamma);
+    } else if (r.status == lti::HinfSynthesisStatus::assumption_failed) {
       for (const auto& c : r.assumptions)
         if (!c.holds) {
           status += ": " + c.name.substr(0, c.name.find(' ', 4));
+          const Evidence e = refusal_evidence(file.model, nmeas, ncon, c);
+          verdict = e.confirmed ? "refused" : "wrong";
+          evidence = c.name + ": " + e.text;
           break;
         }
-    std::snprintf(line, sizeof line, "%-6s %4ld  %-19s %14.8g %12.8g %10.2e %14.8g %6zu %9.3f\n",
+    } else {
+      evidence = r.message.substr(0, 160);
+    }
+    ++counts[verdict];
+    std::snprintf(line, sizeof line,
+                  "%-6s %4ld  %-19s %-7s %14.8g %12.8g %10.2e %14.8g %8.1e %6zu %9.3f  %s\n",
                   name.c_str(), static_cast<long>(file.model.num_states()),
-                  status.substr(0, 19).c_str(), r.gamma_opt, reference, diff, r.closed_loop_hinf,
-                  r.log.size(), seconds);
+                  status.substr(0, 19).c_str(), verdict.c_str(), r.gamma_opt, reference, diff,
+                  loop_norm, r.regularization, r.log.size(), seconds, evidence.c_str());
     table << line;
     rows.push_back({{"plant", name},
                     {"n", file.model.num_states()},
                     {"status", lti::to_string(r.status)},
+                    {"class", verdict},
+                    {"evidence", evidence},
                     {"message", r.message},
                     {"gamma_opt", number_to_json(r.gamma_opt)},
+                    {"gamma", number_to_json(r.gamma)},
+                    {"regularization", r.regularization},
                     {"reference", number_to_json(reference)},
                     {"closed_loop_hinf", number_to_json(r.closed_loop_hinf)},
+                    {"independent_closed_loop_hinf", number_to_json(loop_norm)},
                     {"gamma_tests", r.log.size()},
                     {"seconds", seconds}});
   }
+  std::snprintf(line, sizeof line, "solved %d, refused (confirmed) %d, wrong %d of %zu plants\n",
+                counts["solved"], counts["refused"], counts["wrong"], names.size());
+  table << line;
   emit("", table.str());
   if (!args.json.empty())
-    emit_json(args.json,
-              {{"suite", args.suite}, {"relative_tolerance", args.rel_tol}, {"rows", rows}});
+    emit_json(args.json, {{"suite", args.suite},
+                          {"relative_tolerance", args.rel_tol},
+                          {"regularize", args.regularize.empty() ? "none" : args.regularize},
+                          {"solved", counts["solved"]},
+                          {"refused", counts["refused"]},
+                          {"wrong", counts["wrong"]},
+                          {"rows", rows}});
 }
 
 }  // namespace
@@ -232,6 +367,8 @@ void register_bench_hinfsyn(CLI::App& bench) {
   command->add_option("--rel-tol", args->rel_tol, "relative tolerance of the bisection")
       ->check(CLI::Range(1e-14, 0.5));
   command->add_option("--json", args->json, "also write the rows as JSON");
+  command->add_option("--regularize", args->regularize,
+                      "singular D12 / D21: eps > 0, or auto (as hinfsyn --regularize)");
   command->callback([args] { run_bench(*args); });
 }
 

@@ -1,5 +1,7 @@
 #include "kestrel/lti/analysis.hpp"
 
+#include "kestrel/lti/assumptions.hpp"
+
 #include <lapacke.h>
 
 #include <algorithm>
@@ -29,10 +31,6 @@ double validated_tolerance(double tolerance, std::string_view name) {
     throw_invalid(name, os.str());
   }
   return tolerance;
-}
-
-bool is_stable_value(const Complex& lambda, bool discrete) {
-  return discrete ? std::abs(lambda) < 1.0 : lambda.real() < 0.0;
 }
 
 Index numerical_rank(const Eigen::JacobiSVD<Matrix>& svd, double tolerance) {
@@ -206,24 +204,32 @@ Quadruple transposed(const Quadruple& s) {
   return {s.A.transpose(), s.C.transpose(), s.B.transpose(), s.D.transpose()};
 }
 
-// Generalized eigenvalues alpha / beta of (Af, Bf) by LAPACK dggev; |beta| in beta_abs.
+// Generalized eigenvalues alpha / beta of (Af, Bf) by LAPACK dggevx (no balancing), |beta| in
+// beta_abs and the reciprocal condition numbers RCONDE in rcond (the chordal distance of a
+// computed eigenvalue to an exact one is at most ||(dA, dB)||_F / rcond to first order).
 // Complex pairs are made exactly conjugate so that sorting is deterministic.
-ComplexVector generalized_eigenvalues(Matrix Af, Matrix Bf, Vector& beta_abs, lapack_int& info) {
+ComplexVector generalized_eigenvalues(Matrix Af, Matrix Bf, Vector& beta_abs, Vector& rcond,
+                                      lapack_int& info) {
   const Index n = Af.rows();
   const lapack_int ld = static_cast<lapack_int>(std::max<Index>(1, n));
-  Vector alphar(n), alphai(n), beta(n);
-  double dummy = 0.0;
-  info =
-      LAPACKE_dggev(LAPACK_COL_MAJOR, 'N', 'N', static_cast<lapack_int>(n), Af.data(), ld,
-                    Bf.data(), ld, alphar.data(), alphai.data(), beta.data(), &dummy, 1, &dummy, 1);
+  Vector alphar(n), alphai(n), beta(n), lscale(n), rscale(n), rconde(n), rcondv(n);
+  Matrix VL(std::max<Index>(1, n), std::max<Index>(1, n)), VR(VL.rows(), VL.cols());
+  lapack_int ilo = 0, ihi = 0;
+  double abnrm = 0.0, bbnrm = 0.0;
+  info = LAPACKE_dggevx(LAPACK_COL_MAJOR, 'N', 'V', 'V', 'E', static_cast<lapack_int>(n),
+                        Af.data(), ld, Bf.data(), ld, alphar.data(), alphai.data(), beta.data(),
+                        VL.data(), ld, VR.data(), ld, &ilo, &ihi, lscale.data(), rscale.data(),
+                        &abnrm, &bbnrm, rconde.data(), rcondv.data());
   beta_abs = beta.cwiseAbs();
+  rcond = rconde;
   ComplexVector values(n);
   for (Index i = 0; i < n; ++i) {
     values(i) = Complex(alphar(i), alphai(i)) / beta(i);
     if (alphai(i) > 0.0 && i + 1 < n) {
-      // dggev stores a pair consecutively, positive imaginary part first.
+      // dggevx stores a pair consecutively, positive imaginary part first.
       values(i + 1) = std::conj(values(i));
       beta_abs(i + 1) = beta_abs(i);
+      rcond(i + 1) = rcond(i);
       ++i;
     }
   }
@@ -255,6 +261,33 @@ ComplexVector sorted_eigenvalues(const Matrix& A) {
 }
 
 ComplexVector poles(const StateSpace& sys) { return sorted_eigenvalues(sys.A()); }
+
+Vector eigenvalue_error_bounds(const ComplexVector& values, const Vector& first_order,
+                               double backward_error, double norm) {
+  const Index k = values.size();
+  Vector bounds = first_order;
+  if (!(norm > 0.0) || !(backward_error > 0.0)) return bounds;
+  // Order-2 Hoelder radius: how far a double eigenvalue can split under the backward error.
+  const double radius = 2.0 * std::sqrt(backward_error * norm);
+  for (Index i = 0; i < k; ++i) {
+    Complex mean = 0.0;
+    Index cluster = 0;
+    for (Index j = 0; j < k; ++j) {
+      if (std::abs(values(j) - values(i)) > radius) continue;
+      mean += values(j);
+      ++cluster;
+    }
+    if (cluster < 2) continue;
+    mean /= double(cluster);
+    double spread = 0.0;
+    for (Index j = 0; j < k; ++j)
+      if (std::abs(values(j) - values(i)) <= radius)
+        spread = std::max(spread, std::abs(values(j) - mean));
+    const double cluster_bound = 2.0 * spread + 10.0 * double(cluster) * backward_error;
+    bounds(i) = std::min(bounds(i), cluster_bound);
+  }
+  return bounds;
+}
 
 double stability_margin(const StateSpace& sys) {
   const ComplexVector p = poles(sys);
@@ -365,9 +398,9 @@ ZerosResult invariant_zeros(const StateSpace& sys, const ZerosOptions& options) 
   AB << s.A, s.B;
   const Matrix Af = (AB * Z).leftCols(nf);
   const Matrix Bf = Z.topLeftCorner(nf, nf);
-  Vector beta_abs;
+  Vector beta_abs, rcond;
   lapack_int info = 0;
-  const ComplexVector values = generalized_eigenvalues(Af, Bf, beta_abs, info);
+  const ComplexVector values = generalized_eigenvalues(Af, Bf, beta_abs, rcond, info);
   if (info != 0) {
     result.status = ZerosStatus::kQzFailed;
     std::ostringstream os;
@@ -377,15 +410,43 @@ ZerosResult invariant_zeros(const StateSpace& sys, const ZerosOptions& options) 
     return result;
   }
   const double infinite_tolerance = 100.0 * double(nf) * kEps * Bf.norm();
-  std::vector<Complex> finite;
+  // Backward error of the orthogonal reduction and the QZ iteration: (n + p) eps ||S||_F
+  // (the entries the rank decisions zero are rounding of that size in practice; the rank
+  // tolerance is only their ceiling).
+  const double backward = double(n + p) * kEps * system.norm();
+  std::vector<std::pair<Complex, double>> finite;
   for (Index i = 0; i < nf; ++i) {
-    if (beta_abs(i) <= infinite_tolerance)
+    if (beta_abs(i) <= infinite_tolerance) {
       ++result.num_infinite;
-    else
-      finite.push_back(values(i));
+      continue;
+    }
+    // Chordal bound c = 10 backward / rcond (10: it is a first-order estimate);
+    // |dz| <= c (1 + |z|^2) / (1 - c sqrt(1 + |z|^2)).
+    const double c = rcond(i) > 0.0 ? 10.0 * backward / rcond(i) : kInf;
+    const double w = std::sqrt(1.0 + std::norm(values(i)));
+    const double bound = c * w < 1.0 ? c * w * w / (1.0 - c * w) : kInf;
+    finite.emplace_back(values(i), bound);
   }
-  result.zeros = Eigen::Map<ComplexVector>(finite.data(), static_cast<Index>(finite.size()));
-  sort_complex(result.zeros);
+  {
+    ComplexVector z(static_cast<Index>(finite.size()));
+    Vector first(z.size());
+    for (Index i = 0; i < z.size(); ++i) {
+      z(i) = finite[static_cast<std::size_t>(i)].first;
+      first(i) = finite[static_cast<std::size_t>(i)].second;
+    }
+    const Vector bounds = eigenvalue_error_bounds(z, first, backward, system.norm());
+    for (Index i = 0; i < z.size(); ++i) finite[static_cast<std::size_t>(i)].second = bounds(i);
+  }
+  std::sort(finite.begin(), finite.end(), [](const auto& a, const auto& b) {
+    if (a.first.real() != b.first.real()) return a.first.real() < b.first.real();
+    return a.first.imag() < b.first.imag();
+  });
+  result.zeros.resize(static_cast<Index>(finite.size()));
+  result.error_bounds.resize(static_cast<Index>(finite.size()));
+  for (std::size_t i = 0; i < finite.size(); ++i) {
+    result.zeros(static_cast<Index>(i)) = finite[i].first;
+    result.error_bounds(static_cast<Index>(i)) = finite[i].second;
+  }
   std::ostringstream os;
   os << result.zeros.size() << " finite zero(s) from a reduced pencil of order " << nf;
   result.message = os.str();
@@ -412,18 +473,19 @@ StructureForm observability(const StateSpace& sys, const StructureOptions& optio
   return form;
 }
 
+// The decision lives in assumptions.cpp (one rule for the syntheses and the analysis).
 bool is_stabilizable(const StateSpace& sys, const StructureOptions& options) {
-  const StructureForm form = controllability(sys, options);
-  for (Index k = 0; k < form.hidden_modes.size(); ++k)
-    if (!is_stable_value(form.hidden_modes(k), sys.is_discrete())) return false;
-  return true;
+  StabilizabilityOptions o;
+  o.discrete = sys.is_discrete();
+  o.staircase_tolerance = validated_tolerance(options.tolerance, "options.tolerance");
+  return check_stabilizable("stabilizable", sys.A(), sys.B(), o).holds;
 }
 
 bool is_detectable(const StateSpace& sys, const StructureOptions& options) {
-  const StructureForm form = observability(sys, options);
-  for (Index k = 0; k < form.hidden_modes.size(); ++k)
-    if (!is_stable_value(form.hidden_modes(k), sys.is_discrete())) return false;
-  return true;
+  StabilizabilityOptions o;
+  o.discrete = sys.is_discrete();
+  o.staircase_tolerance = validated_tolerance(options.tolerance, "options.tolerance");
+  return check_detectable("detectable", sys.A(), sys.C(), o).holds;
 }
 
 StateSpace minimal_realization(const StateSpace& sys, double tolerance) {

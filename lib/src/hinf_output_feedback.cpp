@@ -4,17 +4,18 @@
 //  1. discrete plants: bilinear transform to continuous time (d2c Tustin keeps the transfer
 //     function on the boundary, hence every H-inf norm), and back for the controller;
 //  2. D22 split off (loop shift): design K0 for D22 = 0, then K = K0 (I + D22 K0)^-1;
-//  3. the structural assumptions, each named; optional eps-regularization of D12 / D21;
+//  3. the structural assumptions, each named and decided by lti/assumptions (the same rules as
+//     hinf_state_feedback and the analysis commands); optional eps-regularization of D12 / D21;
 //  4. normalization D12 -> [0; I], D21 -> [0 I] by SVD (orthogonal on z and w, so norms keep);
 //  5. bracketing from the Parrott bound on D11, bisection on log gamma, each gamma tested in
-//     the order Hamiltonian spectrum, X >= 0, Y >= 0, A + B2 F2 and A + L2 C2 stable, rho(XY) <
-//     gamma^2;
+//     the order stabilizing X (the solver reports Hamiltonian eigenvalues on the axis), X >= 0,
+//     the same for Y, A + B2 F2 and A + L2 C2 stable, rho(XY) < gamma^2; X >= 0 is held
+//     against the rounding floor of its equation (hinf_psd.hpp), so a larger gamma is never
+//     refused for a rounding-level negative eigenvalue;
 //  6. the central controller of the general (D11 != 0) formulas of Glover-Doyle (1988) /
 //     Zhou-Doyle-Glover (1996, ch. 17, the general case with D11 != 0) in descriptor form
 //     E xk' = Ae xk + Be y with E = I - gamma^-2 Y X, never inverting an ill-conditioned E;
 //  7. an independent check of the closed loop with the original plant by hinf_norm.
-#include <lapacke.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -22,10 +23,12 @@
 #include <sstream>
 
 #include "kestrel/lti/analysis.hpp"
+#include "kestrel/lti/assumptions.hpp"
 #include "kestrel/lti/discretization.hpp"
 #include "kestrel/lti/hinf_norm.hpp"
 #include "kestrel/lti/hinf_synthesis.hpp"
 #include "kestrel/lti/interconnect.hpp"
+#include "hinf_psd.hpp"
 
 namespace kestrel::lti {
 
@@ -33,22 +36,15 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kEps = std::numeric_limits<double>::epsilon();
-// |Re lambda| <= kAxisTolerance * scale puts a Hamiltonian eigenvalue or an invariant zero on
-// the imaginary axis. Simple eigenvalues move by O(eps cond); 1e-8 leaves room for cond ~ 1e8.
-constexpr double kAxisTolerance = 1e-8;
-// X >= 0 unless lambda_min(X) < -kPsdTolerance ||X||_2 (or 10x the Riccati error bound).
-constexpr double kPsdTolerance = 1e-8;
-// The most the Riccati error bound may widen kPsdTolerance.
-constexpr double kMaxPsdSlack = 1e-6;
 // rho(XY) < gamma^2 (1 - kRadiusMargin): below it E = I - gamma^-2 YX is numerically singular.
 constexpr double kRadiusMargin = 1e-12;
 // Singular values of E below kDescriptorRcond sigma_max(E) are treated as 0: those controller
 // states are residualized (their poles lie beyond ~1 / kDescriptorRcond times the others).
 constexpr double kDescriptorRcond = 1e-10;
+// How often a design point whose controller fails its verification is backed off (x10 in delta).
+constexpr int kMaxBackoffs = 3;
 // Regularization used when options.regularization < 0 (as in the COMPleib reference bounds).
 constexpr double kAutoRegularization = 1e-4;
-// Relative rank tolerance for D12 and D21: sigma_min <= tol sigma_max(data) is rank deficient.
-constexpr double kRankTolerance = 1e-10;
 
 std::string fmt(double value) {
   std::ostringstream out;
@@ -127,113 +123,12 @@ struct Domain {
 // ---------------------------------------------------------------------------------------
 // Assumptions.
 
-bool stable_point(Complex s) { return s.real() < 0.0; }
-
-// Ordered real Schur selection: clearly stable eigenvalues first. Marginal ones (within
-// sqrt(eps) of the axis, relative) stay with the unstable part, where the staircase decides.
-double g_select_threshold = 0.0;
-lapack_logical select_clearly_stable(const double* re, const double* /*im*/) {
-  return *re < -g_select_threshold;
-}
-
-// The part of (A, B) that stabilizability depends on: with Q'AQ = [T11 T12; 0 T22] (T11 the
-// clearly stable eigenvalues) and Q'B = [B1; B2], (A, B) is stabilizable iff (T22, B2) is.
-// Keeps the staircase and PBH checks of controllability() on the few unstable modes only
-// (its PBH test costs O(n^4) on the whole of a large plant).
-StateSpace unstable_part(const Matrix& A, const Matrix& B) {
-  const Index n = A.rows();
-  if (n == 0) return StateSpace(A, B, Matrix::Zero(0, 0), Matrix::Zero(0, B.cols()));
-  Matrix T = A, Q(n, n);
-  Vector wr(n), wi(n);
-  lapack_int sdim = 0;
-  g_select_threshold = std::sqrt(kEps) * std::max(A.norm(), 1e-300);
-  const lapack_int ln = static_cast<lapack_int>(n);
-  const lapack_int info = LAPACKE_dgees(LAPACK_COL_MAJOR, 'V', 'S', select_clearly_stable, ln,
-                                        T.data(), ln, &sdim, wr.data(), wi.data(), Q.data(), ln);
-  if (info != 0) sdim = 0;  // keep the whole system (and the slow, exact path)
-  if (info != 0) {
-    T = A;
-    Q.setIdentity();
-  }
-  const Index k = n - sdim;
-  const Matrix Bt = Q.transpose() * B;
-  return StateSpace(T.bottomRightCorner(k, k), Bt.bottomRows(k), Matrix::Zero(0, k),
-                    Matrix::Zero(0, B.cols()));
-}
-
-// Hidden unstable modes of (A, B) by the staircase on its unstable part.
-std::string uncontrollable_unstable_modes(const Matrix& A, const Matrix& B, const Domain& domain) {
-  const StructureForm form = controllability(unstable_part(A, B));
-  std::string modes;
-  for (Index k = 0; k < form.hidden_modes.size(); ++k) {
-    if (stable_point(form.hidden_modes(k))) continue;
-    modes += (modes.empty() ? "" : ", ") + fmt(domain.to_plant(form.hidden_modes(k)));
-  }
-  return modes;
-}
-
-AssumptionCheck check_stabilizable(const Plant& p, const Domain& domain) {
-  const std::string modes = uncontrollable_unstable_modes(p.A, p.B2, domain);
-  if (modes.empty()) return {"(A, B2) stabilizable", true, "every uncontrollable mode is stable"};
-  return {"(A, B2) stabilizable", false, "uncontrollable unstable mode(s) " + modes};
-}
-
-AssumptionCheck check_detectable(const Plant& p, const Domain& domain) {
-  const std::string modes =
-      uncontrollable_unstable_modes(p.A.transpose(), p.C2.transpose(), domain);
-  if (modes.empty()) return {"(C2, A) detectable", true, "every unobservable mode is stable"};
-  return {"(C2, A) detectable", false, "unobservable unstable mode(s) " + modes};
-}
-
-// Rank of D against the scale of [M D] (a D that is tiny next to the rest of its row block
-// is as good as zero for the Riccati equations).
-AssumptionCheck check_rank(const std::string& name, const Matrix& D, const Matrix& M,
-                           Index required) {
-  AssumptionCheck check{name, true, ""};
-  const Index k = std::min(D.rows(), D.cols());
-  const double scale = std::max(norm2(D), norm2(M));
-  Index rank = 0;
-  double smin = 0.0;
-  if (k > 0) {
-    const Vector s = Eigen::JacobiSVD<Matrix>(D).singularValues();
-    smin = s(k - 1);
-    for (Index i = 0; i < k; ++i)
-      if (s(i) > kRankTolerance * scale && s(i) > 0.0) ++rank;
-  }
-  check.holds = rank == required;
-  check.detail = "rank " + std::to_string(rank) + " of " + std::to_string(required) + " (" +
-                 std::to_string(D.rows()) + " x " + std::to_string(D.cols()) +
-                 ", sigma_min = " + fmt(smin) + ")";
-  return check;
-}
-
-// The invariant zeros of [A - sI, B; C, D] on the imaginary axis.
-AssumptionCheck check_axis_zeros(const std::string& name, const Matrix& A, const Matrix& B,
-                                 const Matrix& C, const Matrix& D, const Domain& domain) {
-  AssumptionCheck check{name, true, ""};
-  const StateSpace sys(A, B, C, D);
-  const ZerosResult zeros = invariant_zeros(sys);
-  if (zeros.status != ZerosStatus::kSuccess) {
-    check.holds = false;
-    check.detail = "the zeros could not be computed: " + zeros.message;
-    return check;
-  }
-  Matrix all(A.rows() + C.rows(), A.cols() + B.cols());
-  all << A, B, C, D;
-  const double scale = all.size() > 0 ? all.norm() : 0.0;
-  std::string found;
-  for (Index k = 0; k < zeros.zeros.size(); ++k) {
-    const Complex z = zeros.zeros(k);
-    if (z.imag() < 0.0) continue;  // one of each conjugate pair
-    if (std::abs(z.real()) <= kAxisTolerance * std::max(scale, std::abs(z))) {
-      check.holds = false;
-      found += (found.empty() ? "" : ", ") + domain.axis_point(z.imag());
-    }
-  }
-  check.detail = check.holds ? std::to_string(zeros.zeros.size()) + " finite zeros, none on " +
-                                   (domain.discrete() ? "the unit circle" : "the imaginary axis")
-                             : "zero(s) at " + found;
-  return check;
+// Each assumption is decided by lti/assumptions (one rule for both syntheses and the
+// analysis commands); here only the names and the plant's own terms for points and modes.
+StabilizabilityOptions mode_options(const Domain& domain) {
+  StabilizabilityOptions options;
+  options.format = [domain](Complex s) { return fmt(domain.to_plant(s)); };
+  return options;
 }
 
 struct AssumptionIndex {
@@ -244,14 +139,17 @@ struct AssumptionIndex {
 std::vector<AssumptionCheck> check_assumptions(const Plant& p, const Domain& domain) {
   const std::string where = domain.discrete() ? " (bilinear transform of the plant)" : "";
   std::vector<AssumptionCheck> checks;
-  checks.push_back(check_stabilizable(p, domain));
-  checks.push_back(check_detectable(p, domain));
-  checks.push_back(check_rank("D12 full column rank", p.D12, p.C1, p.nu()));
-  checks.push_back(check_rank("D21 full row rank", p.D21, p.B1.transpose(), p.ny()));
-  checks.push_back(check_axis_zeros("[A - jwI, B2; C1, D12] no zeros on the imaginary axis", p.A,
-                                    p.B2, p.C1, p.D12, domain));
-  checks.push_back(check_axis_zeros("[A - jwI, B1; C2, D21] no zeros on the imaginary axis", p.A,
-                                    p.B1, p.C2, p.D21, domain));
+  const auto axis_point = [domain](double w) { return domain.axis_point(w); };
+  checks.push_back(check_stabilizable("(A, B2) stabilizable", p.A, p.B2, mode_options(domain)));
+  checks.push_back(check_detectable("(C2, A) detectable", p.A, p.C2, mode_options(domain)));
+  checks.push_back(check_full_column_rank("D12 full column rank", p.D12, p.C1));
+  checks.push_back(
+      check_full_column_rank("D21 full row rank", p.D21.transpose(), p.B1.transpose()));
+  checks.push_back(check_no_axis_zeros("[A - jwI, B2; C1, D12] no zeros on the imaginary axis",
+                                       p.A, p.B2, p.C1, p.D12, axis_point));
+  checks.push_back(check_no_axis_zeros("[A - jwI, B1; C2, D21] no zeros on the imaginary axis",
+                                       p.A, p.B1, p.C2, p.D21, axis_point));
+
   if (!where.empty())
     for (AssumptionCheck& c : checks)
       if (c.name.find("D12") != std::string::npos || c.name.find("D21") != std::string::npos)
@@ -318,80 +216,6 @@ double parrott_bound(const Plant& q) {
 // ---------------------------------------------------------------------------------------
 // The test at one gamma.
 
-// Eigenvalue of the CARE Hamiltonian closest to the imaginary axis, from the extended pencil
-// [A 0 B; -Q -A' -S; S' B' R] - s diag(I, I, 0) (no R^-1 formed; the m infinite
-// eigenvalues are removed by an orthogonal compression of the last m columns).
-// Returns min |Re lambda| / max(||A||_F, max |lambda|) and sets *closest; -1 if LAPACK failed.
-double hamiltonian_axis_distance(const solvers::RiccatiProblem& problem, Complex* closest) {
-  const Index n = problem.A.rows(), m = problem.B.cols(), nn = 2 * n;
-  if (n == 0) return kInf;
-  Matrix M = Matrix::Zero(nn + m, nn + m);
-  M.block(0, 0, n, n) = problem.A;
-  M.block(0, nn, n, m) = problem.B;
-  M.block(n, 0, n, n) = -problem.Q;
-  M.block(n, n, n, n) = -problem.A.transpose();
-  M.block(n, nn, n, m) = -problem.S;
-  M.block(nn, 0, m, n) = problem.S.transpose();
-  M.block(nn, n, m, n) = problem.B.transpose();
-  M.block(nn, nn, m, m) = problem.R;
-  Matrix Mr, Er;
-  if (m > 0) {
-    const Eigen::HouseholderQR<Matrix> qr(M.rightCols(m));
-    const Matrix Qt = qr.householderQ().adjoint();
-    Mr = (Qt * M.leftCols(nn)).bottomRows(nn);
-    Er = Qt.bottomLeftCorner(nn, nn);
-  } else {
-    Mr = M;
-    Er = Matrix::Identity(nn, nn);
-  }
-  Vector alphar(nn), alphai(nn), beta(nn);
-  double dummy = 0.0;
-  const lapack_int size = static_cast<lapack_int>(nn);
-  if (LAPACKE_dggev(LAPACK_COL_MAJOR, 'N', 'N', size, Mr.data(), size, Er.data(), size,
-                    alphar.data(), alphai.data(), beta.data(), &dummy, 1, &dummy, 1) != 0)
-    return -1.0;
-  double scale = problem.A.norm(), best = kInf;
-  std::vector<Complex> finite;
-  for (Index i = 0; i < nn; ++i) {
-    if (!(beta(i) > 100.0 * nn * kEps * std::max(1.0, Er.norm()))) continue;
-    const Complex lambda(alphar(i) / beta(i), alphai(i) / beta(i));
-    if (!std::isfinite(std::abs(lambda))) continue;
-    finite.push_back(lambda);
-    scale = std::max(scale, std::abs(lambda));
-  }
-  if (scale == 0.0) scale = 1.0;
-  for (const Complex& lambda : finite) {
-    const double d = std::abs(lambda.real()) / scale;
-    if (d < best) {
-      best = d;
-      *closest = lambda;
-    }
-  }
-  return best;
-}
-
-// lambda_min(X) / max(1, ||X||_2) (the logged number) and whether X >= 0 within tolerance.
-bool psd_check(const Matrix& X, double error_bound, double* logged, double* lambda_min) {
-  if (X.size() == 0) {
-    *logged = 0.0;
-    *lambda_min = 0.0;
-    return true;
-  }
-  const Eigen::SelfAdjointEigenSolver<Matrix> eig(0.5 * (X + X.transpose()),
-                                                  Eigen::EigenvaluesOnly);
-  const Vector& d = eig.eigenvalues();
-  const double norm = std::max(std::abs(d(0)), std::abs(d(d.size() - 1)));
-  *lambda_min = d(0);
-  *logged = d(0) / std::max(1.0, norm);
-  // The solver's own error estimate widens the tolerance, but only up to kMaxPsdSlack: near a
-  // high-gain optimum X blows up and its error bound exceeds 1, and a clearly negative X must
-  // not pass as ">= 0 within the error" (it would then be clipped to 0 in rho(XY)).
-  double tolerance = kPsdTolerance;
-  if (std::isfinite(error_bound))
-    tolerance = std::max(tolerance, std::min(10.0 * error_bound, kMaxPsdSlack));
-  return d(0) >= -tolerance * norm;
-}
-
 // rho(X Y) = lambda_max(X^1/2 Y X^1/2) (symmetric, X >= 0 clipped at 0).
 double spectral_radius_xy(const Matrix& X, const Matrix& Y) {
   if (X.size() == 0) return 0.0;
@@ -415,62 +239,73 @@ struct GammaSolution {
 };
 
 // X equation: A'X + XA + C1'C1 - (XB + C1'D1.) R^-1 (B'X + D1.'C1) = 0,
-// B = [B1 B2], D1. = [D11 D12], R = D1.'D1. - diag(gamma^2 I, 0).
+// B = [B1 B2], D1. = [D11 D12], R = D1.'D1. - diag(gamma^2 I, 0), solved with w scaled by
+// gamma (B1 / gamma, D11 / gamma, R = D1.'D1. - diag(I, 0)): the same X, and R keeps a
+// condition number of O(1) at any gamma instead of gamma^2 (at gamma = 1e8 the unscaled R is
+// singular to working precision for the CARE backends). The solver's K is then T^-1 times the
+// unscaled one, T = diag(I / gamma, I): unscale_gain undoes it.
 solvers::RiccatiProblem x_problem(const Plant& q, double gamma) {
   solvers::RiccatiProblem problem;
-  const Matrix D1 = hstack(q.D11, q.D12);
+  const Matrix D1 = hstack(q.D11 / gamma, q.D12);
   problem.A = q.A;
-  problem.B = hstack(q.B1, q.B2);
+  problem.B = hstack(q.B1 / gamma, q.B2);
   problem.Q = q.C1.transpose() * q.C1;
   problem.Q = 0.5 * (problem.Q + problem.Q.transpose()).eval();
   problem.S = q.C1.transpose() * D1;
   problem.R = D1.transpose() * D1;
-  problem.R.topLeftCorner(q.nw(), q.nw()) -= gamma * gamma * Matrix::Identity(q.nw(), q.nw());
+  problem.R.topLeftCorner(q.nw(), q.nw()) -= Matrix::Identity(q.nw(), q.nw());
   problem.R = 0.5 * (problem.R + problem.R.transpose()).eval();
   return problem;
 }
 
 // Y equation, the dual: AY + YA' + B1B1' - (YC' + B1D.1') R~^-1 (CY + D.1B1') = 0,
-// C = [C1; C2], D.1 = [D11; D21], R~ = D.1 D.1' - diag(gamma^2 I, 0).
+// C = [C1; C2], D.1 = [D11; D21], R~ = D.1 D.1' - diag(gamma^2 I, 0), z scaled by gamma alike.
 solvers::RiccatiProblem y_problem(const Plant& q, double gamma) {
   solvers::RiccatiProblem problem;
-  const Matrix D1 = vstack(q.D11, q.D21);
+  const Matrix D1 = vstack(q.D11 / gamma, q.D21);
   problem.A = q.A.transpose();
-  problem.B = vstack(q.C1, q.C2).transpose();
+  problem.B = vstack(q.C1 / gamma, q.C2).transpose();
   problem.Q = q.B1 * q.B1.transpose();
   problem.Q = 0.5 * (problem.Q + problem.Q.transpose()).eval();
   problem.S = q.B1 * D1.transpose();
   problem.R = D1 * D1.transpose();
-  problem.R.topLeftCorner(q.nz(), q.nz()) -= gamma * gamma * Matrix::Identity(q.nz(), q.nz());
+  problem.R.topLeftCorner(q.nz(), q.nz()) -= Matrix::Identity(q.nz(), q.nz());
   problem.R = 0.5 * (problem.R + problem.R.transpose()).eval();
   return problem;
 }
 
-// One Riccati side: Hamiltonian spectrum, stabilizing solution, X >= 0. Returns false and
-// fills failed_test / detail on the first failing test.
+// The unscaled gain R^-1 (B'X + S') from the solver's: its first `scaled` rows over gamma.
+Matrix unscale_gain(Matrix K, Index scaled, double gamma) {
+  K.topRows(scaled) /= gamma;
+  return K;
+}
+
+// One Riccati side: stabilizing solution (the solver decides whether the Hamiltonian has
+// eigenvalues on the axis, against their error bounds), then X >= 0 against the rounding of
+// the solve (hinf_psd.hpp). Returns false and fills failed_test / detail on the first failure.
 bool riccati_side(const solvers::RiccatiProblem& problem, const std::string& side,
                   const solvers::RiccatiOptions& options, GammaTest& t, solvers::RiccatiResult* out,
                   double* logged_min, double* residual) {
-  Complex closest;
-  const double distance = hamiltonian_axis_distance(problem, &closest);
-  if (distance >= 0.0 && distance <= kAxisTolerance) {
-    t.failed_test = side + "_hamiltonian_axis";
-    t.detail = "the " + std::string(side == "x" ? "X" : "Y") + " Hamiltonian has the eigenvalue " +
-               fmt(closest) + " on the imaginary axis (|Re| / scale = " + fmt(distance) + ")";
-    return false;
-  }
+  const std::string name = side == "x" ? "X" : "Y";
   *out = solvers::solve_care(problem, options);
   *residual = out->relative_residual;
-  if (!out->ok()) {
-    t.failed_test = side + "_riccati";
-    t.detail = "no stabilizing " + std::string(side == "x" ? "X" : "Y") + ": " + out->message;
+  if (out->status == solvers::Status::eigenvalues_on_axis) {
+    t.failed_test = side + "_hamiltonian_axis";
+    t.detail = "the " + name + " Hamiltonian has eigenvalues on the imaginary axis: " + out->message;
     return false;
   }
-  double lambda_min = 0.0;
-  if (!psd_check(out->X, out->forward_error_bound, logged_min, &lambda_min)) {
+  if (!out->ok()) {
+    t.failed_test = side + "_riccati";
+    t.detail = "no stabilizing " + name + ": " + out->message;
+    return false;
+  }
+  const detail::PsdVerdict psd = detail::psd_check(problem, *out);
+  *logged_min = psd.relative;
+  if (!psd.holds) {
     t.failed_test = side + "_not_psd";
-    t.detail = std::string(side == "x" ? "X" : "Y") + " has the eigenvalue " + fmt(lambda_min) +
-               " < 0 (relative " + fmt(*logged_min) + ")";
+    t.detail = name + " has the eigenvalue " + fmt(psd.lambda_min) + " < 0 (relative " +
+               fmt(psd.relative) + (psd.floor > 0.0 ? ", rounding floor " + fmt(psd.floor) : "") +
+               ")";
     return false;
   }
   return true;
@@ -493,7 +328,8 @@ GammaTest test_gamma(const Plant& q, double gamma, double parrott,
     return t;
   // Implied by X, Y >= 0 stabilizing (Zhou-Doyle-Glover 1996, ch. 16), checked because a
   // breakdown of the solver near the optimum shows here first: A + B2 F2 and A + L2 C2 stable.
-  const Matrix F2 = -rx.K.bottomRows(q.nu()), L2 = -ry.K.bottomRows(q.ny()).transpose();
+  const Matrix Kx = unscale_gain(rx.K, q.nw(), gamma), Ky = unscale_gain(ry.K, q.nz(), gamma);
+  const Matrix F2 = -Kx.bottomRows(q.nu()), L2 = -Ky.bottomRows(q.ny()).transpose();
   const double x_margin = -max_real_part(q.A + q.B2 * F2);
   const double y_margin = -max_real_part(q.A + L2 * q.C2);
   t.closed_loop_margin = std::min(x_margin, y_margin);
@@ -514,8 +350,8 @@ GammaTest test_gamma(const Plant& q, double gamma, double parrott,
   if (solution != nullptr) {
     solution->X = rx.X;
     solution->Y = ry.X;
-    solution->F = -rx.K;
-    solution->L = -ry.K.transpose();
+    solution->F = -Kx;
+    solution->L = -Ky.transpose();
   }
   return t;
 }
@@ -621,6 +457,77 @@ StateSpace plant_controller(const StateSpace& normalized_controller, const Norma
   }
   if (sample_time > 0.0) K = c2d(K, sample_time, DiscretizationMethod::kTustin);
   return K;
+}
+
+enum class DesignOutcome { verified, infeasible, failed };
+
+// The central controller at gamma and its independent check on the plant as given (closed
+// loop stable, ||T_zw||_inf <= gamma (1 + tol) by hinf_norm). Fills result (controller, X, Y,
+// closed-loop numbers; status and message when the check fails).
+template <typename Test>
+DesignOutcome design_and_verify(const StateSpace& plant, const Plant& q, const Normalized& nrm,
+                                const Matrix& D22, const Domain& domain, Index nmeas, Index ncon,
+                                double gamma, const HinfSynthesisOptions& options, Test& test,
+                                OutputFeedbackResult& result) {
+  GammaSolution solution;
+  if (!test(gamma, &solution)) return DesignOutcome::infeasible;
+  result.X = solution.X;
+  result.Y = solution.Y;
+  Index residualized = 0;
+  const StateSpace normalized_controller = central_controller(q, gamma, solution, &residualized);
+  result.residualized_states = residualized;
+  try {
+    result.controller = plant_controller(normalized_controller, nrm, D22, plant.sample_time());
+  } catch (const InvalidInput& e) {
+    result.status = HinfSynthesisStatus::verification_failed;
+    result.message =
+        std::string("the controller at gamma = ") + fmt(gamma) + " could not be formed: " + e.what();
+    return DesignOutcome::failed;
+  }
+  {
+    std::vector<std::string> in(plant.output_names().end() - nmeas, plant.output_names().end());
+    std::vector<std::string> out(plant.input_names().end() - ncon, plant.input_names().end());
+    result.controller.set_input_names(in);
+    result.controller.set_output_names(out);
+  }
+  GammaTest& final_test = result.log.back();
+  StateSpace closed = StateSpace::gain(Matrix::Zero(0, 0));
+  try {
+    closed = lft_lower(plant, result.controller, nmeas, ncon);
+  } catch (const InvalidInput& e) {
+    result.status = HinfSynthesisStatus::verification_failed;
+    result.message = std::string("closed loop: ") + e.what();
+    return DesignOutcome::failed;
+  }
+  const double margin = stability_margin(closed);
+  result.closed_loop_max_real_pole = domain.discrete() ? margin - 1.0 : margin;
+  final_test.closed_loop_margin = -result.closed_loop_max_real_pole;
+  if (!is_stable(closed)) {
+    final_test.feasible = false;
+    final_test.failed_test = "closed_loop";
+    final_test.detail = "closed loop unstable";
+    result.status = HinfSynthesisStatus::verification_failed;
+    result.message = "verification failed: the closed loop at gamma = " + fmt(gamma) +
+                     " is unstable (" + (domain.discrete() ? "max |pole| - 1 = " : "max Re pole = ") +
+                     fmt(result.closed_loop_max_real_pole) + ")";
+    return DesignOutcome::failed;
+  }
+  HinfNormOptions norm_options;
+  norm_options.relative_tolerance = 1e-10;
+  const HinfNormResult norm = hinf_norm(closed, norm_options);
+  result.closed_loop_hinf = norm.norm;
+  const double tolerance = std::max(options.relative_tolerance, 1e-8);
+  if (norm.status != HinfNormStatus::ok || !(norm.norm <= gamma * (1.0 + tolerance))) {
+    final_test.feasible = false;
+    final_test.failed_test = "closed_loop";
+    final_test.detail = "||T_zw||_inf = " + fmt(norm.norm) + " > gamma";
+    result.status = HinfSynthesisStatus::verification_failed;
+    result.message = "verification failed: ||T_zw||_inf = " + fmt(norm.norm) + " (" +
+                     to_string(norm.status) + ") exceeds gamma (1 + " + fmt(tolerance) +
+                     ") = " + fmt(gamma * (1.0 + tolerance));
+    return DesignOutcome::failed;
+  }
+  return DesignOutcome::verified;
 }
 
 }  // namespace
@@ -764,72 +671,32 @@ OutputFeedbackResult hinf_output_feedback(const StateSpace& plant, Index nmeas, 
     result.gamma_opt = hi;
   }
 
-  // The controller at (1 + delta) gamma_opt.
-  result.gamma = hi * (1.0 + options.suboptimality);
-  GammaSolution solution;
-  if (!test(result.gamma, &solution)) {
-    infeasible("the design gamma = ");
-    return result;
+  // The controller at (1 + delta) gamma_opt, verified on the plant as given. Within the
+  // bisection tolerance of gamma_opt the central controller is nearly singular (E = I -
+  // gamma^-2 YX loses rank at the optimum) and its rounding can push ||T_zw|| past gamma or a
+  // pole onto the axis; such a design point is backed off by factors of 10 in delta (at least
+  // 10x the bisection tolerance, at most kMaxBackoffs times), and the message says so.
+  const double designed = hi * (1.0 + options.suboptimality);
+  const int bisection_tests = tests;
+  double delta = options.suboptimality;
+  std::string backoff;
+  for (int attempt = 0;; ++attempt) {
+    result.gamma = hi * (1.0 + delta);
+    const DesignOutcome outcome = design_and_verify(plant, q, nrm, D22, domain, nmeas, ncon,
+                                                    result.gamma, options, test, result);
+    if (outcome == DesignOutcome::verified) break;
+    if (outcome == DesignOutcome::infeasible) {
+      infeasible("the design gamma = ");
+      return result;
+    }
+    if (options.fixed_gamma > 0.0 || attempt >= kMaxBackoffs) return result;
+    backoff = "the controller at gamma = " + fmt(result.gamma) + " failed its verification (" +
+              result.message + "); designed at gamma = ";
+    delta = std::max(10.0 * delta, 10.0 * options.relative_tolerance);
   }
-  result.X = solution.X;
-  result.Y = solution.Y;
-  Index residualized = 0;
-  const StateSpace normalized_controller =
-      central_controller(q, result.gamma, solution, &residualized);
-  try {
-    result.controller = plant_controller(normalized_controller, nrm, D22, plant.sample_time());
-  } catch (const InvalidInput& e) {
-    result.status = HinfSynthesisStatus::verification_failed;
-    result.message = std::string("the controller at gamma = ") + fmt(result.gamma) +
-                     " could not be formed: " + e.what();
-    return result;
-  }
-  {
-    std::vector<std::string> in(plant.output_names().end() - nmeas, plant.output_names().end());
-    std::vector<std::string> out(plant.input_names().end() - ncon, plant.input_names().end());
-    result.controller.set_input_names(in);
-    result.controller.set_output_names(out);
-  }
-
-  // Independent check on the plant as given.
-  GammaTest& final_test = result.log.back();
-  StateSpace closed = StateSpace::gain(Matrix::Zero(0, 0));
-  try {
-    closed = lft_lower(plant, result.controller, nmeas, ncon);
-  } catch (const InvalidInput& e) {
-    result.status = HinfSynthesisStatus::verification_failed;
-    result.message = std::string("closed loop: ") + e.what();
-    return result;
-  }
-  const double margin = stability_margin(closed);
-  result.closed_loop_max_real_pole = domain.discrete() ? margin - 1.0 : margin;
-  final_test.closed_loop_margin = -result.closed_loop_max_real_pole;
-  if (!is_stable(closed)) {
-    final_test.feasible = false;
-    final_test.failed_test = "closed_loop";
-    final_test.detail = "closed loop unstable";
-    result.status = HinfSynthesisStatus::verification_failed;
-    result.message = "verification failed: the closed loop at gamma = " + fmt(result.gamma) +
-                     " is unstable (" +
-                     (domain.discrete() ? "max |pole| - 1 = " : "max Re pole = ") +
-                     fmt(result.closed_loop_max_real_pole) + ")";
-    return result;
-  }
-  HinfNormOptions norm_options;
-  norm_options.relative_tolerance = 1e-10;
-  const HinfNormResult norm = hinf_norm(closed, norm_options);
-  result.closed_loop_hinf = norm.norm;
-  const double tolerance = std::max(options.relative_tolerance, 1e-8);
-  if (norm.status != HinfNormStatus::ok || !(norm.norm <= result.gamma * (1.0 + tolerance))) {
-    final_test.feasible = false;
-    final_test.failed_test = "closed_loop";
-    final_test.detail = "||T_zw||_inf = " + fmt(norm.norm) + " > gamma";
-    result.status = HinfSynthesisStatus::verification_failed;
-    result.message = "verification failed: ||T_zw||_inf = " + fmt(norm.norm) + " (" +
-                     to_string(norm.status) + ") exceeds gamma (1 + " + fmt(tolerance) +
-                     ") = " + fmt(result.gamma * (1.0 + tolerance));
-    return result;
-  }
+  if (!backoff.empty()) warning = backoff + fmt(result.gamma) + " instead of " + fmt(designed) +
+                                  (warning.empty() ? "" : "; " + warning);
+  const Index residualized = result.residualized_states;
   result.status = HinfSynthesisStatus::ok;
   std::ostringstream msg;
   msg.precision(7);
@@ -837,7 +704,7 @@ OutputFeedbackResult hinf_output_feedback(const StateSpace& plant, Index nmeas, 
     msg << "gamma = " << result.gamma << " achievable";
   else
     msg << "gamma_opt = " << result.gamma_opt << " (relative tolerance "
-        << options.relative_tolerance << ", " << tests - 1 << " gamma tests)";
+        << options.relative_tolerance << ", " << bisection_tests << " gamma tests)";
   msg << "; controller (" << result.controller.num_states() << " states";
   if (residualized > 0) msg << ", " << residualized << " residualized";
   msg << ") at gamma = " << result.gamma << ": ||T_zw||_inf = " << result.closed_loop_hinf << ", "

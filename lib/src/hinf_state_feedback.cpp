@@ -9,6 +9,7 @@
 #include "kestrel/lti/hinf_norm.hpp"
 #include "kestrel/lti/hinf_synthesis.hpp"
 #include "kestrel/lti/interconnect.hpp"
+#include "hinf_psd.hpp"
 
 namespace kestrel::lti {
 
@@ -88,22 +89,12 @@ NormalizedPlant check_assumptions(const StateFeedbackPlant& plant,
   normalized.C1 = plant.C1;
   normalized.D11 = plant.D11.size() != 0 ? plant.D11 : Matrix::Zero(nz, plant.B1.cols());
 
-  // D12 full column rank (R = D12'D12 > 0); the threshold is relative to ||D12||.
-  AssumptionCheck rank{"D12 full column rank", true, ""};
-  Eigen::JacobiSVD<Matrix> svd(plant.D12, Eigen::ComputeThinU | Eigen::ComputeThinV);
-  const Vector& sigma = svd.singularValues();
-  const double sigma_max = sigma.size() ? sigma(0) : 0.0;
-  const double rank_tolerance = std::max<double>(nz, nu) * 1e-14 * sigma_max;
-  Index rank_d12 = 0;
-  for (Index i = 0; i < sigma.size(); ++i) rank_d12 += sigma(i) > rank_tolerance ? 1 : 0;
-  if (nz < nu || rank_d12 < nu || sigma_max == 0.0) {
-    rank.holds = false;
-    rank.detail = "rank(D12) = " + std::to_string(rank_d12) + " < nu = " + std::to_string(nu) +
-                  " (sigma_min / sigma_max = " +
-                  format_number(sigma_max > 0 ? sigma(sigma.size() - 1) / sigma_max : 0.0) +
-                  "): the control is not penalized in every direction";
-  } else {
-    rank.detail = "sigma_min / sigma_max = " + format_number(sigma(nu - 1) / sigma_max);
+  // Each assumption is decided by lti/assumptions (the rules of hinf_output_feedback and the
+  // analysis commands).
+  AssumptionCheck rank = check_full_column_rank("D12 full column rank", plant.D12, plant.C1);
+  if (rank.holds) {
+    Eigen::JacobiSVD<Matrix> svd(plant.D12, Eigen::ComputeThinU | Eigen::ComputeThinV);
+    const Vector& sigma = svd.singularValues();
     normalized.input_transform = svd.matrixV() * sigma.cwiseInverse().asDiagonal();
     normalized.D12 = svd.matrixU();
     normalized.B2 = plant.B2 * normalized.input_transform;
@@ -121,49 +112,20 @@ NormalizedPlant check_assumptions(const StateFeedbackPlant& plant,
         normalized.D11 - normalized.D12 * (normalized.D12.transpose() * normalized.D11);
     normalized.feedthrough_bound =
         projected.size() ? Eigen::JacobiSVD<Matrix>(projected).singularValues()(0) : 0.0;
+  } else {
+    rank.detail += ": the control is not penalized in every direction";
   }
   checks.push_back(rank);
-
-  AssumptionCheck stabilizable{"(A, B2) stabilizable", true, ""};
-  const StateSpace pair(plant.A, plant.B2, Matrix::Zero(0, n), Matrix::Zero(0, nu));
-  const StructureForm form = controllability(pair);
-  for (Index i = 0; i < form.hidden_modes.size(); ++i) {
-    if (form.hidden_modes(i).real() >= 0.0) {
-      stabilizable.holds = false;
-      std::ostringstream detail;
-      detail << "uncontrollable mode " << form.hidden_modes(i).real() << " + "
-             << form.hidden_modes(i).imag() << "j is not stable";
-      stabilizable.detail = detail.str();
-      break;
-    }
-  }
-  checks.push_back(stabilizable);
-
+  checks.push_back(check_stabilizable("(A, B2) stabilizable", plant.A, plant.B2));
   // No invariant zeros of [A - sI, B2; C1, D12] on the imaginary axis: otherwise the X
   // Hamiltonian has imaginary eigenvalues at every gamma.
-  AssumptionCheck axis_zeros{"[A - jwI, B2; C1, D12] has no zeros on the imaginary axis", true, ""};
+  const std::string zeros_name = "[A - jwI, B2; C1, D12] has no zeros on the imaginary axis";
   if (rank.holds) {
-    const ZerosResult zeros = invariant_zeros(StateSpace(plant.A, plant.B2, plant.C1, plant.D12));
-    const double scale = std::max(1.0, plant.A.norm());
-    for (Index i = 0; i < zeros.zeros.size(); ++i) {
-      const Complex z = zeros.zeros(i);
-      if (std::abs(z.real()) <= 1e-9 * std::max(scale, std::abs(z))) {
-        axis_zeros.holds = false;
-        axis_zeros.detail = "zero at w = " + format_number(std::abs(z.imag())) + " rad/s";
-        break;
-      }
-    }
+    checks.push_back(check_no_axis_zeros(zeros_name, plant.A, plant.B2, plant.C1, plant.D12));
   } else {
-    axis_zeros.detail = "not checked (D12 rank deficient)";
+    checks.push_back({zeros_name, true, "not checked (D12 rank deficient)", {}});
   }
-  checks.push_back(axis_zeros);
   return normalized;
-}
-
-double symmetric_min_eigenvalue(const Matrix& X) {
-  if (X.size() == 0) return 0.0;
-  Eigen::SelfAdjointEigenSolver<Matrix> eig(0.5 * (X + X.transpose()), Eigen::EigenvaluesOnly);
-  return eig.eigenvalues()(0);
 }
 
 double max_real_eigenvalue(const Matrix& M) {
@@ -191,8 +153,12 @@ GammaTest test_gamma(const NormalizedPlant& plant, double gamma,
   problem.B.resize(n, nw + nu);
   problem.B << plant.B1, plant.B2;
   problem.Q = plant.C1.transpose() * plant.C1;
+  // w scaled by gamma (B1 / gamma, D11 / gamma): the same X, and R = Dh'Dh - diag(I, 0) stays
+  // well conditioned at any gamma (the u rows of K, the gain, are unchanged).
+  Dh.leftCols(nw) /= gamma;
+  problem.B.leftCols(nw) /= gamma;
   problem.R = Dh.transpose() * Dh;
-  problem.R.topLeftCorner(nw, nw) -= gamma * gamma * Matrix::Identity(nw, nw);
+  problem.R.topLeftCorner(nw, nw) -= Matrix::Identity(nw, nw);
   problem.R = 0.5 * (problem.R + problem.R.transpose());
   problem.Q = 0.5 * (problem.Q + problem.Q.transpose());
   problem.S = plant.C1.transpose() * Dh;
@@ -205,15 +171,14 @@ GammaTest test_gamma(const NormalizedPlant& plant, double gamma,
     if (certificate) *certificate = std::move(riccati);
     return test;
   }
-  const double scale = std::max(1.0, riccati.X.norm());
-  test.x_min_eigenvalue = symmetric_min_eigenvalue(riccati.X) / scale;
-  // Tolerance relative to the data: the solver's own error estimate, at least 1e-10.
-  double tolerance = 1e-10;
-  if (std::isfinite(riccati.forward_error_bound))
-    tolerance = std::max(tolerance, 10.0 * riccati.forward_error_bound);
-  if (test.x_min_eigenvalue < -tolerance) {
+  // X >= 0 against the rounding floor of its equation (hinf_psd.hpp).
+  const detail::PsdVerdict psd = detail::psd_check(problem, riccati);
+  test.x_min_eigenvalue = psd.relative;
+  if (!psd.holds) {
     test.failed_test = "x_not_psd";
-    test.detail = "lambda_min(X) / ||X|| = " + format_number(test.x_min_eigenvalue);
+    test.detail = "lambda_min(X) = " + format_number(psd.lambda_min) + " (relative " +
+                  format_number(psd.relative) +
+                  (psd.floor > 0.0 ? ", rounding floor " + format_number(psd.floor) : "") + ")";
     if (certificate) *certificate = std::move(riccati);
     return test;
   }

@@ -186,7 +186,7 @@ TEST(HinfStateFeedback, NamesTheFailedAssumption) {
     plant.D12 << 0.0, 1.0;
     const StateFeedbackResult result = hinf_state_feedback(plant);
     EXPECT_EQ(result.status, HinfSynthesisStatus::assumption_failed);
-    EXPECT_NE(result.message.find("zero at w = 1 rad/s"), std::string::npos) << result.message;
+    EXPECT_NE(result.message.find("(w = 1 rad/s)"), std::string::npos) << result.message;
   }
 }
 

@@ -19,6 +19,17 @@ namespace kestrel::lti {
 // conjugate. If the QR iteration fails, the unconverged entries are NaN.
 ComplexVector sorted_eigenvalues(const Matrix& A);
 
+// Error bounds of computed eigenvalues (or generalized eigenvalues) of a matrix of norm `norm`
+// computed with the absolute backward error backward_error: the first-order bounds (backward
+// error over the reciprocal condition number), except in a cluster of m >= 2 values within the
+// order-2 Hoelder radius 2 sqrt(backward_error norm) of each other. There the first-order
+// bound of a (nearly) defective eigenvalue is meaningless, but the cluster's mean is well
+// conditioned (a perturbed Jordan block splits around its eigenvalue), so the bound is
+// 2 max |lambda_j - mean| + 10 m backward_error where smaller: a computed double integrator
+// (+-1e-8 around 0) stays on the axis, a Jordan block at -1e-3 beside a pole at -1e6 is stable.
+Vector eigenvalue_error_bounds(const ComplexVector& values, const Vector& first_order,
+                               double backward_error, double norm);
+
 // Poles of sys: eigenvalues of A (n x n), sorted as in sorted_eigenvalues.
 // A static gain has none.
 ComplexVector poles(const StateSpace& sys);
@@ -64,6 +75,11 @@ enum class ZerosStatus {
 
 struct ZerosResult {
   ComplexVector zeros;  // finite zeros, sorted as in sorted_eigenvalues
+  // Bound on |computed - exact| of each zero (eigenvalue_error_bounds): 10 times the backward
+  // error of the reduction, (n + p) eps ||[A B; C D]||_F, over the zero's reciprocal condition
+  // number in the reduced pencil (LAPACK dggevx RCONDE, chordal, mapped to the absolute
+  // distance), or the cluster bound; inf where neither says anything.
+  Vector error_bounds;
   ZerosStatus status = ZerosStatus::kSuccess;
   std::string message;
   Index normal_rank = 0;        // normal rank of G(s) = rank of the final invertible D block
@@ -127,7 +143,9 @@ struct StructureForm {
 StructureForm controllability(const StateSpace& sys, const StructureOptions& options = {});
 StructureForm observability(const StateSpace& sys, const StructureOptions& options = {});
 
-// Stabilizable: every uncontrollable mode is stable (Re < 0, or |z| < 1 if discrete).
+// Stabilizable: every uncontrollable mode is stable (Re < 0, or |z| < 1 if discrete), decided by
+// lti::check_stabilizable (assumptions.hpp: modes against their eigenvalue error bounds, the
+// staircase on the part that is not stable; options.tolerance is the staircase tolerance).
 bool is_stabilizable(const StateSpace& sys, const StructureOptions& options = {});
 // Detectable: every unobservable mode is stable.
 bool is_detectable(const StateSpace& sys, const StructureOptions& options = {});

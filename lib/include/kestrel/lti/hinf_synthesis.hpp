@@ -22,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "kestrel/lti/assumptions.hpp"
 #include "kestrel/lti/state_space.hpp"
 #include "kestrel/solvers/riccati.hpp"
 
@@ -36,14 +37,6 @@ enum class HinfSynthesisStatus {
   verification_failed,  // the final controller failed the independent closed-loop check
 };
 const char* to_string(HinfSynthesisStatus status);
-
-// A structural assumption checked before iterating ("(A, B2) stabilizable", "D12 full column
-// rank", ...). detail names the offending quantity (rank, mode, frequency) when it fails.
-struct AssumptionCheck {
-  std::string name;
-  bool holds = false;
-  std::string detail;
-};
 
 constexpr double kNotComputed = std::numeric_limits<double>::quiet_NaN();
 
@@ -130,6 +123,7 @@ struct OutputFeedbackResult {
   StateSpace controller = StateSpace::gain(Matrix::Zero(0, 0));  // u = K y
   Matrix X, Y;                  // the two ARE solutions at gamma (normalized coordinates)
   double regularization = 0.0;  // eps used (0 = none)
+  Index residualized_states = 0;  // controller states removed with E's null space (descriptor)
   double closed_loop_hinf = kNotComputed;
   double closed_loop_max_real_pole = kNotComputed;  // discrete: max |lambda| - 1
   std::vector<AssumptionCheck> assumptions;
