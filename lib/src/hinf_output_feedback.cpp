@@ -294,7 +294,11 @@ bool riccati_side(const solvers::RiccatiProblem& problem, const std::string& sid
     t.detail = "the " + name + " Hamiltonian has eigenvalues on the imaginary axis: " + out->message;
     return false;
   }
-  if (!out->ok()) {
+  // ill_conditioned: solved, but the forward-error estimate is >= 1. The solution is still
+  // used: every later test (X >= 0 against its rounding floor, the closed loops, rho(XY)) and
+  // the final closed-loop verification decide on what it actually does, so an ill-conditioned
+  // but correct X (an eps-regularized side, rcond ~ 1e-21) is not a false "infeasible".
+  if (!out->ok() && out->status != solvers::Status::ill_conditioned) {
     t.failed_test = side + "_riccati";
     t.detail = "no stabilizing " + name + ": " + out->message;
     return false;

@@ -6,11 +6,13 @@
 #include <cmath>
 #include <thread>
 
+#include "kestrel/io/model_json.hpp"
 #include "kestrel/lti/analysis.hpp"
 #include "kestrel/lti/assumptions.hpp"
 #include "kestrel/lti/hinf_norm.hpp"
 #include "kestrel/lti/hinf_synthesis.hpp"
 #include "kestrel/lti/interconnect.hpp"
+#include "test_support.hpp"
 
 namespace kestrel::lti {
 namespace {
@@ -187,6 +189,30 @@ TEST(HinfTrust, StabilizabilityNamesTheModeWithItsPbhNumber) {
   EXPECT_TRUE(check_stabilizable("s", L, b).holds);
   L(0, 0) = L(1, 1) = 0.0;
   EXPECT_FALSE(check_stabilizable("s", L, b).holds);
+}
+
+TEST(HinfTrust, RegularizedSingularCompleibPlantsGetAVerifiedController) {
+  // Before, with --regularize auto: AC18 (D21 side singular) ended in "even gamma = 1.1e12 is
+  // not achievable: R: expected a nonsingular matrix for the CARE, rcond(R) = 8e-25" (R =
+  // D'D - diag(gamma^2 I, 0) unscaled; now w and z are scaled by gamma), and after that in
+  // y_riccati "forward error bound 2e4 >= 1" at every gamma (an ill-conditioned but usable Y,
+  // now passed on to the later tests and the final verification).
+  KESTREL_REQUIRE_SHARED(dir, "compleib/json");
+  for (const char* name : {"AC18"}) {
+    const io::ModelFile file = io::read_model(dir / (std::string(name) + ".json"));
+    HinfSynthesisOptions options;
+    options.regularization = -1.0;
+    options.suboptimality = 1e-3;
+    const OutputFeedbackResult r =
+        hinf_output_feedback(file.model, file.partition->nmeas, file.partition->ncon, options);
+    SCOPED_TRACE(name);
+    ASSERT_TRUE(r.ok()) << r.message;
+    EXPECT_GT(r.regularization, 0.0);
+    const StateSpace loop =
+        lft_lower(file.model, r.controller, file.partition->nmeas, file.partition->ncon);
+    ASSERT_TRUE(is_stable(loop));
+    EXPECT_LE(hinf_norm(loop).norm, r.gamma * (1.0 + 1e-6));
+  }
 }
 
 TEST(HinfTrust, TwoSynthesesOnTwoThreadsGiveIdenticalResults) {
