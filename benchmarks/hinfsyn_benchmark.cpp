@@ -5,8 +5,8 @@
 // be stable, and its ||T_zw||inf (hinf_norm) is printed next to the gamma claimed.
 //
 // With --regularize (first argument) both get the same eps-regularized plant where the D12 or
-// D21 side is singular (Kestrel's --regularize auto, eps = 1e-4; SB10AD needs full-rank D12,
-// D21, so it gets the augmented plant built here by the same rule). PLANT "all" = every plant
+// D21 side is singular (Kestrel's --regularize auto; SB10AD needs full-rank D12,
+// D21, so it gets the augmented plant built here by the same rule, with Kestrel's eps). PLANT "all" = every plant
 // in the folder up to n = 300.
 //
 //   build/release/bin/kestrel_hinfsyn_benchmark [--regularize] [COMPleib json folder] [PLANT ...]
@@ -157,11 +157,16 @@ int main(int argc, char** argv) {
     options.relative_tolerance = 1e-6;
     options.suboptimality = 1e-3;
     if (regularize) options.regularization = -1.0;
-    bool changed = false;
-    const StateSpace P_reference = regularize ? regularized(P, nmeas, ncon, 1e-4, &changed) : P;
+
     kestrel::lti::OutputFeedbackResult result;
     const double t_kestrel = seconds_per_call(
         [&] { result = kestrel::lti::hinf_output_feedback(P, nmeas, ncon, options); });
+    // SB10AD gets the plant Kestrel designed for (the same eps, the same singular sides).
+    bool changed = false;
+    const StateSpace P_reference =
+        regularize && result.regularization > 0.0
+            ? regularized(P, nmeas, ncon, result.regularization, &changed)
+            : P;
     double loop_norm = std::numeric_limits<double>::quiet_NaN();
     if (result.ok())
       loop_norm = verified_norm(kestrel::lti::lft_lower(P, result.controller, nmeas, ncon));

@@ -43,7 +43,8 @@ constexpr double kRadiusMargin = 1e-12;
 constexpr double kDescriptorRcond = 1e-10;
 // How often a design point whose controller fails its verification is backed off (x10 in delta).
 constexpr int kMaxBackoffs = 3;
-// Regularization used when options.regularization < 0 (as in the COMPleib reference bounds).
+// Regularization used when options.regularization < 0 (as in the COMPleib reference bounds),
+// unless the data's scale needs more (auto_regularization).
 constexpr double kAutoRegularization = 1e-4;
 
 std::string fmt(double value) {
@@ -155,6 +156,14 @@ std::vector<AssumptionCheck> check_assumptions(const Plant& p, const Domain& dom
       if (c.name.find("D12") != std::string::npos || c.name.find("D21") != std::string::npos)
         c.detail += where;
   return checks;
+}
+
+// The automatic eps: kAutoRegularization, raised to 1e3 kRankTolerance (1e-7) of the norm of
+// the blocks it joins ([C1 D12] and [B1; D21]) where 1e-4 would itself be below the rank
+// tolerance (COMPleib TL: ||B1|| = 1.7e14, so eps = 1e-4 leaves D21 rank deficient).
+double auto_regularization(const Plant& p) {
+  const double scale = std::max(norm2(hstack(p.C1, p.D12)), norm2(vstack(p.B1, p.D21)));
+  return std::max(kAutoRegularization, 1e3 * kRankTolerance * scale);
 }
 
 // eps-regularization: z gets eps u (and eps x) appended when the D12 side is singular, w gets
@@ -298,7 +307,12 @@ bool riccati_side(const solvers::RiccatiProblem& problem, const std::string& sid
   // used: every later test (X >= 0 against its rounding floor, the closed loops, rho(XY)) and
   // the final closed-loop verification decide on what it actually does, so an ill-conditioned
   // but correct X (an eps-regularized side, rcond ~ 1e-21) is not a false "infeasible".
-  if (!out->ok() && out->status != solvers::Status::ill_conditioned) {
+  const Index n = problem.A.rows(), m = problem.B.cols();
+  const bool usable = out->ok() || (out->status == solvers::Status::ill_conditioned &&
+                                    out->X.rows() == n && out->X.cols() == n &&
+                                    out->K.rows() == m && out->K.cols() == n &&
+                                    out->X.allFinite() && out->K.allFinite());
+  if (!usable) {
     t.failed_test = side + "_riccati";
     t.detail = "no stabilizing " + name + ": " + out->message;
     return false;
@@ -580,7 +594,8 @@ OutputFeedbackResult hinf_output_feedback(const StateSpace& plant, Index nmeas, 
         return result;
       }
     }
-    const double eps = options.regularization > 0.0 ? options.regularization : kAutoRegularization;
+    const double eps =
+        options.regularization > 0.0 ? options.regularization : auto_regularization(original);
     design = regularize(original, eps, z_singular, w_singular);
     result.regularization = eps;
     warning = "singular problem (" +
