@@ -1,6 +1,8 @@
 #include "kestrel/lti/interconnect.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 namespace kestrel::lti {
@@ -334,6 +336,15 @@ StateSpace similarity_transform(const StateSpace& g, const Matrix& T) {
                     g.sample_time(), g.input_names(), g.output_names());
 }
 
+namespace {
+// Bounds on the magnitude of an entry balance() creates: LAPACK dgebal's SFMIN2 = 2 SFMIN / eps
+// and SFMAX2 = 1 / SFMIN2, far enough inside the normal range that a scaled entry keeps all
+// its digits and later arithmetic on it has room.
+constexpr double kSmallEntry =
+    2.0 * std::numeric_limits<double>::min() / std::numeric_limits<double>::epsilon();
+constexpr double kLargeEntry = 1.0 / kSmallEntry;
+}  // namespace
+
 BalanceResult balance(const StateSpace& g) {
   const Index n = g.num_states(), m = g.num_inputs(), p = g.num_outputs();
   // S = [A B; C 0]; only its first n rows and columns are scaled.
@@ -343,9 +354,25 @@ BalanceResult balance(const StateSpace& g) {
   S.bottomLeftCorner(p, n) = g.C();
   Vector scaling = Vector::Ones(n);
 
+  // Off-diagonal 1-norms of column i of [A; C] and row i of [A B], summed directly (not as
+  // ||col||_1 - |S_ii|: a diagonal entry 1e300 would cancel every off-diagonal one).
   const auto off_diagonal_norms = [&](Index i, double& c, double& r) {
-    c = S.col(i).lpNorm<1>() - std::abs(S(i, i));
-    r = S.row(i).lpNorm<1>() - std::abs(S(i, i));
+    c = S.col(i).head(i).lpNorm<1>() + S.col(i).tail(n + p - i - 1).lpNorm<1>();
+    r = S.row(i).head(i).lpNorm<1>() + S.row(i).tail(n + m - i - 1).lpNorm<1>();
+  };
+  // Smallest and largest nonzero magnitude off the diagonal of column i and row i.
+  struct Range {
+    double smallest = kLargeEntry, largest = 0.0;
+  };
+  const auto magnitude_range = [&](const auto& entries, Index skip) {
+    Range range;
+    for (Index k = 0; k < entries.size(); ++k) {
+      const double x = std::abs(entries(k));
+      if (k == skip || x == 0.0) continue;
+      range.smallest = std::min(range.smallest, x);
+      range.largest = std::max(range.largest, x);
+    }
+    return range;
   };
   const auto total_norm = [&] {
     double total = 0.0;
@@ -373,24 +400,35 @@ BalanceResult balance(const StateSpace& g) {
       off_diagonal_norms(i, c, r);
       // A zero row or column cannot be balanced (the state is decoupled one way).
       if (c == 0.0 || r == 0.0) continue;
+      // The column is multiplied and the row divided by f: both stay inside
+      // [kSmallEntry, kLargeEntry] (as dgebal's SFMIN2/SFMAX2 bounds), so no entry
+      // underflows or overflows and the scaling stays exact.
+      const Range column = magnitude_range(S.col(i), i), row = magnitude_range(S.row(i), i);
       const double sum = c + r;
       double f = 1.0;
       // Find f = 2^k with r/2 <= c f^2 < 2 r, i.e. c*f and r/f within a factor 2.
-      while (c < r / kRadix && scaling(i) * f < max_factor) {
+      while (c < r / kRadix && scaling(i) * f < max_factor &&
+             column.largest * f * kRadix <= kLargeEntry &&
+             row.smallest / (f * kRadix) >= kSmallEntry) {
         f *= kRadix;
         c *= kRadix;
         r /= kRadix;
       }
-      while (c >= r * kRadix && scaling(i) * f > min_factor) {
+      while (c >= r * kRadix && scaling(i) * f > min_factor &&
+             column.smallest * f / kRadix >= kSmallEntry &&
+             row.largest / f * kRadix <= kLargeEntry) {
         f /= kRadix;
         c /= kRadix;
         r *= kRadix;
       }
       if (c + r >= 0.95 * sum) continue;
-      // x = T z: column i of [A; C] times f, row i of [A B] divided by f.
+      // x = T z: column i of [A; C] times f, row i of [A B] divided by f; A_ii is invariant
+      // and is not scaled twice (A = diag(-1e300, -1) lost its -1 that way).
+      const double diagonal = S(i, i);
       scaling(i) *= f;
       S.col(i) *= f;
       S.row(i) /= f;
+      S(i, i) = diagonal;
       changed = true;
     }
   }

@@ -77,14 +77,6 @@ struct ScaledSystem {
   long exponent = 0;  // ||G_sys||_2 (state part) = ||G_scaled||_2 * 2^exponent
 };
 
-// Whether some nonzero entry of [A B; C] of `before` is zero in `after` (an underflow).
-bool lost_an_entry(const StateSpace& before, const StateSpace& after) {
-  const auto lost = [](const Matrix& x, const Matrix& y) {
-    return ((x.array() != 0.0) && (y.array() == 0.0)).any();
-  };
-  return lost(before.A(), after.A()) || lost(before.B(), after.B()) || lost(before.C(), after.C());
-}
-
 ScaledSystem scale_for_h2(const StateSpace& sys) {
   long exponent = 0;
   Matrix A = sys.A();
@@ -98,10 +90,7 @@ ScaledSystem scale_for_h2(const StateSpace& sys) {
                         Matrix::Zero(sys.num_outputs(), sys.num_inputs()), sys.sample_time());
   exponent += static_cast<long>(b) + c;
   // Balancing may move weight between A and B, C; bring B and C back to unit entries.
-  // balance() can flush an entry it scales twice (column, then row) to zero when the state
-  // scaling is extreme (A = diag(-1e300, -1) loses its -1): keep the unbalanced system then.
-  StateSpace balanced = balance(unit).system;
-  if (lost_an_entry(unit, balanced)) balanced = unit;
+  const StateSpace balanced = balance(unit).system;
   const int b2 = max_exponent(balanced.B()), c2 = max_exponent(balanced.C());
   exponent += static_cast<long>(b2) + c2;
   return {StateSpace(balanced.A(), scaled_by_power_of_two(balanced.B(), -b2),

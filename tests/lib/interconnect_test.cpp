@@ -416,6 +416,90 @@ TEST(Balance, HandlesStaticGainsAndDecoupledStates) {
   }
 }
 
+// Every entry of the balanced system is the exact power-of-2 rescaling of the original, and
+// no nonzero entry became zero (underflow) or infinite (overflow).
+void expect_exact_scaling(const StateSpace& g, const BalanceResult& b) {
+  for (Index i = 0; i < g.num_states(); ++i) {
+    for (Index j = 0; j < g.num_states(); ++j) {
+      const double expected =
+          i == j ? g.A()(i, i)
+                 : std::ldexp(g.A()(i, j), std::ilogb(b.scaling(j)) - std::ilogb(b.scaling(i)));
+      EXPECT_EQ(b.system.A()(i, j), expected) << "A(" << i << ", " << j << ")";
+    }
+    for (Index j = 0; j < g.num_inputs(); ++j) {
+      EXPECT_EQ(b.system.B()(i, j), std::ldexp(g.B()(i, j), -std::ilogb(b.scaling(i))));
+    }
+    for (Index j = 0; j < g.num_outputs(); ++j) {
+      EXPECT_EQ(b.system.C()(j, i), std::ldexp(g.C()(j, i), std::ilogb(b.scaling(i))));
+    }
+  }
+}
+
+TEST(Balance, KeepsADiagonalThreeHundredDecadesBelowTheOther) {
+  // Issue 18: h2_norm of A = diag(-1e300, -1), B = [1e150; 1] balances the time-scaled
+  // A = diag(-1, -1e-300), B = [1; 1e-150]; A(2, 2) came back as -0 (column times f, then row
+  // divided by f, underflowed), and h2_norm saw an unstable pole at 0.
+  Matrix A(2, 2), B(2, 1), C(1, 2);
+  A << -1.0, 0.0, 0.0, -1e-300;
+  B << 1.0, 1e-150;
+  C << 1.0, 1.0;
+  const StateSpace g(A, B, C, Matrix::Zero(1, 1));
+  const BalanceResult b = balance(g);
+  EXPECT_EQ(b.system.A()(0, 0), -1.0);
+  EXPECT_EQ(b.system.A()(1, 1), -1e-300);
+  expect_exact_scaling(g, b);
+}
+
+TEST(Balance, SeesOffDiagonalEntriesBesideAHugeDiagonal) {
+  // The off-diagonal norm was ||column||_1 - |A_ii|: beside A_00 = -1e300 the column's 1e20
+  // cancelled to 0, the state counted as decoupled and was never scaled.
+  Matrix A(2, 2), B(2, 1), C(1, 2);
+  A << -1e300, 1.0, 1e20, -1.0;
+  B << 1.0, 1.0;
+  C << 1.0, 1.0;
+  const StateSpace g(A, B, C, Matrix::Zero(1, 1));
+  const BalanceResult b = balance(g);
+  // State 0: column 1e20 + 1, row 1 + 1; state 1: column 1 + 1, row 1e20 + 1.
+  EXPECT_DOUBLE_EQ(b.norm_before, 2.0 * (1e20 + 1.0) + 4.0);
+  EXPECT_LT(b.norm_after, 1e-8 * b.norm_before);
+  EXPECT_EQ(b.system.A()(0, 0), -1e300);
+  expect_exact_scaling(g, b);
+}
+
+TEST(Balance, ExtremeSimilaritySpoilsAreUndoneExactly) {
+  // Diagonal similarities with entries from 1e-150 to 1e150 (fixed seeds) push the entries of
+  // [A B; C 0] toward both ends of the double range; balancing must stay exact (no entry
+  // leaves [2 SFMIN / eps, eps / (2 SFMIN)]) and still undo most of the spoil.
+  const double small = 2.0 * std::numeric_limits<double>::min() / kEps;
+  for (std::uint64_t seed : {81u, 82u, 83u}) {
+    const Index n = 5;
+    const StateSpace g0 = random_system(n, 2, 2, seed);
+    Vector spoil(n);
+    for (Index i = 0; i < n; ++i) spoil(i) = std::pow(10.0, -150.0 + 75.0 * double(i));
+    // x = T z by hand (similarity_transform refuses a T with rcond 1e-300).
+    const StateSpace g(spoil.cwiseInverse().asDiagonal() * g0.A() * spoil.asDiagonal(),
+                       spoil.cwiseInverse().asDiagonal() * g0.B(), g0.C() * spoil.asDiagonal(),
+                       g0.D());
+    const BalanceResult b = balance(g);
+    expect_exact_scaling(g, b);
+    for (const Matrix* M : {&b.system.A(), &b.system.B(), &b.system.C()}) {
+      for (Index k = 0; k < M->size(); ++k) {
+        const double x = std::abs(M->data()[k]);
+        if (x != 0.0) {
+          EXPECT_GE(x, small) << "seed " << seed;
+          EXPECT_LE(x, 1.0 / small) << "seed " << seed;
+        }
+      }
+    }
+    EXPECT_LT(b.norm_after, 1e-100 * b.norm_before) << "seed " << seed;
+    for (const Complex s : kPoints) {
+      EXPECT_LE(relative_error(transfer(b.system, s), transfer(g0, s)),
+                1e3 * transfer_tolerance(g0, s))
+          << "seed " << seed;
+    }
+  }
+}
+
 TEST(Concatenation, AppendHorzcatVertcatBlockStructure) {
   const StateSpace g1 = random_system(2, 2, 3, 25);
   const StateSpace g2 = random_system(3, 1, 3, 26);
