@@ -10,6 +10,7 @@
 
 #include "kestrel/lti/analysis.hpp"
 #include "kestrel/lti/interconnect.hpp"
+#include "power_of_two_scaling.hpp"
 
 namespace kestrel::lti {
 
@@ -247,6 +248,113 @@ std::string frequency_text(double frequency) {
   return std::isinf(frequency) ? std::string("inf rad/s") : fmt(frequency) + " rad/s";
 }
 
+// A pole with the distance to the boundary below which rounding could have put it there.
+struct Pole {
+  Complex value;
+  double tolerance;
+};
+
+// Eigenvalues of A with their on-boundary tolerances. LAPACK dgebal's permutation isolates
+// eigenvalues that are diagonal entries of a triangular part of A: they are exact, and only
+// the rounding of the entry itself (100 eps |lambda|) counts. The others are computed from
+// the balanced core block A_c with a backward error of order eps ||A_c||: 100 eps ||A_c||_F
+// (discrete: 100 eps max(1, ||A_c||_F)). A normwise tolerance 100 eps ||A||_F alone called
+// the pole -1 of diag(-1e300, -1) "on the axis" (and overflowed to inf for A = -1e308).
+// Returns false if dgeev did not converge.
+bool poles_with_tolerances(const Matrix& A, bool discrete, std::vector<Pole>& poles) {
+  poles.clear();
+  const Index n = A.rows();
+  if (n == 0) return true;
+  Matrix H = A;
+  Vector scale(n);
+  lapack_int ilo = 1, ihi = 0;
+  const lapack_int nl = static_cast<lapack_int>(n);
+  if (LAPACKE_dgebal(LAPACK_COL_MAJOR, 'B', nl, H.data(), nl, &ilo, &ihi, scale.data()) != 0) {
+    return false;
+  }
+  const auto relative = [&](double modulus) {
+    return 100.0 * kEps * (discrete ? std::max(1.0, modulus) : modulus);
+  };
+  const Index lo = ilo - 1, hi = ihi;  // core block [lo, hi), 0-based
+  for (Index i = 0; i < n; ++i) {
+    if (i < lo || i >= hi) poles.push_back({H(i, i), relative(std::abs(H(i, i)))});
+  }
+  const Index core = hi - lo;
+  if (core > 0) {
+    Matrix Ac = H.block(lo, lo, core, core);
+    const double tolerance = relative(Ac.stableNorm());
+    Vector wr(core), wi(core);
+    double dummy = 0.0;
+    const lapack_int cl = static_cast<lapack_int>(core);
+    if (LAPACKE_dgeev(LAPACK_COL_MAJOR, 'N', 'N', cl, Ac.data(), cl, wr.data(), wi.data(), &dummy,
+                      1, &dummy, 1) != 0) {
+      return false;
+    }
+    for (Index i = 0; i < core; ++i) poles.push_back({{wr(i), wi(i)}, tolerance});
+  }
+  return true;
+}
+
+// The system the iteration works on, with entries of order 1 (all scalings exact):
+//   continuous: (A, B) -> (A, B) / 2^k realizes G(2^k s): same norm, peak frequency / 2^k;
+//   B -> B / 2^b, C -> C / 2^c, D -> D / 2^(b + c) divide G by 2^(b + c);
+//   balance(): diagonal similarity, G unchanged.
+// A, B and C are brought to unit scale before balancing: balancing [A B; C 0] with B and C
+// 150 decades above A grades A until its eigenvalues drown in its rounding.
+// Net effect: G'(s) = G(2^k s) / 2^e.
+struct ScaledForHinf {
+  StateSpace balanced;         // the system the level-set iteration sees
+  StateSpace unbalanced;       // the same G' without balance(), for the independent check
+  int frequency_exponent = 0;  // k: w = w' * 2^k
+  int gain_exponent = 0;       // e: ||G|| = ||G'|| * 2^e
+};
+
+ScaledForHinf scale_for_hinf(const StateSpace& sys) {
+  int k = 0;
+  if (!sys.is_discrete()) {
+    // Largest entry of A to order 1, unless that would push the smallest nonzero one below
+    // the normal range (it would lose digits).
+    k = std::min(max_exponent(sys.A()),
+                 min_nonzero_exponent(sys.A()) - (std::numeric_limits<double>::min_exponent - 1));
+  }
+  const int b0 = max_exponent(sys.B()), c0 = max_exponent(sys.C());
+  const Matrix A = scaled_by_power_of_two(sys.A(), -k), B = scaled_by_power_of_two(sys.B(), -b0),
+               C = scaled_by_power_of_two(sys.C(), -c0);
+  const StateSpace balanced =
+      balance(StateSpace(A, B, C, Matrix::Zero(sys.num_outputs(), sys.num_inputs()))).system;
+  // Balancing moves weight between A and B, C: bring B and C back to unit entries.
+  const int b1 = max_exponent(balanced.B()), c1 = max_exponent(balanced.C());
+  // C (2^k s' I - A)^-1 B = 2^(b0 + c0 - k) C_u (s' I - A_u)^-1 B_u; the gain scale follows
+  // it, or D where D dominates (D' would overflow).
+  const int e_cb = b0 + c0 - k + b1 + c1;
+  const int e = sys.D().isZero(0.0) ? e_cb : std::max(e_cb, max_exponent(sys.D()));
+  const Matrix D = scaled_by_power_of_two(sys.D(), -e);
+  ScaledForHinf out{
+      StateSpace(balanced.A(), scaled_by_power_of_two(balanced.B(), -b1),
+                 scaled_by_power_of_two(balanced.C(), -(c1 + e - e_cb)), D, sys.sample_time()),
+      StateSpace(A, scaled_by_power_of_two(B, -b1), scaled_by_power_of_two(C, -(c1 + e - e_cb)), D,
+                 sys.sample_time()),
+      k, e};
+  return out;
+}
+
+// value * 2^exponent, or InvalidInput naming `what` when that leaves the normal double range
+// (an overflowed norm would print as inf, an underflowed one as 0).
+double unscaled(double value, int exponent, const std::string& what) {
+  const double result = std::ldexp(value, exponent);
+  if (value == 0.0 || !std::isfinite(value)) return result;
+  const bool overflow = !std::isfinite(result);
+  if (!overflow && std::abs(result) >= std::numeric_limits<double>::min()) return result;
+  const double log10_value = std::log10(std::abs(value)) + exponent * std::log10(2.0);
+  const double decade = std::floor(log10_value);
+  std::ostringstream os;
+  os.precision(3);
+  os << what << " " << std::pow(10.0, log10_value - decade) << "e" << static_cast<long>(decade)
+     << (overflow ? " overflows a double (largest 1.8e308)"
+                  : " underflows a double (smallest normal 2.2e-308)");
+  throw_invalid("sys", os.str());
+}
+
 }  // namespace
 
 const char* to_string(HinfNormStatus status) {
@@ -279,10 +387,8 @@ HinfNormResult hinf_norm(const StateSpace& sys, const HinfNormOptions& options) 
 
   // Poles and the stability verdict (before anything else: an unstable static part
   // B = 0 still makes A unstable).
-  // lti::poles marks eigenvalues that dgeev did not converge to as NaN.
-  const ComplexVector pole_values = lti::poles(sys);
-  const std::vector<Complex> poles(pole_values.data(), pole_values.data() + pole_values.size());
-  if (pole_values.hasNaN()) {
+  std::vector<Pole> pole_list;
+  if (!poles_with_tolerances(sys.A(), discrete, pole_list)) {
     HinfNormResult result;
     result.status = HinfNormStatus::not_converged;
     result.message = "eigenvalues of A: LAPACK dgeev did not converge";
@@ -291,26 +397,25 @@ HinfNormResult hinf_norm(const StateSpace& sys, const HinfNormOptions& options) 
     result.upper_bound = kInf;
     return result;
   }
-  const double a_norm = sys.A().norm();
-  const double pole_tol = 100.0 * kEps * (discrete ? std::max(1.0, a_norm) : a_norm);
-  for (const Complex& pole : poles) {
-    const double distance = discrete ? std::abs(std::abs(pole) - 1.0) : std::abs(pole.real());
-    if (distance <= pole_tol) {
+  for (const Pole& pole : pole_list) {
+    const double distance =
+        discrete ? std::abs(std::abs(pole.value) - 1.0) : std::abs(pole.value.real());
+    if (distance <= pole.tolerance) {
       return infinite_result(HinfNormStatus::pole_on_boundary,
-                             std::string("pole ") + fmt(pole) + " lies on the " +
+                             std::string("pole ") + fmt(pole.value) + " lies on the " +
                                  (discrete ? "unit circle" : "imaginary axis") + " (distance " +
-                                 fmt(distance) + " <= " + fmt(pole_tol) +
+                                 fmt(distance) + " <= " + fmt(pole.tolerance) +
                                  "): the norm is infinite");
     }
   }
   if (!options.allow_unstable) {
-    for (const Complex& pole : poles) {
-      const bool unstable = discrete ? std::abs(pole) > 1.0 : pole.real() > 0.0;
+    for (const Pole& pole : pole_list) {
+      const bool unstable = discrete ? std::abs(pole.value) > 1.0 : pole.value.real() > 0.0;
       if (unstable) {
         return infinite_result(
             HinfNormStatus::unstable,
-            std::string("unstable pole ") + fmt(pole) +
-                (discrete ? " (|z| = " + fmt(std::abs(pole)) + " > 1)" : " (Re > 0)") +
+            std::string("unstable pole ") + fmt(pole.value) +
+                (discrete ? " (|z| = " + fmt(std::abs(pole.value)) + " > 1)" : " (Re > 0)") +
                 ": the H-inf norm is infinite (allow_unstable gives the L-inf norm)");
       }
     }
@@ -318,9 +423,9 @@ HinfNormResult hinf_norm(const StateSpace& sys, const HinfNormOptions& options) 
 
   HinfNormResult result;
   result.upper_bound = kInf;
-  const double d_norm = sigma_max_real(sys.D());
-  if (n == 0 || sys.B().norm() == 0.0 || sys.C().norm() == 0.0) {
+  if (n == 0 || sys.B().isZero(0.0) || sys.C().isZero(0.0)) {
     // G(s) = D for every s.
+    const double d_norm = sigma_max_real(sys.D());
     result.status = HinfNormStatus::ok;
     result.norm = result.lower_bound = result.upper_bound = d_norm;
     result.peak_frequency = 0.0;
@@ -328,10 +433,18 @@ HinfNormResult hinf_norm(const StateSpace& sys, const HinfNormOptions& options) 
     return result;
   }
 
-  // Diagonal (power-of-2) state scaling; G is unchanged to rounding.
-  const StateSpace g = balance(sys).system;
-  const double g_a_norm = g.A().norm();
+  // The iteration runs on G'(s) = G(2^k s) / 2^e with entries of order 1 (see
+  // scale_for_hinf); frequencies and levels are scaled back at the end.
+  const ScaledForHinf scaled = scale_for_hinf(sys);
+  const StateSpace& g = scaled.balanced;
+  const int k = scaled.frequency_exponent, e = scaled.gain_exponent;
+  const double d_norm = sigma_max_real(g.D());
+  const double g_a_norm = g.A().stableNorm();
   const double max_frequency = discrete ? std::numbers::pi / ts : kInf;
+  std::vector<Complex> poles;
+  for (const Pole& pole : pole_list) {
+    poles.emplace_back(std::ldexp(pole.value.real(), -k), std::ldexp(pole.value.imag(), -k));
+  }
 
   // Lower bound from the test frequencies.
   double lower = 0.0, peak = 0.0;
@@ -358,7 +471,7 @@ HinfNormResult hinf_norm(const StateSpace& sys, const HinfNormOptions& options) 
     // points, and then a tiny level relative to the data is tested.
     double gamma = (1.0 + 2.0 * tol) * lower;
     if (gamma == 0.0) {
-      gamma = 1e-14 * sys.B().norm() * sys.C().norm() / std::max(g_a_norm, 1e-300);
+      gamma = 1e-14 * g.B().stableNorm() * g.C().stableNorm() / std::max(g_a_norm, 1e-300);
     }
     bool used_qz = false;
     if (!boundary_frequencies(g, gamma, g_a_norm, frequencies, used_qz)) {
@@ -408,41 +521,50 @@ HinfNormResult hinf_norm(const StateSpace& sys, const HinfNormOptions& options) 
     }
   }
 
-  result.lower_bound = lower;
-  result.peak_frequency = peak;
+  // Back to the units of sys.
+  for (HinfNormIteration& level : result.log) {
+    level.gamma = std::ldexp(level.gamma, e);
+    level.lower_bound = std::ldexp(level.lower_bound, e);
+    for (double& w : level.frequencies) w = std::ldexp(w, k);
+  }
+  result.lower_bound = unscaled(lower, e, "the H-inf norm (lower bound)");
+  result.peak_frequency = std::ldexp(peak, k);
   if (!converged) {
     if (result.message.empty()) {
       result.status = HinfNormStatus::not_converged;
       result.message = "no convergence in " + std::to_string(options.max_iterations) +
-                       " iterations: lower bound " + fmt(lower) + " at " + frequency_text(peak) +
-                       ", upper bound unknown";
+                       " iterations: lower bound " + fmt(result.lower_bound) + " at " +
+                       frequency_text(result.peak_frequency) + ", upper bound unknown";
     }
-    result.norm = lower;
+    result.norm = result.lower_bound;
     result.upper_bound = kInf;
     return result;
   }
-  result.norm = 0.5 * (result.lower_bound + result.upper_bound);
+  const double upper = result.upper_bound;
+  result.upper_bound = unscaled(upper, e, "the H-inf norm (upper bound)");
+  result.norm = unscaled(0.5 * (lower + upper), e, "the H-inf norm");
 
-  // Independent check of the attained value on the unbalanced model.
-  double check = d_norm, rcond = 1.0;
+  // Independent check of the attained value on the unbalanced (scaled) model.
+  double check = sigma_max_real(scaled.unbalanced.D()), rcond = 1.0;
   if (std::isfinite(peak)) {
     const Complex s = boundary_point(peak, ts);
-    check = sigma_max_qr(sys, s);
-    sigma_max_lu(sys, s, &rcond);
+    check = sigma_max_qr(scaled.unbalanced, s);
+    sigma_max_lu(scaled.unbalanced, s, &rcond);
   }
   const double allowed = tol + 100.0 * kEps / std::max(rcond, kEps);
   const double deviation = std::abs(check - lower) / std::max(lower, 1e-300);
   if (lower > 0.0 && !(deviation <= allowed)) {
     result.status = HinfNormStatus::not_converged;
-    result.message = "check failed: sigma_max at " + frequency_text(peak) + " is " + fmt(check) +
-                     " by a QR solve but " + fmt(lower) + " in the iteration (relative deviation " +
+    result.message = "check failed: sigma_max at " + frequency_text(result.peak_frequency) +
+                     " is " + fmt(std::ldexp(check, e)) + " by a QR solve but " +
+                     fmt(result.lower_bound) + " in the iteration (relative deviation " +
                      fmt(deviation) + " > " + fmt(allowed) + ")";
     return result;
   }
   result.status = HinfNormStatus::ok;
   result.message = std::string(options.allow_unstable ? "L-inf" : "H-inf") + " norm " +
-                   fmt(result.norm) + " at " + frequency_text(peak) + " (bounds [" +
-                   fmt(result.lower_bound) + ", " + fmt(result.upper_bound) + "], " +
+                   fmt(result.norm) + " at " + frequency_text(result.peak_frequency) +
+                   " (bounds [" + fmt(result.lower_bound) + ", " + fmt(result.upper_bound) + "], " +
                    std::to_string(result.iterations) + " iterations)";
   return result;
 }

@@ -7,6 +7,7 @@
 #include "kestrel/lti/analysis.hpp"
 #include "kestrel/lti/gramians.hpp"
 #include "kestrel/lti/interconnect.hpp"
+#include "power_of_two_scaling.hpp"
 
 namespace kestrel::lti {
 
@@ -19,16 +20,6 @@ struct ScaledValue {
   double mantissa = 0.0;
   long exponent = 0;
 };
-
-// Exponent e with 2^e <= max|M_ij| < 2^(e+1); 0 for a zero (or empty) matrix.
-int max_exponent(const Matrix& M) {
-  const double largest = M.size() == 0 ? 0.0 : M.cwiseAbs().maxCoeff();
-  return largest == 0.0 ? 0 : std::ilogb(largest);
-}
-
-Matrix scaled_by_power_of_two(const Matrix& M, int exponent) {
-  return M.unaryExpr([exponent](double x) { return std::ldexp(x, exponent); });
-}
 
 // sqrt(a^2 + b^2) without leaving the scaled representation.
 ScaledValue scaled_hypot(ScaledValue a, ScaledValue b) {

@@ -154,7 +154,7 @@ void expect_certified(const StateSpace& g, const HinfNormResult& r, double tol =
   EXPECT_LE(r.lower_bound, r.norm);
   EXPECT_LE(r.norm, r.upper_bound);
   EXPECT_LE(r.upper_bound, r.lower_bound * (1.0 + 2.0 * tol) * (1.0 + 4.0 * kEps));
-  EXPECT_DOUBLE_EQ(r.norm, 0.5 * (r.lower_bound + r.upper_bound));
+  EXPECT_DOUBLE_EQ(r.norm, 0.5 * r.lower_bound + 0.5 * r.upper_bound);
   EXPECT_EQ(r.iterations, static_cast<int>(r.log.size()));
   if (!r.log.empty()) {
     EXPECT_DOUBLE_EQ(r.log.back().gamma, r.upper_bound);
@@ -572,6 +572,129 @@ TEST(HinfNorm, IterationLimitReportsNotConverged) {
     }
   }
   EXPECT_TRUE(seen);
+}
+
+TEST(HinfNorm, ScalarLagAcrossTheDoubleRange) {
+  // Issue 18: A = -1e308, B = C = 1e308 said "pole -1e+308 lies on the imaginary axis (distance
+  // 1e+308 <= inf)". G = c b / (s + a): ||G||_inf = |c b| / a at w = 0, for a, b, c over the
+  // double range (powers of 10, so no internal power-of-2 scaling is exact by construction).
+  HinfNormOptions tight;
+  tight.relative_tolerance = 1e-15;
+  int checked = 0;
+  for (int ea = -300; ea <= 308; ea += 76) {
+    for (int eb = -300; eb <= 300; eb += 100) {
+      for (int ec : {-300, -5, 0, 150, 308}) {
+        const long double exact = std::pow(10.0L, eb + ec - ea);
+        if (exact > 1e307L || exact < 1e-307L) continue;
+        const double a = std::pow(10.0, ea), b = std::pow(10.0, eb), c = std::pow(10.0, ec);
+        const StateSpace g(Matrix::Constant(1, 1, -a), Matrix::Constant(1, 1, b),
+                           Matrix::Constant(1, 1, c), Matrix::Zero(1, 1));
+        const HinfNormResult r = hinf_norm(g, tight);
+        ASSERT_EQ(r.status, HinfNormStatus::ok) << a << " " << b << " " << c << ": " << r.message;
+        const double expected = double(static_cast<long double>(c) * b / a);
+        EXPECT_NEAR(r.norm / expected, 1.0, 2e-15 + 8 * kEps) << a << " " << b << " " << c;
+        EXPECT_EQ(r.peak_frequency, 0.0);
+        ++checked;
+      }
+    }
+  }
+  EXPECT_GT(checked, 100);
+  const StateSpace huge(Matrix::Constant(1, 1, -1e308), Matrix::Constant(1, 1, 1e308),
+                        Matrix::Constant(1, 1, 1e308), Matrix::Zero(1, 1));
+  const HinfNormResult r = hinf_norm(huge);
+  expect_certified(huge, r);
+  EXPECT_NEAR(r.norm, 1e308, 2 * kTol * 1e308);
+}
+
+TEST(HinfNorm, PolesThreeHundredDecadesApartAreNotOnTheAxis) {
+  // Issue 18: diag(-1e300, -1) said the pole lies on the imaginary axis (the tolerance
+  // 100 eps ||A||_F overflowed; without overflow it is 2e286 > 1). Both poles are exact
+  // (isolated) eigenvalues. G = c1 b1 / (s + 1e300) + c2 b2 / (s + 1), all terms >= 0 at w = 0.
+  for (double b1 : {1.0, 1e150, 1e300}) {
+    Matrix A(2, 2), B(2, 1), C(1, 2);
+    A << -1e300, 0.0, 0.0, -1.0;
+    B << b1, 1.0;
+    C << 1.0, 1.0;
+    const StateSpace g(A, B, C, Matrix::Zero(1, 1));
+    const HinfNormResult r = hinf_norm(g);
+    expect_certified(g, r);
+    EXPECT_NEAR(r.norm, b1 / 1e300 + 1.0, 2 * kTol * (b1 / 1e300 + 1.0)) << b1;
+    EXPECT_EQ(r.peak_frequency, 0.0);
+  }
+  // A coupled (irreducible) block keeps the normwise tolerance: its eigenvalue 1e-20
+  // (lambda^2 + lambda - 1e-20 = 0) beside -1 is within rounding of the axis.
+  Matrix A(2, 2);
+  A << -1.0, 1.0, 1e-20, 0.0;
+  const HinfNormResult r =
+      hinf_norm(StateSpace(A, Matrix::Ones(2, 1), Matrix::Ones(1, 2), Matrix::Zero(1, 1)));
+  EXPECT_EQ(r.status, HinfNormStatus::pole_on_boundary) << r.message;
+}
+
+TEST(HinfNorm, ResonancesAtExtremeFrequenciesAndGains) {
+  // G(s) = K wn^2 / (s^2 + 2 zeta wn s + wn^2) with wn and K over 600 decades: the norm is
+  // K / (2 zeta sqrt(1 - zeta^2)) at wn sqrt(1 - 2 zeta^2), whatever the frequency scale.
+  for (double wn : {1e-150, 1e-40, 1e100, 1e150}) {
+    for (double K : {1e-250, 1.0, 1e250}) {
+      const double zeta = 0.05;
+      Matrix A(2, 2), B(2, 1), C(1, 2);
+      A << 0.0, wn, -wn, -2.0 * zeta * wn;  // balanced form: x2 scaled by wn
+      B << 0.0, std::sqrt(K) * wn;
+      C << std::sqrt(K), 0.0;
+      const StateSpace g(A, B, C, Matrix::Zero(1, 1));
+      const HinfNormResult r = hinf_norm(g);
+      ASSERT_EQ(r.status, HinfNormStatus::ok) << wn << " " << K << ": " << r.message;
+      const double peak = K / (2.0 * zeta * std::sqrt(1.0 - zeta * zeta));
+      EXPECT_NEAR(r.norm / peak, 1.0, 2 * kTol + 1e-13) << wn << " " << K;
+      EXPECT_NEAR(r.peak_frequency / (wn * std::sqrt(1.0 - 2.0 * zeta * zeta)), 1.0, 1e-4)
+          << wn << " " << K;
+      EXPECT_LE(r.lower_bound, r.norm);
+      EXPECT_LE(r.norm, r.upper_bound);
+    }
+  }
+}
+
+TEST(HinfNorm, ScaledRandomFamiliesObeyTheScalingLaws) {
+  // (alpha A, alpha B, C, D) realizes G(s / alpha): the same norm at alpha times the peak
+  // frequency; (A, beta B, gamma C, beta gamma D) has beta gamma times the norm. alpha, beta,
+  // gamma are powers of 10, fixed seeds.
+  int checked = 0;
+  for (std::uint64_t seed : {91u, 92u, 93u}) {
+    const StateSpace base = random_system(5, 2, 2, seed);
+    const HinfNormResult reference = hinf_norm(base);
+    ASSERT_EQ(reference.status, HinfNormStatus::ok) << reference.message;
+    for (double alpha : {1e-280, 1e-100, 1e120, 1e290}) {
+      for (double bg : {1e-140, 1.0, 1e140}) {
+        if (std::abs(std::log10(alpha) + std::log10(bg)) > 300.0)
+          continue;  // alpha bg B: no double
+        ++checked;
+        const StateSpace g(alpha * base.A(), alpha * bg * base.B(), bg * base.C(),
+                           bg * bg * base.D());
+        const HinfNormResult r = hinf_norm(g);
+        ASSERT_EQ(r.status, HinfNormStatus::ok) << alpha << " " << bg << ": " << r.message;
+        EXPECT_NEAR(r.norm / (bg * bg * reference.norm), 1.0, 4 * kTol + 1e-12)
+            << "seed " << seed << " alpha " << alpha << " bg " << bg;
+        if (reference.peak_frequency > 0.0 && std::isfinite(reference.peak_frequency)) {
+          EXPECT_NEAR(r.peak_frequency / (alpha * reference.peak_frequency), 1.0, 1e-3)
+              << "seed " << seed << " alpha " << alpha;
+        }
+      }
+    }
+  }
+  EXPECT_EQ(checked, 30);
+}
+
+TEST(HinfNorm, NormOutsideTheDoubleRangeIsAClearError) {
+  // 1e200 * 1e200 / 1 = 1e400 and 1e-200 * 1e-200 / 1 = 1e-400 are no normal doubles.
+  for (const auto& [bc, word] : {std::pair{1e200, "overflows"}, std::pair{1e-200, "underflows"}}) {
+    const StateSpace g(Matrix::Constant(1, 1, -1.0), Matrix::Constant(1, 1, bc),
+                       Matrix::Constant(1, 1, bc), Matrix::Zero(1, 1));
+    try {
+      hinf_norm(g);
+      ADD_FAILURE() << "no error for b = c = " << bc;
+    } catch (const InvalidInput& error) {
+      EXPECT_NE(std::string(error.what()).find(word), std::string::npos) << error.what();
+    }
+  }
 }
 
 TEST(HinfNorm, RejectsBadOptions) {

@@ -79,8 +79,14 @@ struct HinfNormResult {
 // iteration on the pencil above. sys: any n >= 0, m, p (n = 0, B = 0 or C = 0 give
 // sigma_max(D)); continuous or discrete. Stability is decided from the eigenvalues of A
 // (uncontrollable / unobservable modes count): a pole with |Re| (continuous) or
-// ||lambda| - 1| (discrete) within 100 eps ||A||_F (resp. 100 eps max(1, ||A||_F)) of
-// the boundary is on the boundary.
+// ||lambda| - 1| (discrete) within 100 eps ||A_c||_F (resp. 100 eps max(1, ||A_c||_F)) of
+// the boundary is on the boundary, A_c the balanced block of A that LAPACK dgebal does not
+// isolate; an isolated eigenvalue (a diagonal entry of a triangular part) is exact and
+// counts its own rounding, 100 eps |lambda| (resp. 100 eps max(1, |lambda|)).
+//
+// Scale-safe: the iteration runs on G(2^k s) / 2^e (continuous A / 2^k, B and C to unit
+// entries, then balance(); all exact), so data anywhere in the double range works; a norm
+// outside the normal double range throws InvalidInput naming it.
 //
 // Lower bound initialisation: sigma_max at w = 0, at w = inf (continuous: sigma_max(D)),
 // theta = pi (discrete), and at w = |lambda| (theta = |arg lambda|) for the most lightly
