@@ -12,6 +12,8 @@
 #include <numbers>
 #include <sstream>
 
+#include "power_of_two_scaling.hpp"
+
 namespace kestrel::lti {
 
 namespace {
@@ -161,8 +163,10 @@ constexpr auto dot3 = dot3_scalar;
 FrequencyResponseEvaluator::FrequencyResponseEvaluator(const StateSpace& sys, bool balance)
     : n_(sys.num_states()), m_(sys.num_inputs()), p_(sys.num_outputs()), D_(sys.D()) {
   Matrix A = sys.A();
-  Matrix B = sys.B();
-  Matrix C = sys.C();
+  // B and C to unit entries (exact); G = D + 2^gain_exponent_ C' (s' I - H')^-1 B' below.
+  const int b = max_exponent(sys.B()), c = max_exponent(sys.C());
+  Matrix B = scaled_by_power_of_two(sys.B(), -b);
+  Matrix C = scaled_by_power_of_two(sys.C(), -c);
   if (n_ > 0) {
     const lapack_int n = to_lapack(n_);
     lapack_int ilo = 1, ihi = n;
@@ -196,7 +200,14 @@ FrequencyResponseEvaluator::FrequencyResponseEvaluator(const StateSpace& sys, bo
     }
     for (Index j = 0; j < n_; ++j)
       for (Index i = j + 2; i < n_; ++i) A(i, j) = 0.0;
+    // H' = H / 2^k with its largest entry of order 1 (unless that would push the smallest
+    // nonzero one out of the normal range), s' = s / 2^k per point: sI - H = 2^k (s'I - H').
+    // Unscaled, A = -1e308 at w = 1e308 gave 1 / (s - a) = 0 (|s - a|^2 overflowed).
+    frequency_exponent_ = std::min(
+        max_exponent(A), min_nonzero_exponent(A) - (std::numeric_limits<double>::min_exponent - 1));
+    A = scaled_by_power_of_two(A, -frequency_exponent_);
   }
+  gain_exponent_ = b + c - frequency_exponent_;
   H_ = std::move(A);
   Ht_ = H_.transpose();
   offdiag_rowsum_ = H_.cwiseAbs().rowwise().sum() - H_.diagonal().cwiseAbs();
@@ -220,16 +231,27 @@ double FrequencyResponseEvaluator::factor(Complex s) {
   for (Index i = 0; i < n; ++i) anorm = std::max(anorm, offdiag_rowsum_(i) + modulus(s - H_(i, i)));
   pivot_floor_ = kEps * (anorm > 0.0 ? anorm : 1.0);
   exactly_singular_ = false;
-  auto fix_pivot = [this](double& re, double& im) {
+  // row_norm: sum of |U(k, j)|, j > k, for the pivot's own row (computed only when needed).
+  auto fix_pivot = [this](double& re, double& im, const auto& row_norm) {
     if (re == 0.0 && im == 0.0) exactly_singular_ = true;
     const double size = std::abs(re) + std::abs(im);
     if (size >= pivot_floor_) return;
+    // Below eps ||sI - H|| but above the rounding of its own row: resolved (a graded matrix,
+    // H = diag(-1, -1e-300), keeps its tiny pivot to full relative accuracy).
+    const double floor = std::min(pivot_floor_, kEps * (size + row_norm()));
+    if (size > 0.0 && size >= floor) return;
+    const double target = floor > 0.0 ? floor : pivot_floor_;
     if (size > 0.0) {
-      re *= pivot_floor_ / size;
-      im *= pivot_floor_ / size;
+      re *= target / size;
+      im *= target / size;
     } else {
-      re = pivot_floor_;
+      re = target;
     }
+  };
+  const auto sum_abs = [n](const double* re, const double* im, Index begin) {
+    double sum = 0.0;
+    for (Index j = begin; j < n; ++j) sum += std::abs(re[j]) + (im ? std::abs(im[j]) : 0.0);
+    return sum;
   };
 
   // Gaussian elimination on M = sI - H; row i of M is column i of (Ur_, Ui_). In a Hessenberg
@@ -256,7 +278,7 @@ double FrequencyResponseEvaluator::factor(Complex s) {
     swapped_[static_cast<std::size_t>(k)] = swap ? 1 : 0;
     Complex l;
     if (!swap) {
-      fix_pivot(xr[k], xi[k]);
+      fix_pivot(xr[k], xi[k], [&] { return sum_abs(xr, xi, k + 1); });
       l = below * reciprocal(Complex(xr[k], xi[k]));
       const Complex next = diagonal - l * Complex(xr[k + 1], xi[k + 1]);
       yr[k + 1] = next.real();
@@ -266,7 +288,8 @@ double FrequencyResponseEvaluator::factor(Complex s) {
       const Complex old_pivot(xr[k], xi[k]), old_next(xr[k + 1], xi[k + 1]);
       xr[k] = below;
       xi[k] = 0.0;
-      fix_pivot(xr[k], xi[k]);
+      // The pivot row is row k + 1 of sI - H: (-h[k], s - h[k + 1], -h[k + 2], ...).
+      fix_pivot(xr[k], xi[k], [&] { return modulus(diagonal) + sum_abs(h, nullptr, k + 2); });
       l = old_pivot * reciprocal(Complex(xr[k], xi[k]));
       xr[k + 1] = diagonal.real();
       xi[k + 1] = diagonal.imag();
@@ -277,7 +300,7 @@ double FrequencyResponseEvaluator::factor(Complex s) {
     }
     multiplier_(k) = l;
   }
-  fix_pivot(Ur_(n - 1, n - 1), Ui_(n - 1, n - 1));
+  fix_pivot(Ur_(n - 1, n - 1), Ui_(n - 1, n - 1), [] { return 0.0; });
   for (Index i = 0; i < n; ++i) inverse_pivot_(i) = reciprocal(Complex(Ur_(i, i), Ui_(i, i)));
   return anorm;
 }
@@ -289,6 +312,13 @@ double FrequencyResponseEvaluator::evaluate(Complex s, ComplexMatrix& G) {
     return 1.0;
   }
   const Index n = n_, m = m_;
+  s = {std::ldexp(s.real(), -frequency_exponent_), std::ldexp(s.imag(), -frequency_exponent_)};
+  if (!std::isfinite(s.real()) || !std::isfinite(s.imag())) {
+    // |s| / 2^k > 1.8e308: s is too far above the scale of A for one scaled LU.
+    throw_invalid("s", "|s| / ||A|| exceeds the double range (|s| 2^-" +
+                           std::to_string(frequency_exponent_) +
+                           " overflows); the response is C B / s to working precision there");
+  }
   const double anorm = factor(s);
   // Columns 0..m-1 of X = Xr_ + i Xi_: (sI - H)^-1 B~. Column m: the estimator y = U^-1 d, |d_i| =
   // 1 chosen during the back substitution so that |y_i| grows as fast as possible (Cline, Moler,
@@ -336,7 +366,10 @@ double FrequencyResponseEvaluator::evaluate(Complex s, ComplexMatrix& G) {
   // G = C~ X + D, C~ real: dot products, no temporaries.
   for (Index j = 0; j < m; ++j) {
     for (Index i = 0; i < p_; ++i) {
-      G(i, j) = Complex(D_(i, j) + Ct_.col(i).dot(Xr_.col(j)), Ct_.col(i).dot(Xi_.col(j)));
+      const double re = Ct_.col(i).dot(Xr_.col(j)), im = Ct_.col(i).dot(Xi_.col(j));
+      G(i, j) = gain_exponent_ == 0 ? Complex(D_(i, j) + re, im)
+                                    : Complex(D_(i, j) + std::ldexp(re, gain_exponent_),
+                                              std::ldexp(im, gain_exponent_));
     }
   }
   if (exactly_singular_ || anorm == 0.0) return 0.0;
@@ -346,11 +379,16 @@ double FrequencyResponseEvaluator::evaluate(Complex s, ComplexMatrix& G) {
     if (swapped_[static_cast<std::size_t>(k)]) std::swap(estimator_rhs_(k), estimator_rhs_(k + 1));
   }
   const double b_norm = estimator_rhs_.cwiseAbs().maxCoeff();
-  const double y_norm =
-      (Xr_.col(m).array().square() + Xi_.col(m).array().square()).sqrt().maxCoeff();
+  // hypot: |y_i|^2 underflows for |y_i| < 1e-154 (|s| far above ||H||).
+  double y_norm = 0.0;
+  for (Index i = 0; i < n; ++i) y_norm = std::max(y_norm, std::hypot(Xr_(i, m), Xi_(i, m)));
   const double inverse_norm = y_norm / b_norm;
   if (!(inverse_norm > 0.0) || !std::isfinite(inverse_norm)) return 0.0;
   return std::clamp(1.0 / (anorm * inverse_norm), 0.0, 1.0);
+}
+
+Matrix FrequencyResponseEvaluator::hessenberg() const {
+  return scaled_by_power_of_two(H_, frequency_exponent_);
 }
 
 FrequencyResponse frequency_response(const StateSpace& sys, const Vector& w,
@@ -373,6 +411,17 @@ FrequencyResponse frequency_response(const StateSpace& sys, const Vector& w,
     const Complex s =
         sys.is_discrete() ? std::polar(1.0, w(k) * sys.sample_time()) : Complex(0.0, w(k));
     rcond(k) = evaluator.evaluate(s, G);
+    if (!G.allFinite()) {
+      // The true response is beyond the double range (the evaluation itself is scaled).
+      Index row = 0, col = 0;
+      for (Index j = 0; j < G.cols(); ++j)
+        for (Index i = 0; i < G.rows(); ++i)
+          if (!std::isfinite(std::abs(G(i, j)))) row = i, col = j;
+      std::ostringstream os;
+      os << "H(" << row << ", " << col << ") at w = " << format_double(w(k))
+         << " rad/s overflows a double (largest 1.8e308)";
+      throw_invalid("sys", os.str());
+    }
     near_pole[static_cast<std::size_t>(k)] = rcond(k) < options.near_pole_rcond;
     response[static_cast<std::size_t>(k)] = G;
   }

@@ -453,3 +453,90 @@ TEST(FrequencyResponse, RejectsBadFrequenciesAndOptions) {
 
 }  // namespace
 }  // namespace kestrel::lti
+
+namespace kestrel::lti {
+namespace {
+
+// Issue 18: G = c b / (s + a) at w = 1e308 with a = -1e308 ... gave -inf dB (1 / (jw + a)
+// was 0: |jw + a|^2 overflowed) and near_pole on every row. Closed form:
+// G(jw) = c b / (a + jw), evaluated here in long double.
+TEST(FrequencyResponseExtremeScale, ScalarLagMatchesItsClosedFormOverTheDoubleRange) {
+  using Real = long double;
+  int checked = 0;
+  for (int ea : {-300, -150, 0, 150, 300, 308}) {
+    for (int ebc : {-300, -100, 0, 100, 300}) {
+      const double a = std::pow(10.0, ea), b = std::pow(10.0, ebc), c = std::pow(10.0, ebc / 2);
+      const StateSpace sys(Matrix::Constant(1, 1, -a), Matrix::Constant(1, 1, b),
+                           Matrix::Constant(1, 1, c), Matrix::Zero(1, 1));
+      // The scaled evaluation covers w up to 2^1023 times the scale of A (tested below).
+      std::vector<double> grid;
+      for (double x : {1e-300, 1e-100, 1.0, 1e100, 1e200, 1e300, 1e308})
+        if (x / a <= 1e300) grid.push_back(x);
+      const Vector w = Eigen::Map<const Vector>(grid.data(), Index(grid.size()));
+      bool representable = true;
+      std::vector<std::complex<Real>> exact;
+      for (Index k = 0; k < w.size(); ++k) {
+        const std::complex<Real> g = Real(c) * Real(b) / std::complex<Real>(Real(a), Real(w(k)));
+        const Real size = std::abs(g);
+        if (size > 1e307L || size < 1e-300L) representable = false;
+        exact.push_back(g);
+      }
+      if (!representable) continue;
+      SCOPED_TRACE("a " + std::to_string(a) + " b " + std::to_string(b) + " c " +
+                   std::to_string(c));
+      const FrequencyResponse response = frequency_response(sys, w);
+      for (Index k = 0; k < w.size(); ++k) {
+        const Complex g = response.at(k)(0, 0);
+        const std::complex<Real> diff = std::complex<Real>(g.real(), g.imag()) - exact[k];
+        EXPECT_LE(double(std::abs(diff) / std::abs(exact[k])), 8 * kEps)
+            << "a " << a << " b " << b << " c " << c << " w " << w(k);
+        EXPECT_FALSE(response.near_pole()[static_cast<std::size_t>(k)]) << a << " " << w(k);
+      }
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, 12);  // the representable (a, b, c) of the grid
+}
+
+TEST(FrequencyResponseExtremeScale, PolesThreeHundredDecadesApart) {
+  // G = 1 / (s + 1e300) + 1 / (s + 1): the tiny pivot of the scaled diag(-1, -2^-996) was
+  // floored at eps ||sI - H|| (0 dB at w = 1e-300 came out as -5687 dB).
+  using Real = long double;
+  Matrix A(2, 2);
+  A << -1e300, 0.0, 0.0, -1.0;
+  const StateSpace sys(A, Matrix::Ones(2, 1), Matrix::Ones(1, 2), Matrix::Zero(1, 1));
+  Vector w(5);
+  w << 1e-300, 1e-98, 1.0, 2e105, 1e308;
+  const FrequencyResponse response = frequency_response(sys, w);
+  for (Index k = 0; k < w.size(); ++k) {
+    const std::complex<Real> s(0.0L, Real(w(k)));
+    const std::complex<Real> exact = Real(1) / (s + Real(1e300)) + Real(1) / (s + Real(1));
+    const Complex g = response.at(k)(0, 0);
+    const std::complex<Real> diff = std::complex<Real>(g.real(), g.imag()) - exact;
+    EXPECT_LE(double(std::abs(diff) / std::abs(exact)), 16 * kEps) << "w " << w(k);
+  }
+}
+
+TEST(FrequencyResponseExtremeScale, FrequencyBeyondTheRangeOfTheScaledLuIsAClearError) {
+  // A = -1e-300 at w = 1e200: s / 2^k = 1e500 is no double.
+  const StateSpace sys(Matrix::Constant(1, 1, -1e-300), Matrix::Ones(1, 1), Matrix::Ones(1, 1),
+                       Matrix::Zero(1, 1));
+  EXPECT_THROW(frequency_response(sys, Vector::Constant(1, 1e200)), InvalidInput);
+  EXPECT_NO_THROW(frequency_response(sys, Vector::Constant(1, 1e-10)));
+}
+
+TEST(FrequencyResponseExtremeScale, OverflowingResponseIsAClearError) {
+  // 1e200 * 1e200 / |1 + j| is no double.
+  const StateSpace sys(Matrix::Constant(1, 1, -1.0), Matrix::Constant(1, 1, 1e200),
+                       Matrix::Constant(1, 1, 1e200), Matrix::Zero(1, 1));
+  try {
+    frequency_response(sys, Vector::Constant(1, 1.0));
+    ADD_FAILURE() << "no error";
+  } catch (const InvalidInput& error) {
+    EXPECT_NE(std::string(error.what()).find("overflows a double"), std::string::npos)
+        << error.what();
+  }
+}
+
+}  // namespace
+}  // namespace kestrel::lti

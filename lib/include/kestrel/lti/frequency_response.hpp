@@ -37,20 +37,27 @@ class FrequencyResponseEvaluator {
   // by one extra triangular solve with adaptively chosen unit right-hand side (Cline, Moler,
   // Stewart, Wilkinson 1979), so the returned rcond is never below the true one (up to rounding)
   // and in practice within a small factor of it.
-  // Pivots with |re| + |im| < eps ||sI - H||_inf (zero included) are replaced by that floor
-  // (phase kept), so G is always finite: it is the exact response for sI - H perturbed by at
-  // most eps ||sI - H||_inf in one entry, which no backward-stable method can resolve anyway.
+  // Pivots with |re| + |im| below both eps ||sI - H||_inf and eps times the 1-norm of their own
+  // row of U (zero included) are replaced by the smaller floor (phase kept), so G is always
+  // finite: it is the exact response for sI - H perturbed by at most that much in one entry,
+  // which no backward-stable method can resolve anyway. (The row-wise floor keeps the tiny
+  // pivots of graded matrices, e.g. H = diag(-1, -1e-300), exact.)
   double evaluate(Complex s, ComplexMatrix& G);
 
   Index num_states() const { return n_; }
-  // Balanced Hessenberg data: H = Q' T^-1 A T Q, B~ = Q' T^-1 B, C~ = C T Q.
-  const Matrix& hessenberg() const { return H_; }
+  // Balanced Hessenberg data: H = Q' T^-1 A T Q, B~ = Q' T^-1 B, C~ = C T Q. Stored as
+  // H / 2^k, B~ / 2^b, C~ / 2^c (entries of order 1, all exact) and evaluated at s / 2^k, so
+  // that data and frequencies anywhere in the double range neither overflow nor underflow in
+  // between; G is scaled back by 2^(b + c - k) at the end.
+  Matrix hessenberg() const;
 
  private:
   // LU-factor M = sI - H into (Ur_, Ui_), returning ||M||_inf.
   double factor(Complex s);
 
   Index n_ = 0, m_ = 0, p_ = 0;
+  int frequency_exponent_ = 0;  // k: H_ = H / 2^k
+  int gain_exponent_ = 0;       // b + c - k
   Matrix H_;
   Matrix Ht_;  // H', so that row i of H is a contiguous column
   Matrix Br_;  // B~, n x m (real)
