@@ -7,6 +7,7 @@
 #include "kestrel/lti/analysis.hpp"
 #include "kestrel/lti/gramians.hpp"
 #include "kestrel/lti/interconnect.hpp"
+#include "power_of_two_scaling.hpp"
 
 namespace kestrel::lti {
 
@@ -19,16 +20,6 @@ struct ScaledValue {
   double mantissa = 0.0;
   long exponent = 0;
 };
-
-// Exponent e with 2^e <= max|M_ij| < 2^(e+1); 0 for a zero (or empty) matrix.
-int max_exponent(const Matrix& M) {
-  const double largest = M.size() == 0 ? 0.0 : M.cwiseAbs().maxCoeff();
-  return largest == 0.0 ? 0 : std::ilogb(largest);
-}
-
-Matrix scaled_by_power_of_two(const Matrix& M, int exponent) {
-  return M.unaryExpr([exponent](double x) { return std::ldexp(x, exponent); });
-}
 
 // sqrt(a^2 + b^2) without leaving the scaled representation.
 ScaledValue scaled_hypot(ScaledValue a, ScaledValue b) {
@@ -77,14 +68,6 @@ struct ScaledSystem {
   long exponent = 0;  // ||G_sys||_2 (state part) = ||G_scaled||_2 * 2^exponent
 };
 
-// Whether some nonzero entry of [A B; C] of `before` is zero in `after` (an underflow).
-bool lost_an_entry(const StateSpace& before, const StateSpace& after) {
-  const auto lost = [](const Matrix& x, const Matrix& y) {
-    return ((x.array() != 0.0) && (y.array() == 0.0)).any();
-  };
-  return lost(before.A(), after.A()) || lost(before.B(), after.B()) || lost(before.C(), after.C());
-}
-
 ScaledSystem scale_for_h2(const StateSpace& sys) {
   long exponent = 0;
   Matrix A = sys.A();
@@ -98,10 +81,7 @@ ScaledSystem scale_for_h2(const StateSpace& sys) {
                         Matrix::Zero(sys.num_outputs(), sys.num_inputs()), sys.sample_time());
   exponent += static_cast<long>(b) + c;
   // Balancing may move weight between A and B, C; bring B and C back to unit entries.
-  // balance() can flush an entry it scales twice (column, then row) to zero when the state
-  // scaling is extreme (A = diag(-1e300, -1) loses its -1): keep the unbalanced system then.
-  StateSpace balanced = balance(unit).system;
-  if (lost_an_entry(unit, balanced)) balanced = unit;
+  const StateSpace balanced = balance(unit).system;
   const int b2 = max_exponent(balanced.B()), c2 = max_exponent(balanced.C());
   exponent += static_cast<long>(b2) + c2;
   return {StateSpace(balanced.A(), scaled_by_power_of_two(balanced.B(), -b2),
