@@ -66,20 +66,6 @@ void register_perf(CLI::App& weights) {
   });
 }
 
-// Reads one measured-FRF file by its extension: .mat (matio), .uff/.unv (dataset 58, every FRF
-// in it), otherwise CSV/TSV with the default column recognition.
-std::vector<lti::FrequencyResponse> read_measurements(const std::string& path) {
-  const std::string extension = std::filesystem::path(path).extension().string();
-  if (extension == ".mat") return {weights::read_frf_mat(path)};
-  if (extension == ".uff" || extension == ".unv") {
-    std::vector<lti::FrequencyResponse> all;
-    for (auto& frf : weights::read_uff58_frf(path)) all.push_back(std::move(frf.data));
-    if (all.empty()) throw_invalid(path, "no FRF (dataset 58, function type 4) in the file");
-    return all;
-  }
-  return {weights::read_frf_csv(path)};
-}
-
 void register_fit(CLI::App& weights) {
   auto* command = weights.add_subcommand(
       "fit", "W1: certified additive/multiplicative uncertainty weight from measured FRFs");
@@ -153,7 +139,7 @@ void register_fit(CLI::App& weights) {
           "--plot: gnuplot is not on PATH (Debian: apt-get install gnuplot-nox)");
     std::vector<lti::FrequencyResponse> measurements;
     for (const auto& path : args->frf) {
-      for (auto& m : read_measurements(path)) measurements.push_back(std::move(m));
+      for (auto& m : weights::read_frf_file(path)) measurements.push_back(std::move(m));
     }
     const weights::MeasurementSet set = weights::combine_measurements(measurements);
     weights::UncertaintyOptions radius_options;

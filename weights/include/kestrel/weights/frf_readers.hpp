@@ -121,6 +121,12 @@ enum class MatVersion { kV5, kV73 };
 bool write_frf_mat(const std::filesystem::path& path, const lti::FrequencyResponse& data,
                    MatVersion version = MatVersion::kV5);
 
+// Reads one measured-FRF file, choosing the reader by extension: .mat (read_frf_mat),
+// .uff/.unv (every FRF of dataset 58 in the file, in file order), anything else CSV/TSV
+// (read_frf_csv with `csv`). One home for the choice: every command that takes --frf calls this.
+std::vector<lti::FrequencyResponse> read_frf_file(const std::filesystem::path& path,
+                                                  const FrfCsvOptions& csv = {});
+
 // Several measurements of one channel on a common grid.
 enum class GridPolicy {
   kAuto,         // same grid if all agree, else intersection if it keeps >= half of the
