@@ -1,6 +1,11 @@
 #include "kestrel/io/csv_table.hpp"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+
+#include "kestrel/io/atomic_file.hpp"
 
 #include "test_support.hpp"
 
@@ -74,6 +79,25 @@ TEST(CsvTable, QuotesHeaderNamesThatNeedItAndReadsThemBack) {
   EXPECT_EQ(csv_error("t,\"y\n0,1\n"), "u.csv:1: unterminated quote in the header");
   EXPECT_EQ(csv_error("t,\"y\"z\n0,1\n"), "u.csv:1: text after the closing quote of column 2");
   EXPECT_EQ(csv_error("t,\"\"\n0,1\n"), "u.csv:1: empty column name in the header");
+}
+
+// A file cut inside its last number parses as other valid data ("0.25" -> "0.2"), so a file
+// read from disk must end with a line break; a complete file with one reads as before.
+TEST(CsvTable, FileWithoutFinalLineBreakIsRefusedAsTruncated) {
+  const std::filesystem::path path =
+      std::filesystem::temp_directory_path() / ("kestrel_csv_cut_" + std::to_string(::getpid()) + ".csv");
+  io::write_file_atomically(path, "t,u\n0,1\n1,0.2");
+  try {
+    read_csv_table(path);
+    ADD_FAILURE() << "a file without its final line break was accepted";
+  } catch (const InvalidInput& e) {
+    EXPECT_EQ(std::string(e.what()), path.string() +
+                                         ":3: the last line has no line break: the file looks "
+                                         "truncated (if it is complete, end it with a newline)");
+  }
+  io::write_file_atomically(path, "t,u\r\n0,1\r\n1,0.25\r\n");
+  EXPECT_EQ(read_csv_table(path).values(1, 1), 0.25);
+  std::filesystem::remove(path);
 }
 
 }  // namespace

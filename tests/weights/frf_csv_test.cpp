@@ -1,10 +1,13 @@
 // CSV/TSV FRF reader: fixtures with every layout, exact error messages, round trips.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
+#include <filesystem>
 #include <numbers>
 
+#include "kestrel/io/atomic_file.hpp"
 #include "kestrel/weights/frf_readers.hpp"
 #include "test_support.hpp"
 
@@ -166,6 +169,20 @@ TEST(FrfCsv, ZeroFrequencyIsAccepted) {
   // The DC line of an FFT analyser; FrequencyResponse allows w = 0.
   const auto data = parse_frf_csv("freq_hz,re,im\n0,2,0\n1,1,-1\n");
   EXPECT_EQ(data.frequencies()(0), 0.0);
+}
+
+// The bundled run cut two bytes before its end (inside the last number, the cut the hostile-
+// input tally counted as the last silent wrong result) is refused; the whole file reads.
+TEST(FrfCsv, RunCutInsideItsLastNumberIsRefused) {
+  const std::filesystem::path source = std::filesystem::path(KESTREL_SOURCE_DIR) / "data/frf/gimbal_run1.csv";
+  const std::string text = io::read_file(source);
+  const std::filesystem::path cut = std::filesystem::temp_directory_path() /
+                                    ("kestrel_frf_cut_" + std::to_string(::getpid()) + ".csv");
+  io::write_file_atomically(cut, text.substr(0, text.size() - 2));
+  EXPECT_THROW(read_frf_csv(cut), InvalidInput);
+  io::write_file_atomically(cut, text);
+  EXPECT_EQ(read_frf_csv(cut).num_frequencies(), read_frf_csv(source).num_frequencies());
+  std::filesystem::remove(cut);
 }
 
 TEST(FrfCsv, FormatThenParseIsBitExact) {

@@ -14,6 +14,7 @@
 #include <numbers>
 
 #include "kestrel/io/atomic_file.hpp"
+#include "kestrel/io/csv_table.hpp"
 #include "kestrel/io/mat_file.hpp"
 
 namespace kestrel::weights {
@@ -443,7 +444,9 @@ lti::FrequencyResponse parse_frf_csv(std::string_view text, const FrfCsvOptions&
 
 lti::FrequencyResponse read_frf_csv(const std::filesystem::path& path,
                                     const FrfCsvOptions& options) {
-  return parse_frf_csv(io::read_file(path), options, path.string());
+  const std::string text = io::read_file(path);
+  io::require_final_line_break(text, path.string());
+  return parse_frf_csv(text, options, path.string());
 }
 
 std::string format_frf_csv(const lti::FrequencyResponse& data, Index output, Index input,

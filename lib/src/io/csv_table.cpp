@@ -157,7 +157,17 @@ CsvTable parse_csv_table(std::string_view text, std::string_view source) {
 }
 
 CsvTable read_csv_table(const std::filesystem::path& path) {
-  return parse_csv_table(read_file(path), path.string());
+  const std::string text = read_file(path);
+  require_final_line_break(text, path.string());
+  return parse_csv_table(text, path.string());
+}
+
+void require_final_line_break(std::string_view text, std::string_view source) {
+  if (text.empty() || text.back() == '\n' || text.back() == '\r') return;
+  const std::size_t lines = static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n'));
+  throw InvalidInput(std::string(source) + ":" + std::to_string(lines + 1) +
+                     ": the last line has no line break: the file looks truncated (if it is "
+                     "complete, end it with a newline)");
 }
 
 std::string quote_csv_field(std::string_view field) {

@@ -24,7 +24,14 @@ struct CsvTable {
 
 // Throws InvalidInput "<source>:<line>: ..." naming the line and column of a defect.
 CsvTable parse_csv_table(std::string_view text, std::string_view source = "csv");
+// Reads the file and requires its last line to end with a line break (see below).
 CsvTable read_csv_table(const std::filesystem::path& path);
+
+// A data file read from disk must end with a line break: a file cut inside its last number
+// ("1.2345" -> "1.23") would otherwise parse as different, valid data. Every text writer ends
+// its last line; a hand-edited file missing it is refused with a message saying how to fix it.
+// Empty text passes (the parsers name that defect themselves).
+void require_final_line_break(std::string_view text, std::string_view source);
 
 // The field as RFC 4180 writes it: as it is, or in double quotes (inner quotes doubled) when it
 // holds a separator, quote or line break, starts with '#', has edge blanks or is empty.
