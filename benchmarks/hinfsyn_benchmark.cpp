@@ -146,8 +146,8 @@ int main(int argc, char** argv) {
       if (entry.path().extension() == ".json") plants.push_back(entry.path().stem().string());
     std::sort(plants.begin(), plants.end());
   }
-  std::printf("%-6s %4s | %13s %13s %9s | %13s %13s %9s %5s | %7s\n", "plant", "n", "kestrel gamma",
-              "||T_zw||inf", "seconds", "SB10AD gamma", "||T_zw||inf", "seconds", "info", "ratio");
+  std::printf("%-6s %4s | %13s %13s %13s %9s | %13s %13s %9s %5s | %7s\n", "plant", "n",
+              "kestrel gamma", "design gamma", "||T_zw||inf", "seconds", "SB10AD gamma", "||T_zw||inf", "seconds", "info", "ratio");
   for (const std::string& name : plants) {
     const kestrel::io::ModelFile file = kestrel::io::read_model(dir / (name + ".json"));
     const StateSpace& P = file.model;
@@ -170,8 +170,11 @@ int main(int argc, char** argv) {
     double loop_norm = std::numeric_limits<double>::quiet_NaN();
     if (result.ok())
       loop_norm = verified_norm(kestrel::lti::lft_lower(P, result.controller, nmeas, ncon));
-    std::printf("%-6s %4ld | %13.8g %13.8g %9.4f |", name.c_str(),
-                static_cast<long>(P.num_states()), result.gamma_opt, loop_norm, t_kestrel);
+    // gamma_opt, and the gamma the verified controller was designed at (above (1 + 1e-3)
+    // gamma_opt when the design point was backed off).
+    std::printf("%-6s %4ld | %13.8g %13.8g %13.8g %9.4f |", name.c_str(),
+                static_cast<long>(P.num_states()), result.gamma_opt, result.gamma, loop_norm,
+                t_kestrel);
 #ifdef KESTREL_HAVE_SLICOT
     Sb10adRun sb;
     const double gamma0 = 10.0 * (result.ok() ? result.gamma_opt : 1.0);

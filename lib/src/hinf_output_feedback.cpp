@@ -41,8 +41,9 @@ constexpr double kRadiusMargin = 1e-12;
 // Singular values of E below kDescriptorRcond sigma_max(E) are treated as 0: those controller
 // states are residualized (their poles lie beyond ~1 / kDescriptorRcond times the others).
 constexpr double kDescriptorRcond = 1e-10;
-// How often a design point whose controller fails its verification is backed off (x10 in delta).
-constexpr int kMaxBackoffs = 3;
+// How often a design point whose controller fails its verification is backed off (x2 in delta,
+// from 10x the bisection tolerance: 17 steps reach delta = 1 from 1e-5).
+constexpr int kMaxBackoffs = 20;
 // Regularization used when options.regularization < 0 (as in the COMPleib reference bounds),
 // unless the data's scale needs more (auto_regularization).
 constexpr double kAutoRegularization = 1e-4;
@@ -693,8 +694,11 @@ OutputFeedbackResult hinf_output_feedback(const StateSpace& plant, Index nmeas, 
   // The controller at (1 + delta) gamma_opt, verified on the plant as given. Within the
   // bisection tolerance of gamma_opt the central controller is nearly singular (E = I -
   // gamma^-2 YX loses rank at the optimum) and its rounding can push ||T_zw|| past gamma or a
-  // pole onto the axis; such a design point is backed off by factors of 10 in delta (at least
-  // 10x the bisection tolerance, at most kMaxBackoffs times), and the message says so.
+  // pole onto the axis; such a design point is backed off by factors of 2 in delta (at least
+  // 10x the bisection tolerance, up to delta = 1, i.e. 2 gamma_opt), and the message says so.
+  // Factors of 2, not 10: on an eps-regularized plant the central controller's verified norm
+  // can jump with gamma (COMPleib AC18: 6.9 at gamma 5.932702, 5.89 at 5.9327024), so a coarse
+  // ladder lands far above the gammas that do verify (10.8 where 5.8 verifies).
   const double designed = hi * (1.0 + options.suboptimality);
   const int bisection_tests = tests;
   double delta = options.suboptimality;
@@ -704,14 +708,19 @@ OutputFeedbackResult hinf_output_feedback(const StateSpace& plant, Index nmeas, 
     const DesignOutcome outcome = design_and_verify(plant, q, nrm, D22, domain, nmeas, ncon,
                                                     result.gamma, options, test, result);
     if (outcome == DesignOutcome::verified) break;
-    if (outcome == DesignOutcome::infeasible) {
-      infeasible("the design gamma = ");
+    // Above gamma_opt a failed test is rounding (feasibility is monotone in gamma), so it is
+    // backed off like a failed verification; only the last attempt's failure is reported.
+    if (options.fixed_gamma > 0.0 || attempt >= kMaxBackoffs || delta >= 1.0) {
+      if (outcome == DesignOutcome::infeasible) infeasible("the design gamma = ");
       return result;
     }
-    if (options.fixed_gamma > 0.0 || attempt >= kMaxBackoffs) return result;
-    backoff = "the controller at gamma = " + fmt(result.gamma) + " failed its verification (" +
-              result.message + "); designed at gamma = ";
-    delta = std::max(10.0 * delta, 10.0 * options.relative_tolerance);
+    const GammaTest& last = result.log.back();
+    backoff = outcome == DesignOutcome::infeasible
+                  ? "the test at gamma = " + fmt(result.gamma) + " failed (" + last.failed_test +
+                        ": " + last.detail + ") above gamma_opt; designed at gamma = "
+                  : "the controller at gamma = " + fmt(result.gamma) +
+                        " failed its verification (" + result.message + "); designed at gamma = ";
+    delta = std::min(1.0, std::max(2.0 * delta, 10.0 * options.relative_tolerance));
   }
   if (!backoff.empty()) warning = backoff + fmt(result.gamma) + " instead of " + fmt(designed) +
                                   (warning.empty() ? "" : "; " + warning);

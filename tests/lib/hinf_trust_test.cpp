@@ -212,6 +212,12 @@ TEST(HinfTrust, RegularizedSingularCompleibPlantsGetAVerifiedController) {
         lft_lower(file.model, r.controller, file.partition->nmeas, file.partition->ncon);
     ASSERT_TRUE(is_stable(loop));
     EXPECT_LE(hinf_norm(loop).norm, r.gamma * (1.0 + 1e-6));
+    // The design point backs off in factors of 2 past controllers that fail their
+    // verification (AC18's verified norm jumps with gamma near the optimum: 6.08 at 5.3988,
+    // 5.89 at 5.93270, 6.90 at 5.932702); the old factor-10 ladder designed at 10.79 = 2.0
+    // gamma_opt, and a finer ladder that stopped at the first failed test gave a false
+    // "infeasible" at 5.404 > gamma_opt.
+    EXPECT_LE(r.gamma, 1.05 * r.gamma_opt);
   }
 }
 
