@@ -118,13 +118,6 @@ void emit_json(const std::string& out_path, const nlohmann::json& document) {
   emit(out_path, document.dump(2) + "\n");
 }
 
-nlohmann::json number_to_json(double value) {
-  if (std::isnan(value)) return "nan";
-  if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
-  return value;
-}
-
-nlohmann::json complex_to_json(const Complex& z) { return {{"re", z.real()}, {"im", z.imag()}}; }
 
 std::vector<std::string> split_list(const std::string& text, char separator) {
   std::vector<std::string> items;

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "kestrel/io/json_numbers.hpp"
 #include "kestrel/io/model_json.hpp"
 
 namespace kestrel::cli {
@@ -68,8 +69,9 @@ io::ModelFile load_model(const std::string& path);
 void emit(const std::string& out_path, const std::string& text);
 void emit_json(const std::string& out_path, const nlohmann::json& document);
 
-// A double as JSON; +-inf and NaN (which JSON cannot hold) become "inf", "-inf", "nan".
-nlohmann::json number_to_json(double value);
+// Numbers JSON cannot hold: the one convention of kestrel/io/json_numbers.hpp.
+using io::complex_to_json;
+using io::number_to_json;
 
 // "a,b,c" -> {"a", "b", "c"} (std::getline semantics: a trailing separator adds nothing).
 std::vector<std::string> split_list(const std::string& text, char separator = ',');
@@ -77,7 +79,5 @@ std::vector<std::string> split_list(const std::string& text, char separator = ',
 // "1,2,3" -> vector; a bad entry is InvalidInput naming the option.
 Vector parse_vector(const std::string& text, const char* option);
 
-// JSON for a complex number: {"re": .., "im": ..}.
-nlohmann::json complex_to_json(const Complex& z);
 
 }  // namespace kestrel::cli

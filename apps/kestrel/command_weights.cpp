@@ -3,7 +3,7 @@
 #include <filesystem>
 
 #include "cli_support.hpp"
-#include "design_report.hpp"
+#include "kestrel/design/report.hpp"
 #include "kestrel/weights/closed_loop_cost.hpp"
 #include "kestrel/weights/frf_readers.hpp"
 #include "kestrel/weights/performance_weight.hpp"
@@ -133,7 +133,7 @@ void register_fit(CLI::App& weights) {
     if (args->nominal.empty() && args->centre.empty())
       throw_invalid("weights fit", "give --nominal MODEL.json or --centre minimax|mean");
     // Before the fit: a missing gnuplot must not cost the fit's time, nor leave half the outputs.
-    const std::string gnuplot = args->plot.empty() ? "" : find_gnuplot();
+    const std::string gnuplot = args->plot.empty() ? "" : design::find_gnuplot();
     if (!args->plot.empty() && gnuplot.empty())
       throw std::runtime_error(
           "--plot: gnuplot is not on PATH (Debian: apt-get install gnuplot-nox)");

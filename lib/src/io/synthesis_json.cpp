@@ -3,6 +3,7 @@
 #include <cmath>
 #include <utility>
 
+#include "kestrel/io/json_numbers.hpp"
 #include "kestrel/solvers/common.hpp"
 
 namespace kestrel::io {
@@ -10,7 +11,8 @@ namespace {
 
 using nlohmann::json;
 
-json number_or_null(double value) { return std::isfinite(value) ? json(value) : json(nullptr); }
+// Not computed (NaN, kNotComputed) is null; infinities as io::number_to_json writes them.
+json number_or_null(double value) { return std::isnan(value) ? json(nullptr) : number_to_json(value); }
 
 // The numeric fields of a GammaTest, in file order.
 constexpr std::pair<const char*, double lti::GammaTest::*> kNumericFields[] = {
@@ -50,9 +52,7 @@ lti::GammaTest gamma_test_from_json(const json& value, const std::string& field)
   test.detail = value.value("detail", "");
   for (const auto& [key, member] : kNumericFields) {
     if (!value.contains(key) || value.at(key).is_null()) continue;
-    if (!value.at(key).is_number())
-      throw InvalidInput(field + "." + key + ": expected a number or null");
-    test.*member = value.at(key).get<double>();
+    test.*member = number_from_json(value.at(key), field + "." + key);
   }
   return test;
 }

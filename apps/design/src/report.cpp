@@ -1,4 +1,4 @@
-#include "design_report.hpp"
+#include "kestrel/design/report.hpp"
 
 #include <unistd.h>
 
@@ -13,7 +13,7 @@
 
 #include "kestrel/io/atomic_file.hpp"
 
-namespace kestrel::cli {
+namespace kestrel::design {
 
 namespace {
 
@@ -321,4 +321,4 @@ void write_design_report(const json& summary, const fs::path& dir, const std::st
   io::write_file_atomically(dir / "report.html", page.html.str());
 }
 
-}  // namespace kestrel::cli
+}  // namespace kestrel::design

@@ -6,7 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-namespace kestrel::cli {
+namespace kestrel::design {
 
 // "" when gnuplot is not on PATH.
 std::string find_gnuplot();
@@ -16,4 +16,4 @@ std::string find_gnuplot();
 void write_design_report(const nlohmann::json& summary, const std::filesystem::path& dir,
                          const std::string& gnuplot);
 
-}  // namespace kestrel::cli
+}  // namespace kestrel::design

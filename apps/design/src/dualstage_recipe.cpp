@@ -1,0 +1,321 @@
+#include "kestrel/design/dualstage_recipe.hpp"
+
+#include <algorithm>
+#include <filesystem>
+#include <ostream>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+#include "kestrel/design/report.hpp"
+#include "kestrel/design/stages.hpp"
+#include "kestrel/dualstage/config.hpp"
+#include "kestrel/dualstage/controller_codegen.hpp"
+#include "kestrel/dualstage/controller_verification.hpp"
+#include "kestrel/dualstage/design_io.hpp"
+#include "kestrel/dualstage/design_procedure.hpp"
+#include "kestrel/dualstage/monte_carlo.hpp"
+#include "kestrel/dualstage/parameter_corners.hpp"
+#include "kestrel/dualstage/simulation_io.hpp"
+#include "kestrel/io/atomic_file.hpp"
+#include "kestrel/io/json_numbers.hpp"
+#include "kestrel/io/model_json.hpp"
+#include "kestrel/lti/frequency_response.hpp"
+#include "kestrel/lti/interconnect.hpp"
+#include "kestrel/weights/frf_readers.hpp"
+#include "kestrel/weights/uncertainty.hpp"
+
+namespace kestrel::design {
+
+namespace {
+
+namespace ds = dualstage;
+namespace fs = std::filesystem;
+using io::number_to_json;
+using nlohmann::json;
+
+constexpr int kStages = 6;
+constexpr double kTwoPi = 6.283185307179586;
+constexpr int kGoldenSteps = 3000;     // 0.3 s of Case 2 at 10 kHz
+constexpr int kMaxSeriesPoints = 600;  // per time series in summary.json
+
+json vector_json(const Vector& v) {
+  json out = json::array();
+  for (Index k = 0; k < v.size(); ++k) out.push_back(number_to_json(v(k)));
+  return out;
+}
+
+// |H| of the first channel at w (rad/s).
+Vector magnitude(const lti::StateSpace& sys, const Vector& w) {
+  const lti::FrequencyResponse response = lti::frequency_response(sys, w);
+  Vector out(w.size());
+  for (Index k = 0; k < w.size(); ++k) out(k) = std::abs(response.at(k)(0, 0));
+  return out;
+}
+
+// The measured runs against the nominal angle channel, the additive radius in v units (as the
+// weights floor computes it) and |W1| (rho included) on the measured grid.
+json stage_frequency_data(const std::vector<fs::path>& files, const lti::StateSpace& nominal,
+                          double input_gain, const lti::StateSpace& W1, double rho,
+                          const ds::StageWeight& stage) {
+  if (files.empty()) return nullptr;
+  std::vector<lti::FrequencyResponse> runs;
+  for (const auto& path : files) runs.push_back(weights::read_frf_csv(path));
+  runs = weights::combine_measurements(runs).measurements;
+  const Vector w = runs.front().frequencies();
+  const weights::UncertaintyRadius radius = weights::uncertainty_radius(runs, nominal);
+  json out = {{"freq_hz", vector_json(w / kTwoPi)},
+              {"nominal", vector_json(magnitude(nominal, w))},
+              {"radius", vector_json(radius.radius / input_gain)},
+              {"W1_over_rho", vector_json(magnitude(W1, w) / rho)},
+              {"runs", json::array()}};
+  for (const auto& run : runs) {
+    Vector m(w.size());
+    for (Index k = 0; k < w.size(); ++k) m(k) = std::abs(run.at(k)(0, 0));
+    out["runs"].push_back(vector_json(m));
+  }
+  // The curve the fit was certified against (held flat outside the fit band).
+  if (stage.fit && stage.fit_target.size() == w.size())
+    out["fit_target"] = vector_json(stage.fit_target);
+  return out;
+}
+
+json frequency_data(const ds::DesignConfig& config, const ds::DesignReport& report) {
+  const lti::StateSpace gimbal =
+      lti::select(ds::gimbal_nominal_model(config.nominal.gimbal), {0}, {0});
+  const lti::StateSpace lens = lti::select(ds::lens_nominal_model(config.nominal.lens), {0}, {0});
+  const double gimbal_gain = config.nominal.gimbal.theta_yu();
+  const double lens_gain = config.nominal.lens.los_gain * config.nominal.lens.theta_fu();
+  const ds::ClosedLoopAnalysis& loop = report.closed_loop;
+  const Vector w = loop.frequencies_hz * kTwoPi;
+  return {{"gimbal", stage_frequency_data(config.weights.gimbal_frf, gimbal, gimbal_gain,
+                                          lti::select(report.design.W1, {0}, {0}),
+                                          report.rho_gimbal, report.gimbal_weight)},
+          {"lens", stage_frequency_data(config.weights.lens_frf, lens, lens_gain,
+                                        lti::select(report.design.W1, {1}, {1}), report.rho_lens,
+                                        report.lens_weight)},
+          {"closed_loop",
+           {{"freq_hz", vector_json(loop.frequencies_hz)},
+            {"coarse", vector_json(loop.coarse)},
+            {"overall", vector_json(loop.overall)},
+            {"sensitivity", vector_json(loop.sensitivity)},
+            {"inverse_W2", vector_json(magnitude(report.design.W2, w).cwiseInverse())}}}};
+}
+
+// Every n-th row of columns t, e (deg) and th_y2 of a series, at most kMaxSeriesPoints rows.
+json decimated_series(const ds::SimulationResult& result) {
+  const Index rows = result.series.rows();
+  const Index every = std::max<Index>(1, (rows + kMaxSeriesPoints - 1) / kMaxSeriesPoints);
+  auto column = [&](const char* name) {
+    const auto it = std::find(result.header.begin(), result.header.end(), name);
+    return static_cast<Index>(it - result.header.begin());
+  };
+  const Index t = column("t"), e = column("e"), c = column("th_y2");
+  json out = {{"t", json::array()}, {"e_deg", json::array()}, {"theta_y2", json::array()}};
+  for (Index k = 0; k < rows; k += every) {
+    out["t"].push_back(result.series(k, t));
+    out["e_deg"].push_back(number_to_json(result.series(k, e) * 180.0 / 3.141592653589793));
+    out["theta_y2"].push_back(number_to_json(result.series(k, c)));
+  }
+  return out;
+}
+
+json paper_comparison(const json& summary) {
+  auto row = [](const char* quantity, const char* unit, double paper, const json& kestrel) {
+    return json{{"quantity", quantity}, {"unit", unit}, {"paper", paper}, {"kestrel", kestrel}};
+  };
+  const json& design = summary["design"]["closed_loop"];
+  const json& cases = summary["simulation"];
+  return json::array(
+      {row("coarse bandwidth", "Hz", 27.0, design["coarse_bandwidth_hz"]),
+       row("overall bandwidth", "Hz", 104.0, design["overall_bandwidth_hz"]),
+       row("case 1 max |e|, AH", "deg", 0.011, cases["case1"]["adaptive"]["max_error_deg"]),
+       row("case 1 max |e|, conventional", "deg", 0.041,
+           cases["case1"]["nominal_linear"]["max_error_deg"]),
+       row("case 2 max |e|, AH", "deg", 0.012, cases["case2"]["adaptive"]["max_error_deg"]),
+       row("case 2 max |e|, conventional", "deg", 0.042,
+           cases["case2"]["nominal_linear"]["max_error_deg"])});
+}
+
+}  // namespace
+
+void validate(const DualStageRunOptions& options) {
+  if (options.runs < 1) throw_invalid("--runs", "expected >= 1, got " + std::to_string(options.runs));
+  ds::MonteCarloBounds checked;  // bad --bound values fail before any stage runs
+  for (const std::string& spec : options.bounds) ds::set_bound(checked, spec);
+  if (options.duration < 0.0)
+    throw_invalid("--duration", "expected > 0, got " + format_double(options.duration));
+}
+
+json run_dualstage_recipe(const DualStageRunOptions& options, const fs::path& out,
+                          std::ostream* progress) {
+  validate(options);
+  const StageRunner stages(kStages, progress);
+  json summary = {
+      {"format", kSummaryFormat}, {"version", 1}, {"config", options.config.filename().string()}};
+
+  ds::DesignConfig config;
+  ds::DesignReport report;
+  stages.run(1, "design", [&] {
+    config = ds::read_config(options.config);
+    report = ds::design_dualstage(config);
+    const json design_summary = ds::design_summary(report);
+    ds::write_design_directory(out / "design", report, design_summary);
+    io::write_file_atomically(out / "design" / "config.json",
+                              ds::config_to_json(config).dump(2) + "\n");
+    summary["design"] = design_summary;
+    summary["frequency"] = frequency_data(config, report);
+  });
+
+  const std::vector<ds::CaseId> cases = {ds::CaseId::case1, ds::CaseId::case2, ds::CaseId::case3,
+                                         ds::CaseId::experiment};
+  const std::vector<ds::Compensation> compensations = {ds::Compensation::adaptive,
+                                                       ds::Compensation::nominal_linear};
+  auto controller_for = [&](ds::Compensation compensation) {
+    ds::ControllerOptions controller_options;
+    controller_options.compensation = compensation;
+    return ds::make_controller(report.design, controller_options);
+  };
+  json metrics = {{"format", ds::kMetricsFormat},
+                  {"version", ds::kSimulationFormatVersion},
+                  {"design", "../design/design.json"},
+                  {"control_period", report.design.control_period},
+                  {"cases", json::object()}};
+  for (ds::CaseId id : cases)
+    for (ds::Compensation compensation : compensations) {
+      const std::string name = std::string(ds::to_string(id)) + "_" + ds::to_string(compensation);
+      stages.run(2, "simulate " + name, [&] {
+        const ds::Scenario scenario = ds::make_scenario(id, report.design.nominal, options.duration);
+        const ds::SimulationResult result = ds::simulate(controller_for(compensation), scenario);
+        json entry = ds::metrics_to_json(result.metrics);
+        entry["duration"] = scenario.duration;
+        entry["series"] = name + ".csv";
+        metrics["cases"][ds::to_string(id)][ds::to_string(compensation)] = entry;
+        entry["coulomb_truth"] = scenario.truth.plant.gimbal.theta_y2();
+        entry["time_series"] = decimated_series(result);
+        summary["simulation"][ds::to_string(id)][ds::to_string(compensation)] = entry;
+        fs::create_directories(out / "simulation");
+        io::write_file_atomically(out / "simulation" / (name + ".csv"), ds::series_csv(result));
+      });
+    }
+  stages.run(2, "simulation/metrics.json", [&] {
+    io::write_file_atomically(out / "simulation" / "metrics.json", metrics.dump(2) + "\n");
+  });
+
+  stages.run(3, "monte-carlo (" + std::to_string(options.runs) + " runs)", [&] {
+    ds::MonteCarloOptions mc_options;
+    mc_options.runs = options.runs;
+    for (const std::string& spec : options.bounds) ds::set_bound(mc_options.bounds, spec);
+    mc_options.duration = options.duration;
+    const ds::MonteCarloSummary mc = ds::run_monte_carlo(controller_for(ds::Compensation::adaptive),
+                                                         report.design.nominal, mc_options);
+    json document = ds::monte_carlo_to_json(mc, mc_options);
+    std::string rows;  // runs.jsonl, which montecarlo.json refers to (as dualstage montecarlo)
+    for (const ds::MonteCarloDraw& draw : mc.draws) rows += ds::draw_to_json(draw).dump() + "\n";
+    fs::create_directories(out / "montecarlo");
+    io::write_file_atomically(out / "montecarlo" / "runs.jsonl", rows);
+    io::write_file_atomically(out / "montecarlo" / "montecarlo.json", document.dump(2) + "\n");
+    json max_errors = json::array();
+    for (const auto& draw : mc.draws) max_errors.push_back(draw.metrics.max_error_deg);
+    const ds::CornerCheck corners =
+        ds::check_parameter_corners(report.design, config.measured, mc_options.bounds);
+    json worst = json::object();
+    for (std::size_t k = 0; k < corners.parameters.size(); ++k)
+      worst[corners.parameters[k]] = corners.worst.factors[k];
+    summary["monte_carlo"] = {{"runs", mc.runs},
+                              {"corners",
+                               {{"tested", corners.corners},
+                                {"unstable", corners.unstable},
+                                {"worst_max_real_pole", corners.worst.max_real_pole},
+                                {"worst_factors", std::move(worst)}}},
+                              {"failures", mc.failures},
+                              {"seed", mc_options.seed},
+                              {"case", ds::to_string(mc_options.case_id)},
+                              {"limit_deg", mc_options.max_error_limit_deg},
+                              {"max_error_deg", ds::distribution_to_json(mc.max_error_deg)},
+                              {"draw_max_error_deg", max_errors}};
+  });
+
+  stages.run(4, "controller (generate, compile, replay)", [&] {
+    const ds::ControllerModel model = controller_for(ds::Compensation::adaptive);
+    codegen::ModuleOptions module_options;
+    module_options.name = "kestrel_controller";
+    module_options.name_space = "kestrel_generated";
+    const codegen::GeneratedModule module = ds::generate_controller_module(model, module_options);
+    fs::create_directories(out / "controller");
+    io::write_file_atomically(out / "controller" / module.header_name, module.header);
+    io::write_file_atomically(out / "controller" / module.source_name, module.source);
+    json entry = {{"compensation", "adaptive"},
+                  {"header", module.header_name},
+                  {"source", module.source_name},
+                  {"multiply_adds", module.multiply_adds}};
+    const std::string cxx = options.skip_compile ? "" : ds::find_cxx_compiler();
+    if (cxx.empty()) {
+      entry["verification"] = {
+          {"status", "skipped"},
+          {"reason", options.skip_compile ? "--skip-compile" : "no C++ compiler ($CXX or c++)"}};
+      if (stages.progress() != nullptr)
+        *stages.progress() << "    skipped the compile and replay: "
+                           << entry["verification"]["reason"].get<std::string>() << "\n";
+    } else {
+      const ds::Scenario scenario = ds::make_scenario(ds::CaseId::case2, report.design.nominal);
+      const std::vector<double> inputs = ds::record_closed_loop(model, scenario, kGoldenSteps);
+      const ds::VerificationResult result = ds::verify_generated_controller(
+          model, module, module_options.name_space, inputs, out / "controller" / "verify", cxx);
+      if (!result.passed())
+        throw std::runtime_error("the generated controller is not bit-exact: " + result.message);
+      entry["verification"] = {{"status", "passed"},
+                               {"golden_case", "case2"},
+                               {"steps", result.steps},
+                               {"mismatches", result.mismatches},
+                               {"max_abs_difference", result.max_abs_difference}};
+    }
+    summary["controller"] = entry;
+  });
+
+  stages.run(5, "summary.json", [&] {
+    summary["paper"] = paper_comparison(summary);
+    io::write_file_atomically(out / "summary.json", summary.dump(1) + "\n");
+  });
+
+  stages.run(6, "report.html", [&] {
+    const std::string gnuplot = find_gnuplot();
+    if (gnuplot.empty())
+      throw std::runtime_error("gnuplot is not on PATH (Debian: apt-get install gnuplot-nox)");
+    // The report sees only what summary.json holds.
+    write_design_report(io::parse_json(io::read_file(out / "summary.json")), out, gnuplot);
+  });
+  return summary;
+}
+
+std::string summary_line(const json& summary) {
+  const json& loop = summary["design"]["closed_loop"];
+  const json& case2 = summary["simulation"]["case2"];
+  std::ostringstream os;
+  os << "bandwidths " << loop["coarse_bandwidth_hz"].get<double>() << " Hz coarse, "
+     << loop["overall_bandwidth_hz"].get<double>() << " Hz overall; case 2 max |e| "
+     << case2["adaptive"]["max_error_deg"].get<double>() << " deg AH, "
+     << case2["nominal_linear"]["max_error_deg"].get<double>() << " deg H-lin; "
+     << "Monte-Carlo " << summary["monte_carlo"]["failures"].get<int>() << "/"
+     << summary["monte_carlo"]["runs"].get<int>() << " failed; controller "
+     << summary["controller"]["verification"]["status"].get<std::string>();
+  return os.str();
+}
+
+// A directory `kestrel design` wrote before it kept a manifest: its summary.json, and nothing at
+// the top beyond what a run writes. Such a directory may be replaced (io::StagedDirectory).
+bool is_earlier_design_output(const fs::path& dir) {
+  static const std::set<std::string> kEntries = {
+      "design", "simulation", "montecarlo", "controller", "report", "summary.json", "report.html"};
+  for (const auto& entry : fs::directory_iterator(dir))
+    if (kEntries.count(entry.path().filename().string()) == 0) return false;
+  try {
+    const json summary = io::parse_json(io::read_file(dir / "summary.json"));
+    return summary.is_object() && summary.value("format", "") == kSummaryFormat;
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
+
+}  // namespace kestrel::design
