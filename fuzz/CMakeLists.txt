@@ -24,8 +24,7 @@ function(kestrel_fuzz_target name)
   endif()
   foreach(program ${programs})
     target_link_libraries(${program} PRIVATE ${FUZZ_LIBRARIES})
-    target_include_directories(${program} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
-                               ${PROJECT_SOURCE_DIR}/apps/kestrel)
+    target_include_directories(${program} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   endforeach()
 endfunction()
 
@@ -42,8 +41,7 @@ kestrel_fuzz_target(mat_sparse SOURCES fuzz_mat_sparse.cpp LIBRARIES kestrel_lti
 kestrel_fuzz_target(frf_csv SOURCES fuzz_frf_csv.cpp LIBRARIES kestrel_weights)
 kestrel_fuzz_target(uff58 SOURCES fuzz_uff58.cpp LIBRARIES kestrel_weights)
 kestrel_fuzz_target(mat_frf SOURCES fuzz_mat_frf.cpp LIBRARIES kestrel_weights)
-kestrel_fuzz_target(riccati_problem LIBRARIES kestrel_lti SOURCES fuzz_riccati_problem.cpp
-                    ${PROJECT_SOURCE_DIR}/apps/kestrel/riccati_problem.cpp)
+kestrel_fuzz_target(riccati_problem LIBRARIES kestrel_lti SOURCES fuzz_riccati_problem.cpp)
 foreach(format json yaml toml)
   kestrel_fuzz_target(config_${format} SOURCES fuzz_config.cpp LIBRARIES kestrel_dualstage)
   foreach(prefix fuzz replay)

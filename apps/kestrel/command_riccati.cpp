@@ -8,7 +8,7 @@
 #include "kestrel/benchmarks/riccati_harness.hpp"
 #include "kestrel/io/atomic_file.hpp"
 #include "kestrel/solvers/riccati.hpp"
-#include "riccati_problem.hpp"
+#include "kestrel/io/riccati_problem.hpp"
 #include "riccati_sweep.hpp"
 #include "sparse_commands.hpp"
 
@@ -84,7 +84,7 @@ void register_riccati(CLI::App& app, bool discrete) {
     solvers::RiccatiOptions options;
     options.method = solvers::riccati_method_from_string(args->method);
     options.refine = args->refine;
-    const solvers::RiccatiProblem problem = read_problem(args->in);
+    const solvers::RiccatiProblem problem = io::read_riccati_problem(args->in);
     const solvers::RiccatiResult r =
         discrete ? solvers::solve_dare(problem, options) : solvers::solve_care(problem, options);
     // Invalid input: one line, no output file.

@@ -1,11 +1,12 @@
-#include "riccati_problem.hpp"
+#include "kestrel/io/riccati_problem.hpp"
 
 #include "kestrel/io/atomic_file.hpp"
 #include "kestrel/io/model_json.hpp"
 
-namespace kestrel::cli {
+namespace kestrel::io {
 
-solvers::RiccatiProblem problem_from_json(const nlohmann::json& document, const std::string& path) {
+solvers::RiccatiProblem riccati_problem_from_json(const nlohmann::json& document,
+                                                  const std::string& path) {
   if (!document.is_object()) throw InvalidInput(path + ": expected a JSON object with A, B, Q, R");
   for (const auto& [key, value] : document.items()) {
     (void)value;
@@ -18,27 +19,27 @@ solvers::RiccatiProblem problem_from_json(const nlohmann::json& document, const 
     return document.at(field);
   };
   solvers::RiccatiProblem p;
-  p.A = io::matrix_from_json(required("A"), "A");
+  p.A = matrix_from_json(required("A"), "A");
   const Index n = p.A.rows();
-  p.Q = io::matrix_from_json(required("Q"), "Q", n, n);
+  p.Q = matrix_from_json(required("Q"), "Q", n, n);
   if (document.contains("G")) {
     if (document.contains("B") || document.contains("R") || document.contains("S"))
       throw InvalidInput(path + ": G form: expected no B, R or S next to G");
-    p.G = io::matrix_from_json(document.at("G"), "G", n, n);
+    p.G = matrix_from_json(document.at("G"), "G", n, n);
   } else {
-    p.B = io::matrix_from_json(required("B"), "B", n);
+    p.B = matrix_from_json(required("B"), "B", n);
     const Index m = p.B.cols();
-    p.R = io::matrix_from_json(required("R"), "R", m, m);
-    if (document.contains("S")) p.S = io::matrix_from_json(document.at("S"), "S", n, m);
+    p.R = matrix_from_json(required("R"), "R", m, m);
+    if (document.contains("S")) p.S = matrix_from_json(document.at("S"), "S", n, m);
   }
-  if (document.contains("E")) p.E = io::matrix_from_json(document.at("E"), "E", n, n);
+  if (document.contains("E")) p.E = matrix_from_json(document.at("E"), "E", n, n);
   return p;
 }
 
-solvers::RiccatiProblem read_problem(const std::string& path) {
-  const std::string text = io::read_file(path);
+solvers::RiccatiProblem read_riccati_problem(const std::string& path) {
+  const std::string text = read_file(path);
   try {
-    return problem_from_json(io::parse_json(text), path);
+    return riccati_problem_from_json(parse_json(text), path);
   } catch (const InvalidInput& e) {
     const std::string what = e.what();
     if (what.rfind(path + ": ", 0) == 0) throw;
@@ -46,4 +47,4 @@ solvers::RiccatiProblem read_problem(const std::string& path) {
   }
 }
 
-}  // namespace kestrel::cli
+}  // namespace kestrel::io

@@ -1,5 +1,5 @@
 // The dense Riccati problem file of `kestrel care` / `kestrel dare` (docs/formats.md, "Riccati
-// problems and results"), in its own file so that the fuzz target reads it as the CLI does.
+// problems and results"): the one reader, used by the CLI and by its fuzz target.
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -7,13 +7,14 @@
 
 #include "kestrel/solvers/riccati.hpp"
 
-namespace kestrel::cli {
+namespace kestrel::io {
 
 // {"A", "B", "Q", "R"} with optional "S", "E"; or {"A", "G", "Q"}. Unknown fields are errors
 // (a misspelt "s" would otherwise silently drop the cross term). Throws InvalidInput starting
 // with `path`.
-solvers::RiccatiProblem problem_from_json(const nlohmann::json& document, const std::string& path);
+solvers::RiccatiProblem riccati_problem_from_json(const nlohmann::json& document,
+                                                  const std::string& path);
 // Reads, parses and converts the file; every message starts with the path.
-solvers::RiccatiProblem read_problem(const std::string& path);
+solvers::RiccatiProblem read_riccati_problem(const std::string& path);
 
-}  // namespace kestrel::cli
+}  // namespace kestrel::io
