@@ -10,6 +10,7 @@
 
 #include "cli_support.hpp"
 #include "kestrel/campaign/campaign.hpp"
+#include "kestrel/codegen/state_space_module.hpp"
 #include "kestrel/dualstage/design_io.hpp"
 #include "kestrel/dualstage/monte_carlo.hpp"
 #include "kestrel/dualstage/simulation_io.hpp"
@@ -43,12 +44,12 @@ std::vector<ds::Compensation> parse_compensations(const std::string& name) {
   }
 }
 
-// FNV-1a of the design file: a resumed journal must come from the same design.
+// FNV-1a of the design file (the one FNV-1a, codegen's data hash): a resumed journal must come
+// from the same design.
 std::string fnv1a_hex(const std::string& text) {
-  std::uint64_t hash = 0xcbf29ce484222325ull;
-  for (unsigned char c : text) hash = (hash ^ c) * 0x100000001b3ull;
   char buffer[17];
-  std::snprintf(buffer, sizeof buffer, "%016llx", static_cast<unsigned long long>(hash));
+  std::snprintf(buffer, sizeof buffer, "%016llx",
+                static_cast<unsigned long long>(codegen::fnv1a_hash(text)));
   return buffer;
 }
 
