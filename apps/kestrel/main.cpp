@@ -8,6 +8,7 @@
 #include <new>
 
 #include "cli_support.hpp"
+#include "margins_command.hpp"
 #include "kestrel/solvers/memory_policy.hpp"
 
 int main(int argc, char** argv) {
@@ -31,6 +32,7 @@ int main(int argc, char** argv) {
   kestrel::cli::register_lsim(app);
   kestrel::cli::register_step(app);
   kestrel::cli::register_hinfnorm(app);
+  kestrel::cli::register_margins(app);
   kestrel::cli::register_hinfsyn(app);
   kestrel::cli::register_weights(app);
   kestrel::cli::register_care(app);

@@ -10,6 +10,7 @@
 
 #include "kestrel/lti/analysis.hpp"
 #include "kestrel/lti/interconnect.hpp"
+#include "kestrel/lti/level_crossings.hpp"
 #include "power_of_two_scaling.hpp"
 
 namespace kestrel::lti {
@@ -369,6 +370,20 @@ const char* to_string(HinfNormStatus status) {
       return "not_converged";
   }
   return "unknown";
+}
+
+std::optional<std::vector<double>> level_crossing_frequencies(const StateSpace& sys,
+                                                              double gamma) {
+  if (!(gamma > 0.0) || !std::isfinite(gamma)) {
+    throw_invalid("gamma", "expected a finite level > 0, got " + fmt(gamma));
+  }
+  const StateSpace g = balance(sys).system;
+  std::vector<double> frequencies;
+  bool used_qz = false;
+  if (!boundary_frequencies(g, gamma, g.A().stableNorm(), frequencies, used_qz)) {
+    return std::nullopt;
+  }
+  return frequencies;
 }
 
 HinfNormResult hinf_norm(const StateSpace& sys, const HinfNormOptions& options) {
