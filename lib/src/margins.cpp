@@ -201,11 +201,11 @@ std::optional<double> refine_candidate(Crossing kind, SisoResponse& l, double w_
 // Discrete loops go through their Tustin image s = (2/Ts)(z - 1)/(z + 1), whose axis point
 // j nu is z = e^{j theta} with theta = 2 atan(nu Ts / 2).
 std::optional<std::vector<double>> phase_candidates(const StateSpace& l, std::string& note) {
-  StateSpace c = l;
+  StateSpace c = balance(l).system;
   const double ts = l.sample_time();
   if (ts > 0.0) {
     try {
-      c = d2c(l, DiscretizationMethod::kTustin);
+      c = balance(d2c(l, DiscretizationMethod::kTustin)).system;
     } catch (const InvalidInput& e) {
       note = std::string("phase crossovers from the sweep only (no Tustin image: ") + e.what() + ")";
       return std::nullopt;
@@ -219,7 +219,10 @@ std::optional<std::vector<double>> phase_candidates(const StateSpace& l, std::st
   A2.bottomRightCorner(n, n) = -c.A();
   B2 << c.B(), c.B();
   C2 << c.C(), c.C();
-  const ZerosResult zeros = invariant_zeros(StateSpace(A2, B2, C2, Matrix::Zero(1, 1)));
+  // Balanced first: companion-form data (a Pade delay: entries up to 1e20) would put the
+  // reduction's rank tolerance above B and C, and every pole would come out as a "zero".
+  const ZerosResult zeros =
+      invariant_zeros(balance(StateSpace(A2, B2, C2, Matrix::Zero(1, 1))).system);
   if (zeros.status != ZerosStatus::kSuccess) {
     note = "phase crossovers from the sweep only (" + zeros.message + ")";
     return std::nullopt;

@@ -11,6 +11,7 @@
 #include "kestrel/lti/frequency_response.hpp"
 #include "kestrel/lti/interconnect.hpp"
 #include "kestrel/lti/transfer_function.hpp"
+#include "transfer_eval.hpp"
 
 namespace kestrel::lti {
 namespace {
@@ -42,9 +43,8 @@ struct Rational {
 
 // Every root of f on a dense log grid (2e5 points), bisected to 1e-14 relative.
 std::vector<double> dense_roots(const std::function<double(double)>& f, double lo, double hi,
-                                const std::function<bool(double)>& accept) {
+                                const std::function<bool(double)>& accept, int n = 200000) {
   std::vector<double> roots;
-  const int n = 200000;
   double wa = lo, fa = f(wa);
   for (int k = 1; k <= n; ++k) {
     const double wb = lo * std::pow(hi / lo, static_cast<double>(k) / n), fb = f(wb);
@@ -135,6 +135,49 @@ TEST(Margins, FirstOrderLoopPhaseMargin) {
   EXPECT_NEAR(m.worst.phase_margin_deg, 180.0 - std::atan(wc / a) * 180.0 / kPi, 1e-9);
   EXPECT_TRUE(m.worst.phase_crossovers.empty());
   EXPECT_TRUE(std::isinf(m.worst.gain_margin_db));
+}
+
+// Crossings of any model against the dense sweep, L evaluated by a dense LU (transfer_eval.hpp).
+void expect_model_matches_dense_sweep(const StateSpace& L, double lo, double hi, int points) {
+  const LoopMargins m = loop_margins(L);
+  const ClassicalMargins& c = m.channels[0].classical;
+  auto at = [&](double w) { return testing::evaluate_transfer(L, Complex(0.0, w))(0, 0); };
+  const std::vector<double> gain =
+      dense_roots([&](double w) { return std::log(std::abs(at(w))); }, lo, hi,
+                  [](double) { return true; }, points);
+  const std::vector<double> phase =
+      dense_roots([&](double w) { return std::arg(-at(w)); }, lo, hi,
+                  [&](double w) { return at(w).real() < 0.0; }, points);
+  ASSERT_EQ(c.gain_crossovers.size(), gain.size());
+  ASSERT_EQ(c.phase_crossovers.size(), phase.size());
+  for (std::size_t i = 0; i < gain.size(); ++i)
+    EXPECT_NEAR(c.gain_crossovers[i].frequency, gain[i], 1e-9 * gain[i]);
+  for (std::size_t i = 0; i < phase.size(); ++i)
+    EXPECT_NEAR(c.phase_crossovers[i].frequency, phase[i], 1e-9 * phase[i]);
+  EXPECT_TRUE(m.channels[0].search.agree) << m.channels[0].search.message;
+}
+
+TEST(Margins, DelayedIntegratorPhaseMargin) {
+  // L = k e^{-s tau} / s with the delay as its [10/10] Pade approximant (phase error at
+  // w tau = 0.5 far below 1e-12): |L| = 1 at w = k, PM = 90 deg - k tau rad. The all-pass
+  // turns the phase through -1800 deg, so there are several phase crossovers.
+  const double k = 5.0, tau = 0.1;
+  const StateSpace L = pade_delay(tau, 10) * tf({k}, {1.0, 0.0});
+  const LoopMargins m = loop_margins(L);
+  ASSERT_EQ(m.worst.gain_crossovers.size(), 1u);
+  EXPECT_NEAR(m.worst.phase_margin_frequency, k, 1e-10 * k);
+  EXPECT_NEAR(m.worst.phase_margin_deg, 90.0 - k * tau * 180.0 / kPi, 1e-8);
+  // Phase crossovers of the exact delay loop at w tau = pi/2 + 2 pi j; the first with |L| = k/w.
+  EXPECT_GE(m.worst.phase_crossovers.size(), 3u);
+  EXPECT_NEAR(m.worst.phase_crossovers[0].frequency, kPi / 2.0 / tau, 1e-9);
+  EXPECT_NEAR(m.worst.phase_crossovers[0].gain_margin_db, 20.0 * std::log10(kPi / 2.0 / tau / k),
+              1e-8);
+  expect_model_matches_dense_sweep(L, 1e-2, 1e4, 60000);
+}
+
+TEST(Margins, LightlyDampedResonanceMatchesDenseSweep) {
+  // zeta = 1e-4 at 10 rad/s: the phase turns by 180 deg within 1e-3 rad/s.
+  expect_model_matches_dense_sweep(tf({100.0}, {1.0, 2e-3, 100.0, 0.0}), 1e-2, 1e3, 200000);
 }
 
 TEST(Margins, DiscreteIntegratorWithDelayClosedForm) {
