@@ -6,7 +6,6 @@
 
 #include "cli_support.hpp"
 #include "margins_command.hpp"
-#include "kestrel/lti/frequency_response.hpp"
 #include "kestrel/lti/interconnect.hpp"
 #include "kestrel/lti/margins.hpp"
 #include "kestrel/weights/frf_readers.hpp"
@@ -119,36 +118,20 @@ void check_arguments(const lti::StateSpace& G, const lti::StateSpace& K, const A
   }
 }
 
-// One measured run: L_k = G_meas(jw_k) K(jw_k) (the implemented controller when discrete).
+// One measured run: the loop on the data (lti::measured_loop_margins).
 nlohmann::json run_json(const std::string& file, std::size_t index,
                         const lti::FrequencyResponse& run, const lti::StateSpace& G,
                         const lti::StateSpace& K, const Args& a, bool model_stable) {
-  if (run.num_outputs() != G.num_outputs() || run.num_inputs() != G.num_inputs()) {
-    throw_invalid("--frf " + file, "expected a " + std::to_string(G.num_outputs()) + " x " +
-                                       std::to_string(G.num_inputs()) +
-                                       " response like the plant, got " +
-                                       std::to_string(run.num_outputs()) + " x " +
-                                       std::to_string(run.num_inputs()));
+  lti::GridMargins m;
+  try {
+    m = lti::measured_loop_margins(run, G, K, K.is_discrete() ? a.delay : 0, model_stable);
+  } catch (const InvalidInput& e) {
+    throw InvalidInput("--frf " + file + ": " + e.what());
   }
-  if (run.num_frequencies() < 2) {
-    throw_invalid("--frf " + file, "expected at least 2 frequencies, got " +
-                                       std::to_string(run.num_frequencies()));
-  }
-  const Vector& w = run.frequencies();
-  const std::vector<ComplexMatrix> k_response =
-      K.is_discrete() ? lti::implemented_controller_response(K, w, a.delay)
-                      : lti::frequency_response(K, w).response();
-  const lti::FrequencyResponse g_model = lti::frequency_response(G, w);
-  std::vector<ComplexMatrix> measured, reference;
-  for (Index k = 0; k < w.size(); ++k) {
-    measured.push_back(run.at(k) * k_response[static_cast<std::size_t>(k)]);
-    reference.push_back(g_model.at(k) * k_response[static_cast<std::size_t>(k)]);
-  }
-  const lti::GridMargins m = lti::grid_margins(w, measured, {&reference, model_stable});
   nlohmann::json out = {{"file", std::filesystem::path(file).filename().string()},
                         {"path", file},
                         {"index", index},
-                        {"points", w.size()},
+                        {"points", run.num_frequencies()},
                         {"min_hz", hz(m.min_frequency)},
                         {"max_hz", hz(m.max_frequency)},
                         {"resolution_decades", m.resolution_decades},

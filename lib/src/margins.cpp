@@ -922,4 +922,45 @@ GridMargins grid_margins(const Vector& w, const std::vector<ComplexMatrix>& L,
   return out;
 }
 
+GridMargins measured_loop_margins(const FrequencyResponse& plant, const StateSpace& G_model,
+                                  const StateSpace& K, Index delay_samples,
+                                  bool model_closed_loop_stable) {
+  if (plant.num_outputs() != G_model.num_outputs() || plant.num_inputs() != G_model.num_inputs()) {
+    throw_invalid("plant", "expected a " + std::to_string(G_model.num_outputs()) + " x " +
+                               std::to_string(G_model.num_inputs()) +
+                               " response like the model, got " +
+                               std::to_string(plant.num_outputs()) + " x " +
+                               std::to_string(plant.num_inputs()));
+  }
+  if (K.num_inputs() != G_model.num_outputs() || K.num_outputs() != G_model.num_inputs()) {
+    throw_invalid("K", "expected " + std::to_string(G_model.num_inputs()) + " x " +
+                           std::to_string(G_model.num_outputs()) + ", got " +
+                           std::to_string(K.num_outputs()) + " x " +
+                           std::to_string(K.num_inputs()));
+  }
+  if (G_model.is_discrete()) {
+    throw_invalid("G_model", "expected the continuous model of the measured plant, got Ts = " +
+                                 fmt(G_model.sample_time()));
+  }
+  if (!K.is_discrete() && delay_samples != 0) {
+    throw_invalid("delay_samples", "expected 0 for a continuous controller, got " +
+                                       std::to_string(delay_samples));
+  }
+  const Vector& w = plant.frequencies();
+  if (w.size() < 2) {
+    throw_invalid("plant", "expected at least 2 frequencies, got " + std::to_string(w.size()));
+  }
+  const std::vector<ComplexMatrix> k_response =
+      K.is_discrete() ? implemented_controller_response(K, w, delay_samples)
+                      : frequency_response(K, w).response();
+  const FrequencyResponse model = frequency_response(G_model, w);
+  std::vector<ComplexMatrix> measured, reference;
+  for (Index k = 0; k < w.size(); ++k) {
+    const ComplexMatrix& Kk = k_response[static_cast<std::size_t>(k)];
+    measured.push_back(plant.at(k) * Kk);
+    reference.push_back(model.at(k) * Kk);
+  }
+  return grid_margins(w, measured, {&reference, model_closed_loop_stable});
+}
+
 }  // namespace kestrel::lti

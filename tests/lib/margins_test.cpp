@@ -198,6 +198,15 @@ TEST(Margins, DiscreteIntegratorWithDelayClosedForm) {
   // At theta = pi, L = g Ts / (-2) (-1)^N... real: for N = 2, arg = -pi/2 - pi/2 - 2 pi: negative.
   ASSERT_EQ(m.worst.phase_crossovers.size(), 2u);
   EXPECT_NEAR(m.worst.phase_crossovers[1].frequency, kPi / ts, 1e-9 * kPi / ts);
+  // Disk margin against a dense sweep of |1/(1 + L) - 1/2| over the unit circle.
+  double peak = 0.0;
+  for (int k = 0; k <= 100000; ++k) {
+    const double theta = kPi * k / 100000.0;
+    const Complex z = std::polar(1.0, theta);
+    const Complex l = g * ts / (z - 1.0) / (z * z);
+    peak = std::max(peak, std::abs(1.0 / (1.0 + l) - 0.5));
+  }
+  EXPECT_NEAR(m.disk.alpha, 1.0 / peak, 1e-7);
 }
 
 TEST(Margins, UnstableOpenLoopWithLowerGainMarginAndDiskClosedForm) {
@@ -279,6 +288,33 @@ TEST(Margins, GridPathReproducesModelPath) {
   const GridMargins unstable = grid_margins(w, hot, {&response.response(), true});
   EXPECT_NE(unstable.winding, 0);
   EXPECT_EQ(unstable.closed_loop_stable, false);
+}
+
+TEST(Margins, MeasuredLoopWithDiscreteControllerMatchesSampledLoop) {
+  // G = 1/(s (s+1)), K = 2 at Ts = 1 ms with one sample of delay, crossover ~1.2 rad/s: the
+  // hold-and-delay approximation differs from the exact sampled loop c2d(G) z^-1 K only by
+  // aliasing, |G(j 2 pi / Ts)| / |G(j 1)| ~ (Ts / 2 pi)^2 = 2.5e-8.
+  const double ts = 1e-3;
+  const StateSpace G = tf({1.0}, {1.0, 1.0, 0.0});
+  const StateSpace K = StateSpace::gain(Matrix::Constant(1, 1, 2.0), ts);
+  const LoopMargins model = loop_margins(sampled_loop(G, K, 1));
+  const Vector w = log_frequency_grid(1e-2, kPi / ts, 60001);
+  const GridMargins data =
+      measured_loop_margins(frequency_response(G, w), G, K, 1, model.closed_loop_stable);
+  EXPECT_NEAR(data.worst.phase_margin_deg, model.worst.phase_margin_deg, 1e-4);
+  EXPECT_NEAR(data.worst.phase_margin_frequency, model.worst.phase_margin_frequency, 1e-6);
+  EXPECT_NEAR(data.disk.alpha, model.disk.alpha, 1e-5);
+  EXPECT_EQ(data.closed_loop_stable, true);
+  // The phase crossover where atan(w) + 1.5 w Ts = pi/2 (hold and delay: 1.5 samples), about
+  // 26 rad/s, is in both.
+  ASSERT_FALSE(model.worst.phase_crossovers.empty());
+  ASSERT_FALSE(data.worst.phase_crossovers.empty());
+  EXPECT_NEAR(data.worst.phase_crossovers[0].frequency, model.worst.phase_crossovers[0].frequency,
+              1e-4 * model.worst.phase_crossovers[0].frequency);
+  EXPECT_NEAR(data.worst.phase_crossovers[0].gain_margin_db,
+              model.worst.phase_crossovers[0].gain_margin_db, 1e-4);
+  EXPECT_THROW(measured_loop_margins(frequency_response(G, w), G, tf({1.0}, {1.0, 1.0}), 1, true),
+               InvalidInput);
 }
 
 TEST(Margins, ImplementedControllerResponseHasHoldAndDelay) {

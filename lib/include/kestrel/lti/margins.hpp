@@ -34,6 +34,7 @@
 #include <string>
 #include <vector>
 
+#include "kestrel/lti/frequency_response_data.hpp"
 #include "kestrel/lti/state_space.hpp"
 #include "kestrel/solvers/common.hpp"
 
@@ -203,5 +204,16 @@ struct GridMargins {
 // argument (sizes, grid, NaN).
 GridMargins grid_margins(const Vector& w, const std::vector<ComplexMatrix>& L,
                          const GridMarginOptions& options = {});
+
+// Margins of the loop on a measured plant response (at least 2 frequencies):
+// L_k = G_meas(jw_k) K_k with K_k = K(jw_k) for a continuous K, or the implemented discrete
+// controller above (ZOH and delay_samples of delay) for a discrete K; the continuous model
+// G_model on the same grid, with the same K_k, is the winding reference, and
+// model_closed_loop_stable the stability of its closed loop (loop_margins). plant: p x m like
+// G_model; K: m x p. Throws InvalidInput for other shapes, a discrete G_model, or a delay with a
+// continuous K.
+GridMargins measured_loop_margins(const FrequencyResponse& plant, const StateSpace& G_model,
+                                  const StateSpace& K, Index delay_samples,
+                                  bool model_closed_loop_stable);
 
 }  // namespace kestrel::lti
