@@ -263,6 +263,16 @@ TEST(Margins, UnstableClosedLoopIsReported) {
   EXPECT_EQ(m.multiloop.bound.alpha, 0.0);
 }
 
+TEST(Margins, UnstableHiddenModeMakesTheClosedLoopUnstable) {
+  // G = 1/(s - 1), K = (s - 1)/(s + 1): L = 1/(s + 1) looks harmless, but the cancelled pole at
+  // +1 stays in the closed loop (internal instability).
+  const LoopMargins m = loop_margins(tf({1.0}, {1.0, -1.0}), tf({1.0, -1.0}, {1.0, 1.0}));
+  EXPECT_FALSE(m.closed_loop_stable);
+  EXPECT_NEAR(m.closed_loop_stability_margin, 1.0, 1e-8);
+  EXPECT_EQ(m.disk.alpha, 0.0);
+  EXPECT_TRUE(loop_margins(tf({1.0}, {1.0, 1.0})).closed_loop_stable);
+}
+
 TEST(Margins, GridPathReproducesModelPath) {
   const StateSpace L = tf({2.0}, {1.0, 3.0, 2.0, 0.0});
   const LoopMargins model = loop_margins(L);

@@ -117,8 +117,9 @@ struct LoopMargins {
   // Continuous: max Re of the closed-loop poles; discrete: max |pole| (stability_margin).
   double closed_loop_stability_margin = 0.0;
   std::vector<ChannelMargins> channels;  // loop at a time, one per channel (one for SISO)
-  // Over all channels: the crossing with the smallest |GM| and |PM| (every crossing is in
-  // channels[i].classical), and the loop-at-a-time disk margin with the smallest alpha.
+  // Over all channels: every crossing (channel by channel; channels[i].classical has each
+  // channel's own), the margins of smallest |GM| and |PM| and the channels they come from, and the
+  // loop-at-a-time disk margin with the smallest alpha.
   ClassicalMargins worst;
   Index worst_gain_channel = 0, worst_phase_channel = 0;
   DiskMargin disk;
