@@ -10,6 +10,7 @@
 
 #include "kestrel/lti/frequency_response.hpp"
 #include "kestrel/lti/interconnect.hpp"
+#include "kestrel/lti/level_crossings.hpp"
 #include "kestrel/lti/transfer_function.hpp"
 #include "transfer_eval.hpp"
 
@@ -392,6 +393,23 @@ TEST(Margins, CoupledMimoBoundsAreOrdered) {
   const GridMargins grid = grid_margins(w, frequency_response(G * K, w).response());
   EXPECT_GE(grid.multiloop.bound.alpha, m.multiloop.bound.alpha - 1e-9);
   EXPECT_NEAR(grid.multiloop.alpha_unstructured, m.multiloop.alpha_unstructured, 1e-4);
+}
+
+TEST(LevelCrossings, FindsWhereTheLevelIsASingularValue) {
+  // |1/(s+1)| = 1/2 at w = sqrt(3); discrete |0.5/(z - 0.5)| = 1/2 where |z - 0.5| = 1, i.e.
+  // cos(theta) = 1/4.
+  const auto c = level_crossing_frequencies(tf({1.0}, {1.0, 1.0}), 0.5);
+  ASSERT_TRUE(c.has_value());
+  ASSERT_EQ(c->size(), 1u);
+  EXPECT_NEAR((*c)[0], std::sqrt(3.0), 1e-8);
+  const double ts = 0.01;
+  const auto d = level_crossing_frequencies(tf({0.5}, {1.0, -0.5}, ts), 0.5);
+  ASSERT_TRUE(d.has_value());
+  ASSERT_EQ(d->size(), 1u);
+  EXPECT_NEAR((*d)[0], std::acos(0.25) / ts, 1e-6);
+  EXPECT_TRUE(level_crossing_frequencies(tf({1.0}, {1.0, 1.0}), 2.0)->empty());
+  EXPECT_THROW(level_crossing_frequencies(tf({1.0}, {1.0, 1.0}), 0.0), InvalidInput);
+  EXPECT_THROW(level_crossing_frequencies(tf({1.0}, {1.0, 1.0}), std::nan("")), InvalidInput);
 }
 
 TEST(Margins, BadInput) {
