@@ -5,10 +5,10 @@
 #include <numbers>
 
 #include "cli_support.hpp"
-#include "margins_command.hpp"
 #include "kestrel/lti/interconnect.hpp"
 #include "kestrel/lti/margins.hpp"
 #include "kestrel/weights/frf_readers.hpp"
+#include "margins_command.hpp"
 
 namespace kestrel::cli {
 
@@ -89,12 +89,12 @@ lti::StateSpace model_loop(const lti::StateSpace& G, const lti::StateSpace& K, c
 void check_arguments(const lti::StateSpace& G, const lti::StateSpace& K, const Args& a,
                      bool ts_given, bool delay_given) {
   if (K.num_inputs() != G.num_outputs() || K.num_outputs() != G.num_inputs()) {
-    throw_invalid("--controller",
-                  "expected " + std::to_string(G.num_inputs()) + " outputs x " +
-                      std::to_string(G.num_outputs()) + " inputs (the plant is " +
-                      std::to_string(G.num_outputs()) + " x " + std::to_string(G.num_inputs()) +
-                      "), got " + std::to_string(K.num_outputs()) + " x " +
-                      std::to_string(K.num_inputs()));
+    throw_invalid("--controller", "expected " + std::to_string(G.num_inputs()) + " outputs x " +
+                                      std::to_string(G.num_outputs()) + " inputs (the plant is " +
+                                      std::to_string(G.num_outputs()) + " x " +
+                                      std::to_string(G.num_inputs()) + "), got " +
+                                      std::to_string(K.num_outputs()) + " x " +
+                                      std::to_string(K.num_inputs()));
   }
   if (ts_given) {
     if (!(a.ts > 0.0) || !std::isfinite(a.ts)) {
@@ -110,7 +110,8 @@ void check_arguments(const lti::StateSpace& G, const lti::StateSpace& K, const A
     }
   }
   if (delay_given && !K.is_discrete()) {
-    throw_invalid("--delay", "a delay in samples needs a discrete controller, got a continuous one");
+    throw_invalid("--delay",
+                  "a delay in samples needs a discrete controller, got a continuous one");
   }
   if (!a.frf.empty() && G.is_discrete()) {
     throw_invalid("--frf", "measured FRFs are compared with a continuous plant model, got Ts = " +
@@ -158,15 +159,17 @@ void register_margins(CLI::App& app) {
       "margins", "gain, phase and disk margins of L = G K, on the model and measured FRFs (JSON)");
   auto args = std::make_shared<Args>();
   command->add_option("--plant", args->plant, "plant model G (JSON/.mat model file)")->required();
-  command->add_option("--controller", args->controller,
-                      "controller K, u = K e with e = r - y (continuous, or discrete with Ts)")
+  command
+      ->add_option("--controller", args->controller,
+                   "controller K, u = K e with e = r - y (continuous, or discrete with Ts)")
       ->required();
   command->add_option("--frf", args->frf,
                       "measured plant FRF (CSV/TSV, UFF 58, .mat); repeat for several runs");
   auto* ts = command->add_option("--ts", args->ts,
                                  "sample time of the discrete controller (must match its Ts)");
-  auto* delay = command->add_option("--delay", args->delay,
-                                    "computation delay in samples on the controller output")
+  auto* delay = command
+                    ->add_option("--delay", args->delay,
+                                 "computation delay in samples on the controller output")
                     ->check(CLI::Range(0L, 1000L));
   command->add_option("--out,-o", args->out, "output JSON file (default: stdout)");
   command->callback([args, ts, delay] {
@@ -180,14 +183,14 @@ void register_margins(CLI::App& app) {
     for (const std::string& path : args->frf) runs.emplace_back(path, weights::read_frf_file(path));
 
     const lti::LoopMargins m = lti::loop_margins(model_loop(G, K, *args));
-    nlohmann::json out = {{"loop", "L = G K, u = K e, e = r - y; S = (I + L)^-1, T = L S"},
-                          {"plant", args->plant},
-                          {"controller", args->controller},
-                          {"sample_time", m.sample_time},
-                          {"delay_samples", K.is_discrete() ? args->delay : 0},
-                          {"closed_loop_stable", m.closed_loop_stable},
-                          {"closed_loop_stability_margin",
-                           number_to_json(m.closed_loop_stability_margin)}};
+    nlohmann::json out = {
+        {"loop", "L = G K, u = K e, e = r - y; S = (I + L)^-1, T = L S"},
+        {"plant", args->plant},
+        {"controller", args->controller},
+        {"sample_time", m.sample_time},
+        {"delay_samples", K.is_discrete() ? args->delay : 0},
+        {"closed_loop_stable", m.closed_loop_stable},
+        {"closed_loop_stability_margin", number_to_json(m.closed_loop_stability_margin)}};
     put_classical(out, m.worst);
     std::vector<const lti::ClassicalMargins*> loops;
     for (const auto& c : m.channels) loops.push_back(&c.classical);

@@ -53,8 +53,8 @@ double gain_margin_of(Complex l) { return -20.0 * std::log10(std::abs(l)); }
 
 // Brent's method (Brent 1973, ch. 4, "zeroin") on [a, b] with f(a) f(b) <= 0, until the bracket
 // is narrower than tol.
-double brent_root(const std::function<double(double)>& f, double a, double b, double fa,
-                  double fb, double tol) {
+double brent_root(const std::function<double(double)>& f, double a, double b, double fa, double fb,
+                  double tol) {
   if (fa == 0.0) return a;
   if (fb == 0.0) return b;
   double c = a, fc = fa, d = b - a, e = d;
@@ -142,8 +142,8 @@ double crossing_function(Crossing kind, Complex l) {
 // A sign change of the crossing function between neighbours that is a crossing, not a jump
 // (arg(-l) jumps by 2 pi where l crosses the positive real axis).
 bool brackets(Crossing kind, double fa, double fb) {
-  const bool sign_change = (fa < 0.0 && fb > 0.0) || (fa > 0.0 && fb < 0.0) || fa == 0.0 ||
-                           fb == 0.0;
+  const bool sign_change =
+      (fa < 0.0 && fb > 0.0) || (fa > 0.0 && fb < 0.0) || fa == 0.0 || fb == 0.0;
   if (!sign_change) return false;
   return kind == Crossing::gain || std::abs(fa - fb) < kPi;
 }
@@ -207,7 +207,8 @@ std::optional<std::vector<double>> phase_candidates(const StateSpace& l, std::st
     try {
       c = balance(d2c(l, DiscretizationMethod::kTustin)).system;
     } catch (const InvalidInput& e) {
-      note = std::string("phase crossovers from the sweep only (no Tustin image: ") + e.what() + ")";
+      note =
+          std::string("phase crossovers from the sweep only (no Tustin image: ") + e.what() + ")";
       return std::nullopt;
     }
   }
@@ -421,7 +422,8 @@ ChannelMargins siso_classical(const StateSpace& l) {
   for (double w : gain_roots) m.gain_crossovers.push_back({w, phase_margin_of(response(w))});
   for (double w : phase_roots) m.phase_crossovers.push_back({w, gain_margin_of(response(w))});
   for (const GainCrossover& g : m.gain_crossovers) {
-    if (std::isinf(m.phase_margin_deg) || std::abs(g.phase_margin_deg) < std::abs(m.phase_margin_deg)) {
+    if (std::isinf(m.phase_margin_deg) ||
+        std::abs(g.phase_margin_deg) < std::abs(m.phase_margin_deg)) {
       m.phase_margin_deg = g.phase_margin_deg;
       m.phase_margin_frequency = g.frequency;
     }
@@ -447,8 +449,7 @@ ChannelMargins siso_classical(const StateSpace& l) {
 // loop whose |M| approaches 1/2 at high frequency: infinite disk gain margin).
 DiskMargin disk_from_norm(const HinfNormResult& norm) {
   if (norm.status != HinfNormStatus::ok) return disk_margin_from_alpha(0.0, kNaN);
-  const double alpha =
-      (norm.lower_bound <= 0.5 && norm.upper_bound >= 0.5) ? 2.0 : 1.0 / norm.norm;
+  const double alpha = (norm.lower_bound <= 0.5 && norm.upper_bound >= 0.5) ? 2.0 : 1.0 / norm.norm;
   return disk_margin_from_alpha(alpha, norm.peak_frequency);
 }
 
@@ -505,8 +506,8 @@ double scaled_sigma(const ComplexMatrix& M, const Vector& log_d) {
 
 Vector optimal_scaling(const ComplexMatrix& M) {
   const Index p = M.rows();
-  return compass_minimize([&](const Vector& x) { return scaled_sigma(M, x); },
-                          Vector::Zero(p - 1), 1.0, 1e-4, 2000);
+  return compass_minimize([&](const Vector& x) { return scaled_sigma(M, x); }, Vector::Zero(p - 1),
+                          1.0, 1e-4, 2000);
 }
 
 Vector scaling_vector(const Vector& log_d) {
@@ -543,8 +544,8 @@ StateSpace loop_at_a_time(const StateSpace& L, Index channel) {
                            std::to_string(L.num_inputs()));
   }
   if (channel < 0 || channel >= p) {
-    throw_invalid("channel", "expected 0.." + std::to_string(p - 1) + ", got " +
-                                 std::to_string(channel));
+    throw_invalid("channel",
+                  "expected 0.." + std::to_string(p - 1) + ", got " + std::to_string(channel));
   }
   if (p == 1) return L;
   std::vector<Index> order{channel};
@@ -563,7 +564,8 @@ StateSpace sample_delay(Index channels, Index delay_samples, double sample_time)
   if (!(sample_time > 0.0) || !std::isfinite(sample_time)) {
     throw_invalid("sample_time", "expected a finite value > 0, got " + fmt(sample_time));
   }
-  if (delay_samples == 0) return StateSpace::gain(Matrix::Identity(channels, channels), sample_time);
+  if (delay_samples == 0)
+    return StateSpace::gain(Matrix::Identity(channels, channels), sample_time);
   const Index n = channels * delay_samples;
   Matrix A = Matrix::Zero(n, n), B = Matrix::Zero(n, channels), C = Matrix::Zero(channels, n);
   // x_1[k+1] = u[k], x_j[k+1] = x_{j-1}[k], y = x_N.
@@ -589,13 +591,12 @@ StateSpace sampled_loop(const StateSpace& G, const StateSpace& K, Index delay_sa
 
 LoopMargins loop_margins(const StateSpace& G, const StateSpace& K, const MarginOptions& options) {
   if (K.num_inputs() != G.num_outputs() || K.num_outputs() != G.num_inputs()) {
-    throw_invalid("K", "expected " + std::to_string(G.num_inputs()) + " x " +
-                           std::to_string(G.num_outputs()) +
-                           " (outputs x inputs, for the plant's " +
-                           std::to_string(G.num_outputs()) + " x " +
-                           std::to_string(G.num_inputs()) + "), got " +
-                           std::to_string(K.num_outputs()) + " x " +
-                           std::to_string(K.num_inputs()));
+    throw_invalid("K",
+                  "expected " + std::to_string(G.num_inputs()) + " x " +
+                      std::to_string(G.num_outputs()) + " (outputs x inputs, for the plant's " +
+                      std::to_string(G.num_outputs()) + " x " + std::to_string(G.num_inputs()) +
+                      "), got " + std::to_string(K.num_outputs()) + " x " +
+                      std::to_string(K.num_inputs()));
   }
   require_same_sample_time(G, K, "loop_margins: L = G K");
   return loop_margins(G * K, options);
@@ -627,7 +628,8 @@ LoopMargins loop_margins(const StateSpace& L, const MarginOptions& options) {
     if (out.closed_loop_stable) {
       const HinfNormResult norm = hinf_norm(select(M, {i}, {i}), norm_options);
       channel.disk = disk_from_norm(norm);
-      if (norm.status != HinfNormStatus::ok) notes << "loop " << i + 1 << ": " << norm.message << "; ";
+      if (norm.status != HinfNormStatus::ok)
+        notes << "loop " << i + 1 << ": " << norm.message << "; ";
     } else {
       channel.disk = disk_margin_from_alpha(0.0, kNaN);
     }
@@ -679,8 +681,8 @@ LoopMargins loop_margins(const StateSpace& L, const MarginOptions& options) {
     if (full.status == HinfNormStatus::ok && std::isfinite(full.peak_frequency)) {
       FrequencyResponseEvaluator evaluator(M);
       ComplexMatrix Mk;
-      const Complex s = ts > 0.0 ? std::polar(1.0, full.peak_frequency * ts)
-                                 : Complex(0.0, full.peak_frequency);
+      const Complex s =
+          ts > 0.0 ? std::polar(1.0, full.peak_frequency * ts) : Complex(0.0, full.peak_frequency);
       evaluator.evaluate(s, Mk);
       x = optimal_scaling(Mk);
     }
@@ -700,8 +702,8 @@ LoopMargins loop_margins(const StateSpace& L, const MarginOptions& options) {
   }
 
   std::ostringstream message;
-  message << "closed loop " << (out.closed_loop_stable ? "stable" : "UNSTABLE")
-          << "; gain margin " << fmt(out.worst.gain_margin_db) << " dB, phase margin "
+  message << "closed loop " << (out.closed_loop_stable ? "stable" : "UNSTABLE") << "; gain margin "
+          << fmt(out.worst.gain_margin_db) << " dB, phase margin "
           << fmt(out.worst.phase_margin_deg) << " deg, disk alpha " << fmt(out.disk.alpha);
   const std::string extra = notes.str();
   if (!extra.empty()) message << "; " << extra.substr(0, extra.size() - 2);
@@ -724,8 +726,9 @@ std::vector<ComplexMatrix> implemented_controller_response(const StateSpace& K, 
     const double theta = w(k) * ts;
     evaluator.evaluate(std::polar(1.0, theta), value);
     // ZOH (1 - e^{-j theta}) / (j theta) = e^{-j theta/2} sinc(theta/2); 1 at theta = 0.
-    const Complex hold =
-        theta == 0.0 ? Complex(1.0) : std::polar(std::sin(theta / 2.0) / (theta / 2.0), -theta / 2.0);
+    const Complex hold = theta == 0.0
+                             ? Complex(1.0)
+                             : std::polar(std::sin(theta / 2.0) / (theta / 2.0), -theta / 2.0);
     const Complex delay = std::polar(1.0, -theta * static_cast<double>(delay_samples));
     out.push_back(value * (hold * delay));
   }
@@ -765,7 +768,8 @@ GridMargins grid_margins(const Vector& w, const std::vector<ComplexMatrix>& L,
   out.min_frequency = w(0);
   out.max_frequency = w(nw - 1);
   for (Index k = 0; k + 1 < nw; ++k) {
-    if (w(k) > 0.0) out.resolution_decades = std::max(out.resolution_decades, std::log10(w(k + 1) / w(k)));
+    if (w(k) > 0.0)
+      out.resolution_decades = std::max(out.resolution_decades, std::log10(w(k + 1) / w(k)));
   }
   const ComplexMatrix I = ComplexMatrix::Identity(p, p);
   // Per frequency: S = (I + L)^-1, M = S - I/2, and the loop-at-a-time l_i = 1 / S_ii - 1.
@@ -796,8 +800,10 @@ GridMargins grid_margins(const Vector& w, const std::vector<ComplexMatrix>& L,
       for (Crossing kind : {Crossing::gain, Crossing::phase}) {
         const double fa = crossing_function(kind, l[k]);
         if (fa == 0.0) {
-          if (kind == Crossing::gain) m.gain_crossovers.push_back({w(k), phase_margin_of(l[k])});
-          else if (l[k].real() < 0.0) m.phase_crossovers.push_back({w(k), gain_margin_of(l[k])});
+          if (kind == Crossing::gain)
+            m.gain_crossovers.push_back({w(k), phase_margin_of(l[k])});
+          else if (l[k].real() < 0.0)
+            m.phase_crossovers.push_back({w(k), gain_margin_of(l[k])});
           continue;
         }
         if (k + 1 == nw) continue;
@@ -817,7 +823,8 @@ GridMargins grid_margins(const Vector& w, const std::vector<ComplexMatrix>& L,
       }
     }
     for (const GainCrossover& g : m.gain_crossovers) {
-      if (std::isinf(m.phase_margin_deg) || std::abs(g.phase_margin_deg) < std::abs(m.phase_margin_deg)) {
+      if (std::isinf(m.phase_margin_deg) ||
+          std::abs(g.phase_margin_deg) < std::abs(m.phase_margin_deg)) {
         m.phase_margin_deg = g.phase_margin_deg;
         m.phase_margin_frequency = g.frequency;
       }
@@ -849,8 +856,8 @@ GridMargins grid_margins(const Vector& w, const std::vector<ComplexMatrix>& L,
     const ClassicalMargins& cm = c.classical;
     out.worst.gain_crossovers.insert(out.worst.gain_crossovers.end(), cm.gain_crossovers.begin(),
                                      cm.gain_crossovers.end());
-    out.worst.phase_crossovers.insert(out.worst.phase_crossovers.end(),
-                                      cm.phase_crossovers.begin(), cm.phase_crossovers.end());
+    out.worst.phase_crossovers.insert(out.worst.phase_crossovers.end(), cm.phase_crossovers.begin(),
+                                      cm.phase_crossovers.end());
     if (std::isfinite(cm.gain_margin_db) &&
         (std::isinf(out.worst.gain_margin_db) ||
          std::abs(cm.gain_margin_db) < std::abs(out.worst.gain_margin_db))) {
@@ -943,8 +950,8 @@ GridMargins measured_loop_margins(const FrequencyResponse& plant, const StateSpa
                                  fmt(G_model.sample_time()));
   }
   if (!K.is_discrete() && delay_samples != 0) {
-    throw_invalid("delay_samples", "expected 0 for a continuous controller, got " +
-                                       std::to_string(delay_samples));
+    throw_invalid("delay_samples",
+                  "expected 0 for a continuous controller, got " + std::to_string(delay_samples));
   }
   const Vector& w = plant.frequencies();
   if (w.size() < 2) {

@@ -81,10 +81,10 @@ TEST_F(MarginsCli, FrfRunsReproduceTheModel) {
   write("K.json", kUnitGain);
   write_plant_frf("run1.csv", 20001);
   write_plant_frf("run2.csv", 20001);
-  const RunResult r = run("margins --plant " + (dir_ / "G.json").string() + " --controller " +
-                          (dir_ / "K.json").string() + " --frf " + (dir_ / "run1.csv").string() +
-                          " --frf " + (dir_ / "run2.csv").string() + " --out " +
-                          (dir_ / "m.json").string());
+  const RunResult r =
+      run("margins --plant " + (dir_ / "G.json").string() + " --controller " +
+          (dir_ / "K.json").string() + " --frf " + (dir_ / "run1.csv").string() + " --frf " +
+          (dir_ / "run2.csv").string() + " --out " + (dir_ / "m.json").string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json m = read_json("m.json");
   ASSERT_EQ(m["runs"].size(), 2u);
@@ -104,9 +104,9 @@ TEST_F(MarginsCli, FrfRunsReproduceTheModel) {
 TEST_F(MarginsCli, DiscreteControllerWithDelay) {
   write("G.json", R"({"A": [[0]], "B": [[1]], "C": [[1]], "D": [[0]]})");  // 1/s
   write("K.json", R"({"A": [], "B": [], "C": [], "D": [[100]], "Ts": 0.001})");
-  const RunResult r = run("margins --plant " + (dir_ / "G.json").string() + " --controller " +
-                          (dir_ / "K.json").string() + " --ts 0.001 --delay 1 --out " +
-                          (dir_ / "m.json").string());
+  const RunResult r =
+      run("margins --plant " + (dir_ / "G.json").string() + " --controller " +
+          (dir_ / "K.json").string() + " --ts 0.001 --delay 1 --out " + (dir_ / "m.json").string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json m = read_json("m.json");
   // L = 0.1 z^-1 / (z - 1): PM = 90 - 1.5 theta_c deg with theta_c = 2 asin(0.05).

@@ -73,10 +73,10 @@ void expect_matches_dense_sweep(const StateSpace& L, const Rational& r, double l
   ASSERT_EQ(m.channels.size(), 1u);
   const ClassicalMargins& c = m.channels[0].classical;
   auto at = [&](double w) { return r(Complex(0.0, w)); };
-  const std::vector<double> gain = dense_roots(
-      [&](double w) { return std::log(std::abs(at(w))); }, lo, hi, [](double) { return true; });
-  const std::vector<double> phase = dense_roots([&](double w) { return std::arg(-at(w)); }, lo,
-                                                hi, [&](double w) { return at(w).real() < 0.0; });
+  const std::vector<double> gain = dense_roots([&](double w) { return std::log(std::abs(at(w))); },
+                                               lo, hi, [](double) { return true; });
+  const std::vector<double> phase = dense_roots([&](double w) { return std::arg(-at(w)); }, lo, hi,
+                                                [&](double w) { return at(w).real() < 0.0; });
   ASSERT_EQ(c.gain_crossovers.size(), gain.size());
   ASSERT_EQ(c.phase_crossovers.size(), phase.size());
   for (std::size_t i = 0; i < gain.size(); ++i) {
@@ -143,9 +143,8 @@ void expect_model_matches_dense_sweep(const StateSpace& L, double lo, double hi,
   const LoopMargins m = loop_margins(L);
   const ClassicalMargins& c = m.channels[0].classical;
   auto at = [&](double w) { return testing::evaluate_transfer(L, Complex(0.0, w))(0, 0); };
-  const std::vector<double> gain =
-      dense_roots([&](double w) { return std::log(std::abs(at(w))); }, lo, hi,
-                  [](double) { return true; }, points);
+  const std::vector<double> gain = dense_roots([&](double w) { return std::log(std::abs(at(w))); },
+                                               lo, hi, [](double) { return true; }, points);
   const std::vector<double> phase =
       dense_roots([&](double w) { return std::arg(-at(w)); }, lo, hi,
                   [&](double w) { return at(w).real() < 0.0; }, points);
@@ -279,8 +278,8 @@ TEST(Margins, GridPathReproducesModelPath) {
   const LoopMargins model = loop_margins(L);
   const Vector w = log_frequency_grid(1e-2, 1e2, 40001);
   const FrequencyResponse response = frequency_response(L, w);
-  const GridMargins grid = grid_margins(w, response.response(),
-                                        {&response.response(), model.closed_loop_stable});
+  const GridMargins grid =
+      grid_margins(w, response.response(), {&response.response(), model.closed_loop_stable});
   ASSERT_EQ(grid.worst.phase_crossovers.size(), 1u);
   ASSERT_EQ(grid.worst.gain_crossovers.size(), 1u);
   // Linear interpolation in log w over 1e-4 decades: errors O(h^2) ~ 1e-8 relative.
@@ -348,7 +347,8 @@ TEST(Margins, SampledLoopMatchesSisoClosedForm) {
   // G = 1/s through a ZOH at Ts is Ts / (z - 1): with K = g and one sample of delay this is the
   // integrator loop above with N = 1.
   const double ts = 1e-3, g = 100.0;
-  const StateSpace L = sampled_loop(tf({1.0}, {1.0, 0.0}), StateSpace::gain(Matrix::Constant(1, 1, g), ts), 1);
+  const StateSpace L =
+      sampled_loop(tf({1.0}, {1.0, 0.0}), StateSpace::gain(Matrix::Constant(1, 1, g), ts), 1);
   const LoopMargins m = loop_margins(L);
   const double theta_c = 2.0 * std::asin(g * ts / 2.0);
   EXPECT_NEAR(m.worst.phase_margin_deg, 90.0 - theta_c * 1.5 * 180.0 / kPi, 1e-8);

@@ -186,8 +186,8 @@ struct GridMargins {
   // 1 / max_k sigma_max(M(w_k)).
   MultiLoopDiskMargin multiloop;
   double min_frequency = 0.0, max_frequency = 0.0;  // rad/s
-  double resolution_decades = 0.0;  // largest log10(w_k+1 / w_k)
-  double max_phase_step_deg = 0.0;  // largest change of arg l_i between neighbours
+  double resolution_decades = 0.0;                  // largest log10(w_k+1 / w_k)
+  double max_phase_step_deg = 0.0;                  // largest change of arg l_i between neighbours
   // |l_i| >= 1 at the top of the grid or <= 1 at its bottom (w > 0) for some channel: a gain
   // crossover may lie outside the grid.
   bool gain_crossover_may_lie_outside = false;
