@@ -26,9 +26,8 @@ foreach(source ${KESTREL_BENCHMARK_SOURCES})
     target_compile_definitions(kestrel_${name} PRIVATE
       KESTREL_GENERATED_DIR="$<TARGET_PROPERTY:kestrel_generated_isp,BINARY_DIR>")
   endif()
-  if(name STREQUAL "sparse_benchmark")
-    get_filename_component(shared_dir ${PROJECT_SOURCE_DIR}/../shared ABSOLUTE)
-    target_compile_definitions(kestrel_${name} PRIVATE KESTREL_SHARED_DIR="${shared_dir}")
+  if(name STREQUAL "sparse_benchmark" OR name STREQUAL "hinfsyn_benchmark")
+    target_link_libraries(kestrel_${name} PRIVATE kestrel_riccati_benchmarks)  # data_dir.hpp
   endif()
 endforeach()
 # The Riccati benchmarks use the CAREX / DAREX generators and the shared harness.

@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "kestrel/benchmarks/data_dir.hpp"
 #include "kestrel/io/model_json.hpp"
 #include "kestrel/lti/analysis.hpp"
 #include "kestrel/lti/assumptions.hpp"
@@ -136,7 +137,8 @@ int main(int argc, char** argv) {
   int first = 1;
   const bool regularize = argc > 1 && std::string(argv[1]) == "--regularize";
   if (regularize) ++first;
-  const std::filesystem::path dir = argc > first ? argv[first] : "../shared/compleib/json";
+  const std::filesystem::path dir =
+      argc > first ? std::filesystem::path(argv[first]) : kestrel::benchmarks::collection_dir("compleib");
   std::vector<std::string> plants;
   for (int i = first + 1; i < argc; ++i) plants.emplace_back(argv[i]);
   if (plants.empty()) plants = {"AC4", "AC8", "HE5", "NN13", "NN14", "CDP"};

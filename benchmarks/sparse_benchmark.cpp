@@ -1,6 +1,6 @@
 // Sparse descriptor models: KLU frequency response vs the dense Hessenberg evaluator, and the
 // low-rank RADI CARE vs the dense solve_care, on generated 2-D heat models and (when
-// ../shared/rail is present) the Oberwolfach rail models.
+// data/rail, or $KESTREL_RAIL_DATA, holds them) the Oberwolfach rail models.
 //
 // Heat model: 5-point Laplacian on an N x N interior grid of the unit square (n = N^2),
 // E = I, B (n x 2) and C (2 x n) Gaussian with a fixed seed. Frequency response: nw = 100
@@ -22,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "kestrel/benchmarks/data_dir.hpp"
 #include "kestrel/io/sparse_model.hpp"
 #include "kestrel/lti/frequency_response.hpp"
 #include "kestrel/lti/sparse_frequency_response.hpp"
@@ -74,7 +75,8 @@ SparseStateSpace heat_model(Index N) {
 }
 
 std::filesystem::path rail_path(Index n) {
-  const std::filesystem::path dir = std::filesystem::path(KESTREL_SHARED_DIR) / "rail";
+  // data/rail ships rail_371, rail_1357, rail_5177; $KESTREL_RAIL_DATA may name a folder with all.
+  const std::filesystem::path dir = kestrel::benchmarks::collection_dir("rail", {}, "KESTREL_RAIL_DATA");
   return dir / ("rail_" + std::to_string(n) + ".mat");
 }
 

@@ -1,6 +1,6 @@
 // W1 fit timing and quality: 500 log-spaced points, order 4 (target: under 1 s), Ipopt start
 // alone vs NLopt alone vs Ipopt start + NLopt polish, on the dual-stage gimbal radius
-// (dualstage-model.md section 4) and on a three-resonance plant; plus automatic order, also on
+// (docs/dualstage-model.md section 4) and on a three-resonance plant; plus automatic order, also on
 // the bundled synthetic measured FRFs (data/frf: 4 noisy runs, 300 points) about their nominal
 // models, where the printed table shows the excess lower bound the noisy radius forces.
 #include <benchmark/benchmark.h>

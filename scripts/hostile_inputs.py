@@ -281,8 +281,8 @@ def main():
     for label, data in (("empty .mat", b""), ("garbage .mat", bytes(rng.randrange(256) for _ in range(4096)))):
         cases.append(Case("weights fit: " + label, fit(save(data, ".mat")), True, outputs=[out_json]))
 
-    # Sparse models: the rail .mat of ../shared when present.
-    rail = SHARED / "rail/rail_371.mat"
+    # Sparse models: the bundled rail .mat (data/README.md).
+    rail = ROOT / "data/rail/rail_371.mat"
     if rail.exists():
         data = rail.read_bytes()
         sparse = lambda path: ["care", "--sparse", "--in", str(path), "--out", str(out_json)]

@@ -3,5 +3,3 @@ file(GLOB KESTREL_CLI_SOURCES CONFIGURE_DEPENDS *.cpp)
 add_executable(kestrel ${KESTREL_CLI_SOURCES})
 target_link_libraries(kestrel PRIVATE kestrel_design kestrel_dualstage kestrel_weights kestrel_lti kestrel_riccati_benchmarks
                       kestrel_campaign CLI11::CLI11 kestrel_options)
-# The bundled data (default configurations, measured FRFs) the commands fall back to.
-target_compile_definitions(kestrel PRIVATE KESTREL_DATA_DIR="${PROJECT_SOURCE_DIR}/data")

@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "cli_support.hpp"
+#include "kestrel/benchmarks/data_dir.hpp"
 #include "kestrel/design/dualstage_recipe.hpp"
 #include "kestrel/io/staged_directory.hpp"
 
@@ -21,7 +22,7 @@ struct DesignArgs {
 void run_design(DesignArgs args) {
   design::validate(args.run);  // bad options fail before anything is created
   args.run.config = args.config.empty()
-                        ? fs::path(KESTREL_DATA_DIR) / "dualstage" / "default.json"
+                        ? benchmarks::bundled_data_dir() / "dualstage" / "default.json"
                         : fs::path(args.config);
   // A failed or interrupted run leaves the previous DIR as it was, and no file of an earlier
   // run survives.

@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "cli_support.hpp"
+#include "kestrel/benchmarks/data_dir.hpp"
 #include "kestrel/dualstage/config.hpp"
 #include "kestrel/dualstage/design_io.hpp"
 #include "kestrel/dualstage/design_procedure.hpp"
@@ -31,7 +32,7 @@ void register_design(CLI::App& group) {
   command->callback([args] {
     const std::filesystem::path config_path =
         args->config.empty()
-            ? std::filesystem::path(KESTREL_DATA_DIR) / "dualstage" / "default.json"
+            ? benchmarks::bundled_data_dir() / "dualstage" / "default.json"
             : std::filesystem::path(args->config);
     const dualstage::DesignConfig config = dualstage::read_config(config_path);
     const dualstage::DesignReport report = dualstage::design_dualstage(config);

@@ -1,4 +1,4 @@
-// kestrel dualstage simulate / montecarlo: the scenarios of dualstage-model.md section 8 and the
+// kestrel dualstage simulate / montecarlo: the scenarios of docs/dualstage-model.md section 8 and the
 // Monte-Carlo robustness runs, on a design.json written by `kestrel dualstage design`.
 #include <cstdio>
 #include <filesystem>

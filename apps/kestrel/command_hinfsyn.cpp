@@ -15,6 +15,7 @@
 #include <Eigen/SVD>
 
 #include "cli_support.hpp"
+#include "kestrel/benchmarks/data_dir.hpp"
 #include "kestrel/io/synthesis_json.hpp"
 #include "kestrel/lti/hinf_norm.hpp"
 #include "kestrel/lti/hinf_synthesis.hpp"
@@ -144,7 +145,7 @@ void run(const Args& args) {
   if (status != "ok") throw NoSolution(status + ": " + message);
 }
 
-// Verified full-order optima of the DGKF-regular dev plants (shared/docs/algorithms.md, sec. 5).
+// Verified full-order optima of the DGKF-regular dev plants (docs/algorithms.md, sec. 5).
 const std::map<std::string, double>& compleib_references() {
   static const std::map<std::string, double> references = {{"AC4", 0.557291},  {"AC8", 1.616481},
                                                            {"HE5", 1.765037},  {"NN13", 10.18426},
@@ -153,7 +154,7 @@ const std::map<std::string, double>& compleib_references() {
 }
 
 struct BenchArgs {
-  std::string suite = "compleib", data = "../shared/compleib/json", plants, json, regularize;
+  std::string suite = "compleib", data, plants, json, regularize;  // data: --data
   double rel_tol = 1e-6;
 };
 
@@ -260,9 +261,11 @@ void run_bench(const BenchArgs& args) {
   if (args.suite != "compleib")
     throw InvalidInput("--suite: expected compleib, got \"" + args.suite + "\"");
   const double regularization = parse_regularization(args.regularize);
-  const std::filesystem::path dir(args.data);
-  if (!std::filesystem::is_directory(dir))
-    throw InvalidInput("--data: no folder " + dir.string() + " (the COMPleib json folder)");
+  const std::filesystem::path dir = benchmarks::collection_dir("compleib", args.data);
+  if (dir.empty() || !std::filesystem::is_directory(dir))
+    throw InvalidInput("--data: no folder " + (dir.empty() ? std::string("data/compleib") : dir.string()) +
+                       " (the COMPleib NAME.json folder; default: the bundled data/compleib, "
+                       "or $KESTREL_DATA/compleib)");
   std::vector<std::string> names;
   if (args.plants.empty()) {
     for (const auto& entry : std::filesystem::directory_iterator(dir))
@@ -362,7 +365,8 @@ void register_bench_hinfsyn(CLI::App& bench) {
       "hinfsyn", "H-inf output feedback over the COMPleib plants: gamma_opt vs references, time");
   auto args = std::make_shared<BenchArgs>();
   command->add_option("--suite", args->suite, "compleib");
-  command->add_option("--data", args->data, "folder with the COMPleib NAME.json files");
+  command->add_option("--data", args->data,
+                      "folder with the COMPleib NAME.json files (default: the bundled data/compleib)");
   command->add_option("--plants", args->plants, "comma-separated plant names (default: all)");
   command->add_option("--rel-tol", args->rel_tol, "relative tolerance of the bisection")
       ->check(CLI::Range(1e-14, 0.5));

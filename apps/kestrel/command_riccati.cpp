@@ -136,7 +136,8 @@ void register_bench(CLI::App& app) {
   riccati->add_option("--examples", args->examples,
                       "comma-separated example numbers, e.g. 1.1,2.3 (default: all)");
   riccati->add_option("--data", args->data,
-                      "folder with BB01xxx.dat / BB02xxx.dat (rail: with rail_<n>.mat)");
+                      "folder with BB01xxx.dat / BB02xxx.dat (default: the bundled data/slicot; rail: with "
+                      "rail_<n>.mat, default data/rail)");
   riccati->add_option("--json", args->json, "also write the rows as JSON");
   RiccatiSweepArgs& sweep = args->sweep;
   riccati->add_option("--sweep", sweep.sweep,

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "cli_support.hpp"
+#include "kestrel/benchmarks/data_dir.hpp"
 #include "kestrel/benchmarks/riccati_examples.hpp"
 #include "kestrel/io/sparse_model.hpp"
 #include "kestrel/solvers/sparse_riccati.hpp"
@@ -91,8 +92,7 @@ void run_rail_bench(const std::string& methods_text, const std::string& sizes_te
     sizes.push_back(static_cast<Index>(v));
   }
   const std::filesystem::path folder =
-      data.empty() ? benchmarks::default_riccati_data_dir().parent_path() / "rail"
-                   : std::filesystem::path(data);
+      benchmarks::collection_dir("rail", data);
   std::ostringstream table;
   char line[256];
   std::snprintf(line, sizeof line, "%-12s %6s %-16s %-24s %9s %9s %9s %12s %9s %9s %7s\n", "model",

@@ -18,8 +18,7 @@ void run_sparse_care(const SparseCareArgs& args);
 
 // kestrel bench riccati --suite rail: methods and sizes as given on the command line ("" for
 // the defaults radi,dense and 371,1357; methods among radi, newton-adi, dense, auto); data: the
-// folder with rail_<n>.mat ("" for
-// ../shared/rail).
+// folder with rail_<n>.mat ("" for the bundled data/rail: benchmarks::collection_dir).
 void run_rail_bench(const std::string& methods, const std::string& sizes, const std::string& data,
                     const std::string& json);
 

@@ -4,7 +4,7 @@ file(GLOB KESTREL_RICCATI_BENCHMARK_SOURCES CONFIGURE_DEPENDS src/*.cpp)
 add_library(kestrel_riccati_benchmarks STATIC ${KESTREL_RICCATI_BENCHMARK_SOURCES})
 target_include_directories(kestrel_riccati_benchmarks PUBLIC include)
 target_link_libraries(kestrel_riccati_benchmarks PUBLIC kestrel_solvers PRIVATE kestrel_options)
-get_filename_component(KESTREL_DEFAULT_RICCATI_DATA
-  ${PROJECT_SOURCE_DIR}/../shared/slicot_benchmark_data ABSOLUTE)
+# The source tree's data/ is the last fallback of bundled_data_dir() (data_dir.hpp); the installed
+# share/kestrel/data and $KESTREL_DATA come first.
 target_compile_definitions(kestrel_riccati_benchmarks PRIVATE
-  KESTREL_DEFAULT_RICCATI_DATA="${KESTREL_DEFAULT_RICCATI_DATA}")
+  KESTREL_SOURCE_DATA_DIR="${PROJECT_SOURCE_DIR}/data")

@@ -240,7 +240,7 @@ TEST_F(Cli, HinfnormOfCompleibP11MatchesTheReference) {
   KESTREL_REQUIRE_SHARED(path, "compleib/json/AGS.json");
   const RunResult r = run("hinfnorm --p11 --model " + path.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  // algorithms.md section 3: AB13DD gives 8.182027455 at w = 0.
+  // docs/algorithms.md section 3: AB13DD gives 8.182027455 at w = 0.
   EXPECT_NEAR(io::parse_json(r.out)["norm"].get<double>(), 8.182027455, 1e-8);
 }
 

@@ -188,7 +188,7 @@ TEST_F(SparseCli, BenchRailRejectsSizesOutsideTheSuite) {
                   "method: expected radi, newton-adi, dense or auto, got \"newton\"");
 }
 
-// ../shared/rail: the low-rank and dense gains on rail_371 and the reference ||K||_F.
+// data/rail (or ../shared/rail): the low-rank and dense gains on rail_371 and the reference ||K||_F.
 TEST_F(SparseCli, BenchRailOn371AgreesWithTheDenseSolver) {
   KESTREL_REQUIRE_SHARED(rail, "rail/rail_371.mat");
   const std::string json = (dir_ / "rail.json").string();

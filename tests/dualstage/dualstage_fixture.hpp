@@ -12,7 +12,7 @@
 
 namespace kestrel::testing {
 
-// The design of dualstage-model.md section 7: the fixed biquad weights of section 4 at
+// The design of docs/dualstage-model.md section 7: the fixed biquad weights of section 4 at
 // rho = (8, 22), gamma = 2 gamma_opt (gamma_opt 4.098e-4), 10 kHz.
 inline const dualstage::Design& dualstage_design() {
   static const dualstage::Design design = [] {

@@ -1,4 +1,4 @@
-// The truth plant: energy and limit checks of the model equations (dualstage-model.md (5)-(8)).
+// The truth plant: energy and limit checks of the model equations (docs/dualstage-model.md (5)-(8)).
 #include "kestrel/dualstage/plant.hpp"
 
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// The scenarios of dualstage-model.md section 8 on the truth plant: the acceptance
+// The scenarios of docs/dualstage-model.md section 8 on the truth plant: the acceptance
 // targets, and the reference reconstruction's numbers of section 7 as an independent cross-check
 // (a Python model with Euler integration at 10 us; ours is RK4, so only close, not equal).
 #include "kestrel/dualstage/simulation.hpp"

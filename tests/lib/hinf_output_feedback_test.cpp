@@ -234,7 +234,7 @@ TEST(HinfOutputFeedback, DiscretePlantMatchesItsBilinearTransform) {
   EXPECT_NEAR(rd.gamma_opt / rc.gamma_opt, 1.0, 1e-9);
 }
 
-// COMPleib DGKF-regular plants against the verified full-order optima of algorithms.md
+// COMPleib DGKF-regular plants against the verified full-order optima of docs/algorithms.md
 // (bisection with SB10FD, each gamma accepted only after an AB13DD closed-loop check, relative
 // tolerance 1e-7; printed to 7 digits, hence the 2e-6).
 TEST(HinfOutputFeedback, CompleibRegularPlantsReachTheVerifiedOptimum) {
@@ -257,7 +257,7 @@ TEST(HinfOutputFeedback, CompleibRegularPlantsReachTheVerifiedOptimum) {
 }
 
 // Singular COMPleib plants (D21 rank deficient), regularized with eps = 1e-4, against the
-// eps-regularized upper bounds of algorithms.md (printed to 6 digits; HE1's is 2e-5 below ours,
+// eps-regularized upper bounds of docs/algorithms.md (printed to 6 digits; HE1's is 2e-5 below ours,
 // hence 3e-5). The controller must still pass the check on the original, singular plant.
 TEST(HinfOutputFeedback, CompleibSingularPlantsRegularizedMatchTheReferenceBounds) {
   KESTREL_REQUIRE_SHARED(dir, "compleib/json");

@@ -134,7 +134,8 @@ TEST(ModelJson, ReadsEveryCompleibPlantWithItsPartition) {
     EXPECT_EQ(file.model.C().bottomRows(ny), matrix_from_json(raw["C"], "C", ny, nx));
     ++count;
   }
-  EXPECT_EQ(count, 81);
+  // 81 in ../shared; the repository ships 79 (TL and NN18 left out: data/README.md).
+  EXPECT_EQ(count, dir == ::kestrel::testing::bundled_path("compleib/json") ? 79 : 81);
 }
 
 TEST(MatrixMarket, RoundTripsSparseMatricesExactly) {

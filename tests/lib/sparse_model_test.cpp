@@ -204,7 +204,8 @@ TEST(SparseModelIo, RejectsAMatFileWithoutC) {
   std::filesystem::remove(path);
 }
 
-// ../shared/rail: the Oberwolfach steel profile, n = 371 (README: nnz(A) = 2341).
+// data/rail (shared_path prefers it to ../shared/rail): the Oberwolfach steel profile, n = 371
+// (data/README.md: nnz(A) = 2341).
 TEST(RailModel, ReadsAndMatchesTheDenseFrequencyResponse) {
   KESTREL_REQUIRE_SHARED(path, "rail/rail_371.mat");
   const SparseStateSpace sys = io::read_sparse_model(path);

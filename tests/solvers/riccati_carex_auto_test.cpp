@@ -71,7 +71,7 @@ TEST(CarexAuto, Example24ForwardErrorWithinTheReportedBound) {
   EXPECT_LE(riccati_relative_residual(e.problem, r.X, false), 1e-13);
 }
 
-// CAREX 2.1 and 2.6, where SB02MD / SB02OD lose 4-12 digits (algorithms.md): forward error
+// CAREX 2.1 and 2.6, where SB02MD / SB02OD lose 4-12 digits (docs/algorithms.md): forward error
 // at the rounding level of X (SB02RD: 2.3e-15 on 2.6).
 TEST(CarexAuto, Examples21And26AccurateToRounding) {
   for (const int k : {1, 6}) {

@@ -281,7 +281,7 @@ TEST_P(CarexBackend, Example11ClosedForm) {
       continue;
     }
     ASSERT_TRUE(r.ok()) << r.message;
-    // SLICOT's reference rcond for CAREX 1.1 is 1.3e-1 (algorithms.md); ours estimates the
+    // SLICOT's reference rcond for CAREX 1.1 is 1.3e-1 (docs/algorithms.md); ours estimates the
     // same Byers/Sun quantity (1.4e-1), up to the estimator's norms.
     EXPECT_GT(r.rcond, 0.1);
     EXPECT_LT(r.rcond, 0.2);

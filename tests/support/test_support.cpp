@@ -1,6 +1,8 @@
 #include "test_support.hpp"
 
 #include <random>
+#include <string>
+#include <utility>
 
 namespace kestrel::testing {
 
@@ -45,9 +47,25 @@ double relative_difference(const ComplexMatrix& a, const ComplexMatrix& b) {
   return (a - b).norm() / std::max(b.norm(), 1e-300);
 }
 
+std::filesystem::path bundled_path(const std::string& relative) {
+  static const std::pair<std::string, std::string> kShipped[] = {
+      {"slicot_benchmark_data", "slicot"}, {"compleib/json", "compleib"}, {"rail", "rail"}};
+  for (const auto& [shared, bundled] : kShipped) {
+    if (relative.compare(0, shared.size(), shared) != 0) continue;
+    const std::string rest = relative.substr(shared.size());
+    if (!rest.empty() && rest.front() != '/') continue;
+    const auto path = std::filesystem::path(KESTREL_SOURCE_DIR) / "data" / (bundled + rest);
+    return std::filesystem::exists(path) ? path : std::filesystem::path();
+  }
+  return {};
+}
+
 std::filesystem::path shared_path(const std::string& relative) {
-  std::filesystem::path path = std::filesystem::path(KESTREL_SHARED_DIR) / relative;
-  return std::filesystem::exists(path) ? path : std::filesystem::path();
+  const std::filesystem::path shared = std::filesystem::path(KESTREL_SHARED_DIR) / relative;
+  const std::filesystem::path bundled = bundled_path(relative);
+  const bool shared_exists = std::filesystem::exists(shared);
+  if (!bundled.empty() && !(shared_exists && std::filesystem::is_directory(shared))) return bundled;
+  return shared_exists ? shared : std::filesystem::path();
 }
 
 std::filesystem::path test_data_path(const std::string& relative) {

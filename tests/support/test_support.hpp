@@ -24,13 +24,19 @@ Matrix random_stable_matrix(Index n, std::uint64_t seed, double min_decay = 0.1,
 double relative_difference(const Matrix& a, const Matrix& b);
 double relative_difference(const ComplexMatrix& a, const ComplexMatrix& b);
 
-// Absolute path to ../shared/<relative>, or an empty path when it does not exist.
+// Reference data named by its place in ../shared (<relative>, e.g. "compleib/json/AC4.json"):
+// a file from the repository's data/ when it ships there (data/README.md: slicot_benchmark_data
+// -> data/slicot, compleib/json -> data/compleib, rail -> data/rail), else from ../shared; a
+// folder from ../shared when present (data/ holds a subset of COMPleib and rail), else data/.
+// Empty when neither has it.
 std::filesystem::path shared_path(const std::string& relative);
+// The repository's copy of ../shared/<relative> (same mapping), or empty when it ships none.
+std::filesystem::path bundled_path(const std::string& relative);
 std::filesystem::path test_data_path(const std::string& relative);
 
 }  // namespace kestrel::testing
 
-// Skips the current test, with a message, when ../shared/<relative> is absent.
+// Skips the current test, with a message, when shared_path(relative) finds nothing.
 #define KESTREL_REQUIRE_SHARED(var, relative)                                  \
   const std::filesystem::path var = ::kestrel::testing::shared_path(relative); \
   if (var.empty()) GTEST_SKIP() << "../shared/" << (relative) << " not present; skipped"

@@ -100,7 +100,7 @@ Vector magnitudes(const std::function<Complex(double)>& f, const Vector& w) {
   return r;
 }
 
-// Dual-stage gimbal radius (dualstage-model.md section 4): |G_Gnom| |biquad - 1| with
+// Dual-stage gimbal radius (docs/dualstage-model.md section 4): |G_Gnom| |biquad - 1| with
 // G_Gnom = theta_yu / (s (s + theta_y1)), theta_yu = 2, theta_y1 = 1.2, and the
 // antiresonance/resonance pair fz = 130 Hz, fp = 180 Hz, zeta = 0.1.
 Complex dual_stage_delta(double w) {

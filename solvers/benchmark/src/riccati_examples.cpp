@@ -13,6 +13,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "kestrel/benchmarks/data_dir.hpp"
+
 namespace kestrel::benchmarks {
 namespace {
 
@@ -708,13 +710,7 @@ Matrix gaussian(Index r, Index c, std::mt19937_64& rng) {
 }  // namespace
 
 std::filesystem::path default_riccati_data_dir() {
-  if (const char* env = std::getenv("KESTREL_RICCATI_DATA"); env != nullptr && *env != '\0')
-    return env;
-#ifdef KESTREL_DEFAULT_RICCATI_DATA
-  return KESTREL_DEFAULT_RICCATI_DATA;
-#else
-  return "slicot_benchmark_data";
-#endif
+  return collection_dir("slicot", {}, "KESTREL_RICCATI_DATA");
 }
 
 std::vector<std::pair<int, int>> carex_examples() {

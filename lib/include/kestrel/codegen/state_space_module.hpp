@@ -1,6 +1,6 @@
 // C++ source for a discrete state-space controller x+ = A x + B u, y = sat(C x + D u): one
 // header and one source that need only <cmath> (std::isfinite) and no heap, exceptions, stdio,
-// recursion or static state, so that several instances coexist (algorithms.md section 8).
+// recursion or static state, so that several instances coexist (docs/algorithms.md section 8).
 //
 // Generated API, for name "ctl" and real type T (double or float):
 //   struct ctl_params { T A[n*n], B[n*m], C[p*n], D[p*m], y_min[p], y_max[p]; };  row-major

@@ -1,7 +1,7 @@
 // Sparse descriptor models (lti::SparseStateSpace) from files:
 //
 //   MATLAB .mat (v5 or v7.3, read by matio): variables A, B, C and optionally E, D, each
-//     sparse or full real double (the Oberwolfach / MORwiki layout, e.g. ../shared/rail);
+//     sparse or full real double (the Oberwolfach / MORwiki layout, e.g. data/rail);
 //   Matrix Market: <base>.A, <base>.B, <base>.C and optionally <base>.E, <base>.D (the
 //     Oberwolfach benchmark naming), each coordinate or array, read as stored;
 //   Kestrel JSON (docs/formats.md): {"A_mtx": "a.mtx", "E_mtx": "e.mtx", "B": [[..]], "C": ..}

@@ -1,4 +1,4 @@
-// The cost of a W1 fit in a closed loop (algorithms.md section 6, "Report"): how much the rational
+// The cost of a W1 fit in a closed loop (docs/algorithms.md section 6, "Report"): how much the rational
 // over-bound W1 adds, in the robust-stability test of a given controller, to what the measured
 // radius itself demands.
 //

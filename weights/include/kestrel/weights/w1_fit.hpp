@@ -4,7 +4,7 @@
 //   find W1(s) = K prod_i q_i(s) / prod_j p_j(s)  (sections of degree 1 or 2, all roots in the
 //   open LHP) such that |W1(jw)| >= r(w) on [w_1, w_K], with as little excess as possible.
 //
-// Pipeline (algorithms.md section 6):
+// Pipeline (docs/algorithms.md section 6):
 //  1. convex start: log-Chebyshev fit of the power spectrum |W(jw)|^2 = N(x)/D(x), x = w^2,
 //       min t  s.t.  e_k^2 D(x_k) <= N(x_k) <= t r_k^2 D(x_k),  mean_k D(x_k)/(1 + x_k)^n = 1,
 //     solved as one NLP by Ipopt (quasi-convex: every local minimum is global), then spectral

@@ -1,5 +1,5 @@
 // Physical parameters of the dual-stage inertially stabilized platform (Song, Zhou, Sun & Qi 2018),
-// with the proposed Table 1 of ../shared/docs/dualstage-model.md (section 3) as defaults, and the
+// with the proposed Table 1 of docs/dualstage-model.md (section 3) as defaults, and the
 // linear-in-parameters coordinates of its equation (9). SI units throughout (rad, m, s, V).
 #pragma once
 

@@ -1,5 +1,5 @@
 // The nonlinear "truth" plant the dual-stage controller is simulated against
-// (../shared/docs/dualstage-model.md sections 2-4 and 7; decisions in docs/dualstage.md).
+// (docs/dualstage-model.md sections 2-4 and 7; decisions in docs/dualstage.md).
 //
 // Gimbal (outer axis), stator on the base, so back-EMF and friction act on qr' = w - wb:
 //   theta' = w

@@ -1,5 +1,5 @@
 // Time-domain simulation of the discrete controller on the truth plant, and the scenarios of
-// ../shared/docs/dualstage-model.md section 8.
+// docs/dualstage-model.md section 8.
 //
 // The plant is integrated with classical RK4 at h = Ts / n (n = ceil(Ts / max_step), 10 us by
 // default), the controller runs once per Ts on the state at t = k Ts and its output is held

@@ -1,4 +1,4 @@
-// Dynamics the nominal models of ../shared/docs/dualstage-model.md section 4 leave out: what
+// Dynamics the nominal models of docs/dualstage-model.md section 4 leave out: what
 // the "measured" plant has. Shared by the linear robustness checks of the design (Pade delay)
 // and the nonlinear truth plant of the simulation (exact delay line).
 #pragma once

@@ -42,8 +42,8 @@ struct ExampleOptions {
   std::filesystem::path data_dir;  // empty: default_riccati_data_dir()
 };
 
-// The folder holding BB01xxx.dat / BB02xxx.dat: $KESTREL_RICCATI_DATA if set, else
-// ../shared/slicot_benchmark_data next to the source tree.
+// The folder holding BB01xxx.dat / BB02xxx.dat: $KESTREL_RICCATI_DATA if set, else the bundled
+// data/slicot (collection_dir("slicot") of data_dir.hpp).
 std::filesystem::path default_riccati_data_dir();
 
 // (group, number) of every example, in collection order. CAREX 2.9 (IFAC B-767 flutter
