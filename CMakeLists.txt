@@ -15,6 +15,7 @@ option(KESTREL_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)
 option(KESTREL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(GNUInstallDirs)
 include(KestrelWarnings)
 include(KestrelDependencies)
 
@@ -23,6 +24,7 @@ add_subdirectory(solvers)
 add_subdirectory(lib)
 add_subdirectory(weights)
 add_subdirectory(apps)
+include(KestrelInstall)  # cmake --install, find_package(Kestrel), kestrel.pc
 
 if(KESTREL_BUILD_TESTS)
   enable_testing()

@@ -49,3 +49,14 @@ if(TARGET kestrel_cli_tests)
     target_compile_definitions(kestrel_cli_tests PRIVATE KESTREL_MPIRUN="")
   endif()
 endif()
+
+# The installed tree as a consumer sees it: cmake --install into the build directory, then a
+# small project built against it with find_package(Kestrel) and with pkg-config.
+add_test(NAME install.consumer
+  COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR}
+          -DCONSUMER_DIR=${CMAKE_CURRENT_SOURCE_DIR}/install/consumer
+          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install-consumer -DLIBDIR=${CMAKE_INSTALL_LIBDIR}
+          -DCXX=${CMAKE_CXX_COMPILER} -DLAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER}
+          -DPKG_CONFIG=${PKG_CONFIG_EXECUTABLE} -DGENERATOR=${CMAKE_GENERATOR}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/install/consumer_test.cmake)
+set_tests_properties(install.consumer PROPERTIES TIMEOUT 300 LABELS install)

@@ -8,8 +8,9 @@ if(NOT KESTREL_WITH_MPI)
 endif()
 add_library(kestrel_campaign STATIC ${KESTREL_CAMPAIGN_SOURCES})
 add_library(kestrel::campaign ALIAS kestrel_campaign)
-target_include_directories(kestrel_campaign PUBLIC include)
-target_link_libraries(kestrel_campaign PUBLIC kestrel_lti PRIVATE kestrel_lapack kestrel_options
+target_include_directories(kestrel_campaign PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                           $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(kestrel_campaign PUBLIC kestrel_lti PRIVATE kestrel_lapack $<BUILD_INTERFACE:kestrel_options>
                       Threads::Threads)  # kestrel_lapack: openblas_set_num_threads
 if(KESTREL_WITH_MPI)
   target_link_libraries(kestrel_campaign PRIVATE MPI::MPI_CXX)
