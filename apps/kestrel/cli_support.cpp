@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "kestrel/io/atomic_file.hpp"
+#include "kestrel/weights/frf_readers.hpp"
 
 namespace kestrel::cli {
 
@@ -95,6 +96,65 @@ void install_out_of_memory_handlers(const CLI::App& app) {
   g_reserve = new char[kReserveBytes];
   std::set_new_handler(release_reserve_and_throw);
   std::set_terminate(report_and_exit);
+}
+
+void add_frf_csv_options(CLI::App& command, weights::FrfCsvOptions& csv) {
+  using weights::ResponseLayout;
+  const char* group = "FRF CSV columns (default: recognised from the header)";
+  auto column = [&](const char* name, std::string& target, std::optional<ResponseLayout> layout,
+                    const char* help) {
+    return command
+        .add_option_function<std::string>(
+            name,
+            [&csv, &target, layout](const std::string& value) {
+              target = value;
+              if (layout) csv.layout = layout;
+            },
+            help)
+        ->group(group);
+  };
+  auto* freq = column("--freq-col", csv.frequency_column, std::nullopt,
+                      "frequency column (header name as written, e.g. \"Frequency (Hz)\")");
+  auto* mag = column("--mag-col", csv.magnitude_column, ResponseLayout::kMagnitudePhase,
+                     "magnitude column");
+  auto* phase = column("--phase-col", csv.phase_column, ResponseLayout::kMagnitudePhase,
+                       "phase column");
+  auto* re = column("--re-col", csv.real_column, ResponseLayout::kRealImaginary, "real-part column");
+  auto* im = column("--im-col", csv.imaginary_column, ResponseLayout::kRealImaginary,
+                    "imaginary-part column");
+  for (auto* polar : {mag, phase})
+    for (auto* cartesian : {re, im}) polar->excludes(cartesian);
+  (void)freq;
+  command
+      .add_option_function<std::string>(
+          "--freq-unit",
+          [&csv](const std::string& value) {
+            csv.frequency_unit = value == "hz" ? weights::FrequencyUnit::kHertz
+                                               : weights::FrequencyUnit::kRadPerSecond;
+          },
+          "unit of the frequency column: hz | rad/s")
+      ->transform(CLI::IsMember(std::vector<std::string>{"hz", "rad/s"}, CLI::ignore_case))
+      ->group(group);
+  command
+      .add_option_function<std::string>(
+          "--mag-unit",
+          [&csv](const std::string& value) {
+            csv.magnitude_unit = value == "db" ? weights::MagnitudeUnit::kDecibel
+                                               : weights::MagnitudeUnit::kLinear;
+          },
+          "unit of the magnitude column: dB | linear")
+      ->transform(CLI::IsMember(std::vector<std::string>{"db", "linear"}, CLI::ignore_case))
+      ->group(group);
+  command
+      .add_option_function<std::string>(
+          "--phase-unit",
+          [&csv](const std::string& value) {
+            csv.phase_unit =
+                value == "deg" ? weights::PhaseUnit::kDegrees : weights::PhaseUnit::kRadians;
+          },
+          "unit of the phase column: deg | rad")
+      ->transform(CLI::IsMember(std::vector<std::string>{"deg", "rad"}, CLI::ignore_case))
+      ->group(group);
 }
 
 CLI::Option* add_model_option(CLI::App& command, std::string& path) {

@@ -11,6 +11,10 @@
 #include "kestrel/io/json_numbers.hpp"
 #include "kestrel/io/model_json.hpp"
 
+namespace kestrel::weights {
+struct FrfCsvOptions;
+}
+
 namespace kestrel::cli {
 
 // A subcommand registers itself on the app; its callback does the work and may throw
@@ -60,6 +64,12 @@ std::string input_files(const CLI::App& app);
 // turns an exception that still escapes (from a destructor or a noexcept function) into that
 // line. `app` names the command and its input files.
 void install_out_of_memory_handlers(const CLI::App& app);
+
+// The explicit column mapping of CSV/TSV FRF files, for every command that reads --frf:
+// --freq-col, --freq-unit hz|rad/s, --mag-col, --mag-unit dB|linear, --phase-col,
+// --phase-unit deg|rad, --re-col, --im-col, written into `csv` (which must outlive the parse;
+// pass it to weights::read_frf_file). What is not given is found from the header.
+void add_frf_csv_options(CLI::App& command, weights::FrfCsvOptions& csv);
 
 // Adds the required "--model FILE" option.
 CLI::Option* add_model_option(CLI::App& command, std::string& path);

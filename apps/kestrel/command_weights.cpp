@@ -1,11 +1,13 @@
 // kestrel weights perf | fit: performance (W2) and uncertainty (W1) weights.
 #include <cmath>
 #include <filesystem>
+#include <iostream>
 
 #include "cli_support.hpp"
 #include "kestrel/design/report.hpp"
 #include "kestrel/weights/closed_loop_cost.hpp"
 #include "kestrel/weights/frf_readers.hpp"
+#include "kestrel/weights/frf_sanity.hpp"
 #include "kestrel/weights/performance_weight.hpp"
 #include "kestrel/weights/uncertainty.hpp"
 #include "kestrel/weights/w1_fit.hpp"
@@ -77,10 +79,12 @@ void register_fit(CLI::App& weights) {
     int order = -1, max_order = 6, averages = 0, relative_degree = 0;
     double target_db = 6.0, error_multiplier = 1.0;
     bool inflate = false;
+    weights::FrfCsvOptions csv;  // --freq-col ... (add_frf_csv_options)
   };
   auto args = std::make_shared<Args>();
   command->add_option("--frf", args->frf, "measured FRF files (CSV/TSV, UFF 58, .mat); repeat")
       ->required();
+  add_frf_csv_options(*command, args->csv);
   auto* nominal = command->add_option("--nominal", args->nominal, "nominal model JSON");
   auto* centre =
       command
@@ -138,8 +142,12 @@ void register_fit(CLI::App& weights) {
       throw std::runtime_error(
           "--plot: gnuplot is not on PATH (Debian: apt-get install gnuplot-nox)");
     std::vector<lti::FrequencyResponse> measurements;
+    std::vector<std::string> sources;  // the file of each measurement, for the hints
     for (const auto& path : args->frf) {
-      for (auto& m : weights::read_frf_file(path)) measurements.push_back(std::move(m));
+      for (auto& m : weights::read_frf_file(path, args->csv)) {
+        measurements.push_back(std::move(m));
+        sources.push_back(path);
+      }
     }
     const weights::MeasurementSet set = weights::combine_measurements(measurements);
     weights::UncertaintyOptions radius_options;
@@ -152,6 +160,12 @@ void register_fit(CLI::App& weights) {
     const lti::StateSpace nominal_model = args->nominal.empty()
                                               ? lti::StateSpace::gain(Matrix::Zero(1, 1))
                                               : load_model(args->nominal).model;
+    if (!args->nominal.empty()) {
+      for (std::size_t i = 0; i < measurements.size(); ++i)
+        for (const std::string& hint :
+             weights::frf_sanity_hints(measurements[i], nominal_model, sources[i]))
+          std::cerr << "WARNING: " << hint << "\n";
+    }
     const lti::StateSpace controller_model = args->controller.empty()
                                                  ? lti::StateSpace::gain(Matrix::Zero(1, 1))
                                                  : load_model(args->controller).model;

@@ -2,11 +2,18 @@
 // written only when gnuplot succeeded), the centre-of-cloud nominal and the report's diagnostics.
 #include <gtest/gtest.h>
 
+#include <gmock/gmock.h>
+
 #include <cmath>
+#include <complex>
+#include <cstdio>
 #include <cstdlib>
 #include <map>
+#include <numbers>
+#include <sstream>
 
 #include "cli_fixture.hpp"
+#include "kestrel/io/atomic_file.hpp"
 #include "kestrel/io/model_json.hpp"
 
 namespace kestrel {
@@ -49,6 +56,30 @@ std::map<std::string, Curve> curves(const std::string& svg) {
       ++c.markers;
   }
   return out;
+}
+
+// The rows of a bundled freq_hz,re,im[,coherence] file (comment lines skipped).
+struct FrfRows {
+  std::vector<double> hz;
+  std::vector<std::complex<double>> h;
+};
+FrfRows read_rows(const fs::path& path) {
+  FrfRows rows;
+  std::istringstream in(io::read_file(path));
+  std::string line;
+  bool header = true;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    if (header) {
+      header = false;
+      continue;
+    }
+    double f = 0, re = 0, im = 0;
+    EXPECT_EQ(std::sscanf(line.c_str(), "%lf,%lf,%lf", &f, &re, &im), 3) << line;
+    rows.hz.push_back(f);
+    rows.h.emplace_back(re, im);
+  }
+  return rows;
 }
 
 class WeightsCli : public Cli {
@@ -185,6 +216,73 @@ TEST_F(WeightsCli, RelativeDegreeGivesAStrictlyProperWeight) {
       run("weights fit" + gimbal_runs(1) + " --nominal " + model_path("gimbal_nominal.json") +
           " --order 1 --relative-degree 2 --out " + weight.string() + "x"),
       "options.relative_degree: expected <= order = 1, got 2");
+}
+
+// Run 1 of the gimbal rewritten as an instrument would export it, with names nothing
+// recognises: mapped by --freq-col ... it gives the fit of the original file.
+TEST_F(WeightsCli, ExplicitCsvMappingGivesTheFitOfTheDefaultLayout) {
+  const fs::path original = fs::path(KESTREL_SOURCE_DIR) / "data" / "frf" / "gimbal_run1.csv";
+  const FrfRows rows = read_rows(original);
+  std::string text = "x,y,z\n";
+  char line[128];
+  for (std::size_t k = 0; k < rows.hz.size(); ++k) {
+    std::snprintf(line, sizeof line, "%.17g,%.17g,%.17g\n", 2 * std::numbers::pi * rows.hz[k],
+                  20 * std::log10(std::abs(rows.h[k])), std::arg(rows.h[k]));
+    text += line;
+  }
+  const fs::path mapped = dir_ / "mapped.csv";
+  io::write_file_atomically(mapped, text);
+  const std::string fit = " --nominal " + model_path("gimbal_nominal.json") + " --order 0 --out ";
+  const RunResult a = run("weights fit --frf " + original.string() + fit + (dir_ / "a.json").string());
+  ASSERT_EQ(a.exit_code, 0) << a.err;
+  const std::string mapping = " --freq-col x --freq-unit rad/s --mag-col y --mag-unit dB "
+                              "--phase-col Z --phase-unit rad";
+  const RunResult b =
+      run("weights fit --frf " + mapped.string() + mapping + fit + (dir_ / "b.json").string());
+  ASSERT_EQ(b.exit_code, 0) << b.err;
+  // Order 0: W1 = max_k r_k; the dB/phase round trip costs a few ulps of each H_k.
+  const double wa = io::read_model(dir_ / "a.json").model.D()(0, 0);
+  const double wb = io::read_model(dir_ / "b.json").model.D()(0, 0);
+  EXPECT_NEAR(wb, wa, 1e-12 * wa);
+  // Without the mapping: the columns found and the names recognised, on one line.
+  expect_one_line_error(run("weights fit --frf " + mapped.string() + fit + (dir_ / "c.json").string()),
+                        "no frequency column (columns: x, y, z; recognised");
+  expect_one_line_error(run("weights fit --frf " + mapped.string() + " --freq-col q" + fit +
+                            (dir_ / "c.json").string()),
+                        "no frequency column named 'q' (columns: x, y, z)");
+  expect_one_line(run("weights fit --frf " + mapped.string() + " --freq-unit furlongs" + fit +
+                      (dir_ / "c.json").string()),
+                  1, "--freq-unit");
+  expect_one_line(run("weights fit --frf " + mapped.string() + " --mag-col y --re-col x" + fit +
+                      (dir_ / "c.json").string()),
+                  1, "excludes");
+  EXPECT_FALSE(fs::exists(dir_ / "c.json"));
+}
+
+// rad/s values under a Hz column: a WARNING line on stderr, the fit still done; none for the
+// right units (the gimbal's integrator is not an unstable pole).
+TEST_F(WeightsCli, UnitMixUpGivesAWarningLine) {
+  const fs::path original = fs::path(KESTREL_SOURCE_DIR) / "data" / "frf" / "gimbal_run1.csv";
+  const FrfRows rows = read_rows(original);
+  std::string text = "freq_hz,re,im\n";
+  char line[128];
+  for (std::size_t k = 0; k < rows.hz.size(); ++k) {
+    std::snprintf(line, sizeof line, "%.17g,%.17g,%.17g\n", 2 * std::numbers::pi * rows.hz[k],
+                  rows.h[k].real(), rows.h[k].imag());  // rad/s written under freq_hz
+    text += line;
+  }
+  const fs::path wrong = dir_ / "wrong.csv";
+  io::write_file_atomically(wrong, text);
+  const std::string fit = " --nominal " + model_path("gimbal_nominal.json") + " --order 0 --out ";
+  const RunResult bad = run("weights fit --frf " + wrong.string() + fit + (dir_ / "w.json").string());
+  EXPECT_EQ(bad.exit_code, 0) << bad.err;
+  EXPECT_THAT(bad.err, ::testing::HasSubstr("WARNING: " + wrong.string() +
+                                            ": the measurement differs from the nominal model"));
+  EXPECT_THAT(bad.err, ::testing::HasSubstr("divided by 2 pi: the frequencies may be in rad/s"));
+  const RunResult good =
+      run("weights fit --frf " + original.string() + fit + (dir_ / "g.json").string());
+  EXPECT_EQ(good.exit_code, 0) << good.err;
+  EXPECT_EQ(good.err.find("WARNING"), std::string::npos) << good.err;
 }
 
 }  // namespace

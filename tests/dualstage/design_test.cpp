@@ -329,6 +329,26 @@ TEST(DualStageConfig, JsonRoundTripKeepsEveryField) {
   EXPECT_FALSE(back.weights.auto_rho);
   EXPECT_EQ(back.weights.fit_target, FitTarget::radius);
   ASSERT_EQ(back.weights.gimbal_frf.size(), 4u);
+  // No mapping given: no frf_columns key (the bundled configuration's JSON is unchanged).
+  EXPECT_FALSE(document["weights"].contains("frf_columns"));
+}
+
+TEST(DualStageConfig, FrfColumnMappingIsReadAndWritten) {
+  nlohmann::json document = config_to_json(default_config(KESTREL_SOURCE_DIR));
+  document["weights"]["frf_columns"] = {{"frequency", "Freq(Hz)"}, {"frequency_unit", "Hz"},
+                                        {"magnitude", "S21(DB)"}, {"magnitude_unit", "dB"},
+                                        {"phase", "S21(DEG)"}, {"phase_unit", "deg"}};
+  const DesignConfig config = config_from_json(document, "/");
+  const weights::FrfCsvOptions& csv = config.weights.frf_csv;
+  EXPECT_EQ(csv.frequency_column, "Freq(Hz)");
+  EXPECT_EQ(csv.magnitude_column, "S21(DB)");
+  EXPECT_EQ(csv.phase_column, "S21(DEG)");
+  EXPECT_EQ(csv.frequency_unit, weights::FrequencyUnit::kHertz);
+  EXPECT_EQ(csv.magnitude_unit, weights::MagnitudeUnit::kDecibel);
+  EXPECT_EQ(csv.phase_unit, weights::PhaseUnit::kDegrees);
+  EXPECT_EQ(csv.layout, weights::ResponseLayout::kMagnitudePhase);
+  EXPECT_EQ(config_to_json(config)["weights"]["frf_columns"]["magnitude"], "S21(DB)");
+  EXPECT_EQ(config_to_json(config_from_json(config_to_json(config), "/")), config_to_json(config));
 }
 
 void expect_config_error(const std::string& patch, const std::string& expected) {
@@ -358,6 +378,14 @@ TEST(DualStageConfig, BadFieldsAreNamed) {
                       "adaptation.gains.theta_q: unknown parameter");
   expect_config_error(R"({"weights": {"gimbal_frf": []}})", "weights.gimbal_frf");
   expect_config_error(R"({"wieghts": {}})", "wieghts: unknown field");
+  expect_config_error(R"({"weights": {"frf_columns": {"freq": "f"}}})",
+                      "weights.frf_columns.freq: unknown field");
+  expect_config_error(R"({"weights": {"frf_columns": {"frequency_unit": "kHz"}}})",
+                      "weights.frf_columns.frequency_unit: expected \"hz\" or \"rad/s\", got \"kHz\"");
+  expect_config_error(R"({"weights": {"frf_columns": {"real": "a", "phase": "b"}}})",
+                      "expected either magnitude and phase or real and imaginary columns");
+  expect_config_error(R"({"weights": {"frf_columns": {"frequency": 3}}})",
+                      "weights.frf_columns.frequency: expected a column name");
   expect_config_error(R"({"plant": {"gimbal": {"inertai": 0.03}}})",
                       "plant.gimbal.inertai: unknown field");
 }

@@ -112,14 +112,12 @@ TEST(FrfCsv, BadFilesNameLineAndColumn) {
             "t.csv:2: column 3 ('im'): expected a number, got 'x'");
   EXPECT_EQ(message_of("freq_hz,re,im\n-1,1,0\n"),
             "t.csv:2: column 1 ('freq_hz'): negative frequency -1");
-  EXPECT_EQ(message_of("freq_hz,re\n1,1\n"),
-            "t.csv: no response columns: expected 're' and 'im', or a magnitude ('mag', "
-            "'mag_db') and a phase ('phase_deg', 'phase_rad') column (columns: freq_hz, re)");
-  EXPECT_EQ(message_of("hz,re,im\n1,1,0\n"),
-            "t.csv: no frequency column: expected 'freq_hz' or 'freq_rad_s' (columns: hz, re, "
-            "im)");
-  EXPECT_EQ(message_of("freq_hz,mag_db\n1,1\n"),
-            "t.csv: no phase ('phase_deg', 'phase_rad') column (columns: freq_hz, mag_db)");
+  EXPECT_THAT(message_of("freq_hz,re\n1,1\n"),
+              HasSubstr("t.csv: no response columns (columns: freq_hz, re; recognised, "));
+  EXPECT_THAT(message_of("hz,re,im\n1,1,0\n"),
+              HasSubstr("t.csv: no frequency column (columns: hz, re, im; recognised, "));
+  EXPECT_THAT(message_of("freq_hz,mag_db\n1,1\n"),
+              HasSubstr("t.csv: no phase column (columns: freq_hz, mag_db; recognised, "));
   // Truncated last line.
   EXPECT_EQ(message_of("freq_hz,re,im\n1,1,0\n2,1"), "t.csv:3: expected 3 columns, got 2");
   EXPECT_EQ(message_of("freq_hz,re,im\n"), "t.csv:1: no data rows after the header");
@@ -153,6 +151,94 @@ TEST(FrfCsv, BadFilesNameLineAndColumn) {
     EXPECT_THAT(e.what(), HasSubstr("duplicate.csv:4: column 1 ('freq_hz'): frequencies must be "
                                     "strictly increasing, got 2 again (duplicate of line 3)"));
   }
+}
+
+// Headers as instruments and MATLAB's writetable write them, each against the same data in the
+// default layout (read by the path the tests above pin down): bit-identical results.
+TEST(FrfCsv, InstrumentAndMatlabHeadersReadLikeTheDefaultLayout) {
+  const auto polar = parse_frf_csv("freq_hz,mag_db,phase_deg\n1,20,-90\n2.5,0,180\n4,-6,30\n");
+  const auto cartesian = parse_frf_csv("freq_hz,re,im\n1,0.5,-0.25\n2.5,0.125,-1.5\n4,-1,2\n");
+  const auto radians = parse_frf_csv("freq_rad_s,mag,phase_rad\n2,0.5,0\n3,1.5,-1\n7,2,3\n");
+  struct Case {
+    const char* text;
+    const lti::FrequencyResponse* expected;
+  };
+  const Case cases[] = {
+      {"Frequency (Hz),Magnitude (dB),Phase (deg)\n1,20,-90\n2.5,0,180\n4,-6,30\n", &polar},
+      {"FREQUENCY (HZ),MAGNITUDE (DB),PHASE (DEG)\n1,20,-90\n2.5,0,180\n4,-6,30\n", &polar},
+      {"Frequency [Hz],Magnitude [dB],Phase [deg]\n1,20,-90\n2.5,0,180\n4,-6,30\n", &polar},
+      {"Frequency,Magnitude,Phase\nHz,dB,deg\n1,20,-90\n2.5,0,180\n4,-6,30\n", &polar},
+      {"Freq.(Hz);Amplitude(dB);Phase(°)\n1;20;-90\n2,5;0;180\n4;-6;30\n", &polar},
+      {"f [Hz],Re(H),Im(H)\n1,0.5,-0.25\n2.5,0.125,-1.5\n4,-1,2\n", &cartesian},
+      {"Frequency [Hz],Real,Imag\n1,0.5,-0.25\n2.5,0.125,-1.5\n4,-1,2\n", &cartesian},
+      {"\"Frequency (Hz)\",\"Real\",\"Imaginary\"\n1,0.5,-0.25\n2.5,0.125,-1.5\n4,-1,2\n",
+       &cartesian},
+      {"Frequency (rad/s),Magnitude (rad/V),Phase (rad)\n2,0.5,0\n3,1.5,-1\n7,2,3\n", &radians},
+      {"omega,abs(H),angle (rad)\n2,0.5,0\n3,1.5,-1\n7,2,3\n", &radians},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.text);
+    const auto data = parse_frf_csv(c.text);
+    ASSERT_EQ(data.num_frequencies(), c.expected->num_frequencies());
+    EXPECT_EQ(data.frequencies(), c.expected->frequencies());
+    for (Index k = 0; k < data.num_frequencies(); ++k)
+      EXPECT_EQ(data.at(k), c.expected->at(k)) << k;
+  }
+  // And the numbers themselves: 1 Hz is 2 pi rad/s, 20 dB at -90 deg is -10j.
+  EXPECT_EQ(polar.frequencies()(0), kTwoPi);
+  EXPECT_NEAR(std::abs(polar.at(0)(0, 0) - Complex(0, -10)), 0.0, 4e-15);
+}
+
+TEST(FrfCsv, ExplicitMappingOfInstrumentColumns) {
+  // A network analyser's S21 export: nothing in it is a recognised name.
+  FrfCsvOptions options;
+  options.frequency_column = "Freq(Hz)";
+  options.magnitude_column = "S21(DB)";  // the unit in the brackets is read: dB
+  options.phase_column = "s21(deg)";     // matched case-insensitively
+  options.layout = ResponseLayout::kMagnitudePhase;
+  const auto data = parse_frf_csv("Freq(Hz),S21(DB),S21(DEG)\n1,20,-90\n2.5,0,180\n", options);
+  const auto expected = parse_frf_csv("freq_hz,mag_db,phase_deg\n1,20,-90\n2.5,0,180\n");
+  EXPECT_EQ(data.frequencies(), expected.frequencies());
+  EXPECT_EQ(data.at(1), expected.at(1));
+  // Explicit units for bare names.
+  FrfCsvOptions units;
+  units.frequency_column = "x";
+  units.frequency_unit = FrequencyUnit::kRadPerSecond;
+  units.magnitude_column = "y";
+  units.magnitude_unit = MagnitudeUnit::kDecibel;
+  units.phase_column = "z";
+  units.phase_unit = PhaseUnit::kRadians;
+  units.layout = ResponseLayout::kMagnitudePhase;
+  const auto bare = parse_frf_csv("x,y,z\n2,20,0\n", units);
+  EXPECT_EQ(bare.frequencies()(0), 2.0);
+  EXPECT_NEAR(std::abs(bare.at(0)(0, 0) - Complex(10, 0)), 0.0, 4e-15);
+}
+
+TEST(FrfCsv, HeaderUnitsThatCannotBeTrueAreRejected) {
+  EXPECT_EQ(message_of("Frequency (kHz),Re,Im\n1,1,0\n"),
+            "t.csv: column 1 ('Frequency (kHz)'): unknown frequency unit 'kHz'");
+  EXPECT_EQ(message_of("Frequency (Hz),Magnitude (dB),Phase (grad)\n1,1,0\n"),
+            "t.csv: column 3 ('Phase (grad)'): unknown phase unit 'grad'");
+  EXPECT_EQ(message_of("freq_hz (rad/s),re,im\n1,1,0\n"),
+            "t.csv: column 1 ('freq_hz (rad/s)'): the unit in the header contradicts the name");
+  FrfCsvOptions radians;
+  radians.frequency_unit = FrequencyUnit::kRadPerSecond;
+  EXPECT_EQ(message_of("Frequency (Hz),Re,Im\n1,1,0\n", radians),
+            "t.csv: column 1 ('Frequency (Hz)'): the header says Hz but the options say rad/s");
+  EXPECT_EQ(message_of("Frequency (Hz),Re,Im\nrad/s,,\n1,1,0\n"),
+            "t.csv:2: column 1 ('Frequency (Hz)'): unit row says 'rad/s' but the column name "
+            "implies Hz");
+  // A header nothing maps: the columns found and the names that would have been recognised.
+  const std::string unmapped = message_of("Time (s),Voltage (V)\n0,1\n");
+  EXPECT_THAT(unmapped, HasSubstr("t.csv: no frequency column (columns: Time (s), Voltage (V); "
+                                  "recognised, case-insensitive"));
+  EXPECT_THAT(unmapped, HasSubstr("frequency: freq_hz, f_hz, freq_rad_s"));
+  EXPECT_THAT(unmapped, HasSubstr("--freq-col"));
+  FrfCsvOptions wrong;
+  wrong.magnitude_column = "Gain";
+  EXPECT_EQ(message_of("Frequency (Hz),Magnitude (dB),Phase (deg)\n1,1,0\n", wrong),
+            "t.csv: no magnitude column named 'Gain' (columns: Frequency (Hz), Magnitude (dB), "
+            "Phase (deg))");
 }
 
 TEST(FrfCsv, InvalidOptionsAreRejected) {

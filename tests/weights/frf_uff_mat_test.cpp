@@ -358,6 +358,60 @@ class MatFiles : public ::testing::Test {
     Mat_Close(mat);
     return path;
   }
+  // A field or variable value for a structure: numeric (re/im), text, or a 1 x 1 cell of text.
+  struct Value {
+    std::vector<std::size_t> dims;
+    std::vector<double> re, im;
+    std::string text;   // class char when not empty
+    bool cell = false;  // text wrapped in a 1 x 1 cell (as MATLAB stores InputName)
+  };
+  static matvar_t* create(const char* name, const Value& v) {
+    if (!v.text.empty()) {
+      std::vector<std::uint16_t> units(v.text.begin(), v.text.end());  // UTF-16, as MATLAB
+      std::size_t dims[2] = {1, units.size()};
+      matvar_t* text = Mat_VarCreate(v.cell ? nullptr : name, MAT_C_CHAR, MAT_T_UINT16, 2, dims,
+                                     units.data(), 0);
+      if (!v.cell) return text;
+      std::size_t one[2] = {1, 1};
+      matvar_t* cell = Mat_VarCreate(name, MAT_C_CELL, MAT_T_CELL, 2, one, nullptr, 0);
+      Mat_VarSetCell(cell, 0, text);
+      return cell;
+    }
+    std::vector<double> re = v.re, im = v.im;
+    mat_complex_split_t split{re.data(), im.data()};
+    std::vector<std::size_t> dims = v.dims;
+    return Mat_VarCreate(name, MAT_C_DOUBLE, MAT_T_DOUBLE, static_cast<int>(dims.size()),
+                         dims.data(), im.empty() ? static_cast<void*>(re.data()) : &split,
+                         im.empty() ? 0 : MAT_F_COMPLEX);
+  }
+  // Writes 1 x 1 structures (name -> fields) and plain variables with matio.
+  std::filesystem::path write_mat(
+      const std::string& file,
+      const std::vector<std::pair<std::string, std::vector<std::pair<std::string, Value>>>>&
+          structures,
+      const std::vector<std::pair<std::string, Value>>& variables = {}) {
+    const auto path = directory_ / file;
+    mat_t* mat = Mat_CreateVer(path.string().c_str(), nullptr, MAT_FT_MAT5);
+    EXPECT_NE(mat, nullptr);
+    for (const auto& [name, fields] : structures) {
+      std::vector<const char*> names;
+      for (const auto& f : fields) names.push_back(f.first.c_str());
+      std::size_t one[2] = {1, 1};
+      matvar_t* s = Mat_VarCreateStruct(name.c_str(), 2, one, names.data(),
+                                        static_cast<unsigned>(names.size()));
+      for (const auto& [field, value] : fields)
+        Mat_VarSetStructFieldByName(s, field.c_str(), 0, create(nullptr, value));
+      EXPECT_EQ(Mat_VarWrite(mat, s, MAT_COMPRESSION_NONE), 0);
+      Mat_VarFree(s);
+    }
+    for (const auto& [name, value] : variables) {
+      matvar_t* v = create(name.c_str(), value);
+      EXPECT_EQ(Mat_VarWrite(mat, v, MAT_COMPRESSION_NONE), 0);
+      Mat_VarFree(v);
+    }
+    Mat_Close(mat);
+    return path;
+  }
   std::string message(const std::filesystem::path& path) {
     try {
       read_frf_mat(path);
@@ -402,9 +456,10 @@ TEST_F(MatFiles, ThreeDimensionalResponseIsColumnMajor) {
 }
 
 TEST_F(MatFiles, BadVariablesAreNamed) {
-  EXPECT_EQ(message(write("a.mat", {{"H", {2, 1}, {1, 2}, {}}})),
-            ": no frequency variable: expected 'w' (rad/s) or 'f' (Hz)");
-  EXPECT_EQ(message(write("b.mat", {{"w", {2, 1}, {1, 2}, {}}})), ": no response variable 'H'");
+  EXPECT_THAT(message(write("a.mat", {{"H", {2, 1}, {1, 2}, {}}})),
+              HasSubstr(": no frequency variable: expected 'w' (rad/s), 'f' (Hz) or 'freq'"));
+  EXPECT_EQ(message(write("b.mat", {{"w", {2, 1}, {1, 2}, {}}})),
+            ": no response variable: expected 'H' or 'resp' beside 'w'; variables found: w (2 x 1)");
   EXPECT_EQ(message(write("c.mat", {{"w", {2, 1}, {2, 1}, {}}, {"H", {2, 1}, {1, 2}, {}}})),
             ": variable 'w': frequencies must be strictly increasing, got 1 after 2 at entry 2");
   EXPECT_EQ(message(write("d.mat", {{"w", {2, 1}, {1, NAN}, {}}, {"H", {2, 1}, {1, 2}, {}}})),
@@ -428,6 +483,116 @@ TEST_F(MatFiles, BadVariablesAreNamed) {
   const auto text = directory_ / "not.mat";
   io::write_file_atomically(text, "freq_hz,re,im\n1,1,0\n");
   EXPECT_EQ(message(text), ": cannot open as a MATLAB .mat file (v4, v5 or v7.3)");
+}
+
+// MATLAB's frd as s = struct(sys): Frequency N x 1, ResponseData ny x nu x N complex,
+// FrequencyUnit text, and the fields a reader must step over (Ts, a cell of names).
+TEST_F(MatFiles, FrdStructureIsReadWithItsFrequencyUnit) {
+  // ResponseData(i, j, k) = (i + 1) + 10 (j + 1) + 100 k + 1j k, ny = 2, nu = 1, N = 3.
+  std::vector<double> re, im;
+  for (int k = 0; k < 3; ++k)
+    for (int i = 0; i < 2; ++i) {
+      re.push_back((i + 1) + 10 + 100 * k);
+      im.push_back(k);
+    }
+  const Value frequency{{3, 1}, {0.5, 1.0, 4.0}, {}, "", false};
+  const Value response{{2, 1, 3}, re, im, "", false};
+  auto frd = [&](const std::string& unit, const std::string& time_unit) {
+    std::vector<std::pair<std::string, Value>> fields = {
+        {"Frequency", frequency},
+        {"ResponseData", response},
+        {"Ts", {{1, 1}, {0.0}, {}, "", false}},
+        {"InputName", {{}, {}, {}, "u", true}}};
+    if (!unit.empty()) fields.push_back({"FrequencyUnit", {{}, {}, {}, unit, false}});
+    if (!time_unit.empty()) fields.push_back({"TimeUnit", {{}, {}, {}, time_unit, false}});
+    return fields;
+  };
+  struct Case {
+    std::string unit, time_unit;
+    double scale;  // rad/s per unit
+  };
+  for (const Case& c : {Case{"Hz", "", kTwoPi}, Case{"rad/s", "", 1.0}, Case{"", "", 1.0},
+                        Case{"rad/TimeUnit", "seconds", 1.0},
+                        Case{"rad/TimeUnit", "milliseconds", 1e3},
+                        Case{"cycles/TimeUnit", "minutes", kTwoPi / 60.0},
+                        Case{"kHz", "", kTwoPi * 1e3}, Case{"rpm", "", kTwoPi / 60.0}}) {
+    SCOPED_TRACE(c.unit + " " + c.time_unit);
+    const auto path = write_mat("frd.mat", {{"sys", frd(c.unit, c.time_unit)}});
+    const auto data = read_frf_mat(path);
+    ASSERT_EQ(data.num_frequencies(), 3);
+    EXPECT_EQ(data.num_outputs(), 2);
+    EXPECT_EQ(data.num_inputs(), 1);
+    for (Index k = 0; k < 3; ++k)
+      EXPECT_DOUBLE_EQ(data.frequencies()(k), c.scale * frequency.re[static_cast<std::size_t>(k)]);
+    EXPECT_EQ(data.at(2)(1, 0), Complex(2 + 10 + 200, 2));
+    EXPECT_EQ(data.at(0)(0, 0), Complex(1 + 10, 0));
+  }
+  // Hz gives exactly what the plain f/H variables give.
+  const auto plain = read_frf_mat(write("plain.mat", {{"f", {3, 1}, frequency.re, {}},
+                                                      {"H", {2, 1, 3}, re, im}}));
+  const auto hz = read_frf_mat(write_mat("hz.mat", {{"sys", frd("Hz", "")}}));
+  EXPECT_EQ(hz.frequencies(), plain.frequencies());
+  for (Index k = 0; k < 3; ++k) EXPECT_EQ(hz.at(k), plain.at(k));
+}
+
+TEST_F(MatFiles, FreqAndRespAsFrdataReturnsThem) {
+  const std::vector<double> f = {1.0, 2.0}, re = {1.0, 0.5}, im = {-1.0, 0.25};
+  const auto hz = read_frf_mat(write_mat("a.mat", {},
+                                         {{"freq", {{2, 1}, f, {}, "", false}},
+                                          {"resp", {{1, 1, 2}, re, im, "", false}},
+                                          {"FrequencyUnit", {{}, {}, {}, "Hz", false}}}));
+  EXPECT_EQ(hz.frequencies()(1), 2.0 * kTwoPi);
+  EXPECT_EQ(hz.at(1)(0, 0), Complex(0.5, 0.25));
+  // Without FrequencyUnit: MATLAB's default, rad/TimeUnit with TimeUnit seconds.
+  const auto rad = read_frf_mat(write_mat("b.mat", {},
+                                          {{"freq", {{2, 1}, f, {}, "", false}},
+                                           {"resp", {{2, 1}, re, im, "", false}}}));
+  EXPECT_EQ(rad.frequencies()(1), 2.0);
+}
+
+TEST_F(MatFiles, FrdErrorsListWhatTheFileHolds) {
+  const Value two{{2, 1}, {1, 2}, {}, "", false};
+  EXPECT_EQ(message(write_mat("a.mat", {{"s", {{"a", two}, {"b", two}}}}, {{"x", two}})),
+            ": no frequency variable: expected 'w' (rad/s), 'f' (Hz) or 'freq' (rad/s, or the "
+            "unit in 'FrequencyUnit'), or a MATLAB frd saved as a structure with fields "
+            "Frequency and ResponseData (struct(sys)); variables found: s (1 x 1 struct: a, b), "
+            "x (2 x 1)");
+  EXPECT_EQ(message(write_mat("b.mat", {{"sys",
+                                         {{"Frequency", two},
+                                          {"ResponseData", two},
+                                          {"FrequencyUnit", {{}, {}, {}, "furlongs", false}}}}})),
+            ": variable 'sys', field 'FrequencyUnit': FrequencyUnit 'furlongs': expected rad/s, "
+            "Hz, kHz, MHz, GHz, rpm, rad/TimeUnit or cycles/TimeUnit");
+  EXPECT_EQ(message(write_mat("c.mat", {{"sys", {{"Frequency", two},
+                                                 {"ResponseData", {{3, 1}, {1, 2, 3}, {}, "", false}}}}})),
+            ": variable 'sys', field 'ResponseData': expected 2 entries (one per frequency), got "
+            "3 x 1");
+  EXPECT_EQ(message(write_mat("d.mat", {}, {{"freq", two}, {"G", two}})),
+            ": no response variable: expected 'H' or 'resp' beside 'freq'; variables found: G "
+            "(2 x 1), freq (2 x 1)");
+  EXPECT_EQ(message(write_mat("e.mat", {{"one", {{"Frequency", two}, {"ResponseData", two}}},
+                                        {"two", {{"Frequency", two}, {"ResponseData", two}}}})),
+            ": several frd structures (one, two): save one per file");
+}
+
+// The walk checks a structure's fields as it checks variables: a field whose dimensions
+// declare more values than its data hold is refused before matio allocates them.
+TEST_F(MatFiles, CorruptStructureFieldIsRefused) {
+  const Value frequency{{3, 1}, {1, 2, 3}, {}, "", false};
+  const Value response{{1, 1, 3}, {1, 2, 3}, {0, 0, 0}, "", false};
+  const auto path =
+      write_mat("bad.mat", {{"sys", {{"Frequency", frequency}, {"ResponseData", response}}}});
+  std::string bytes = io::read_file(path);
+  // ResponseData's dimensions subelement: miINT32 (5), 12 bytes, 1, 1, 3 (little endian).
+  const std::int32_t pattern[5] = {5, 12, 1, 1, 3};
+  const std::string needle(reinterpret_cast<const char*>(pattern), sizeof pattern);
+  const auto at = bytes.find(needle);
+  ASSERT_NE(at, std::string::npos);
+  const std::int32_t huge = 300000000;
+  std::memcpy(bytes.data() + at + 16, &huge, 4);
+  io::write_file_atomically(path, bytes);
+  EXPECT_THAT(message(path), HasSubstr("field 'ResponseData'"));
+  EXPECT_THAT(message(path), HasSubstr("declare 300000000 values, its real part holds 3"));
 }
 
 TEST_F(MatFiles, WriteThenReadIsBitExact) {

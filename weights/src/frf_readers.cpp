@@ -124,36 +124,117 @@ const char* to_string(FrequencyUnit u) { return u == FrequencyUnit::kHertz ? "Hz
 const char* to_string(PhaseUnit u) { return u == PhaseUnit::kDegrees ? "deg" : "rad"; }
 const char* to_string(MagnitudeUnit u) { return u == MagnitudeUnit::kDecibel ? "dB" : "linear"; }
 
-// Resolves a column: the explicit name (must exist) or the first candidate present; -1 if none.
-Index find_column(const std::vector<std::string>& header, const std::string& explicit_name,
+bool is_known_unit(std::string_view unit) {
+  return frequency_unit_from_text(unit) || phase_unit_from_text(unit) || unit_text(unit) == "db";
+}
+
+// One header cell as instruments and MATLAB write them: "Frequency (Hz)", "f [Hz]",
+// "Magnitude (dB)", "Re(H)". `name` is what the column is recognised by (lowercase, inner
+// spaces single, a trailing "(unit)" / "[unit]" and a trailing '.' removed); `unit` is that
+// unit as written ("Hz"), empty when there is none or when the brackets hold the argument of a
+// function ("Re(H)"). A magnitude's unit other than dB ("Magnitude (rad/V)") labels a linear
+// magnitude; units of re/im columns are not checked.
+struct HeaderColumn {
+  std::string text, name, unit;
+};
+
+HeaderColumn parse_header_cell(std::string_view text) {
+  static const char* const kFunctions[] = {"re", "real", "im", "imag", "imaginary", "mag",
+                                           "magnitude", "abs", "amplitude", "phase", "angle",
+                                           "arg"};
+  HeaderColumn column{std::string(text), {}, {}};
+  std::string_view base = text;
+  std::string inner;
+  const char close = text.empty() ? '\0' : text.back();
+  if (close == ')' || close == ']') {
+    const auto open = text.rfind(close == ')' ? '(' : '[');
+    if (open != std::string_view::npos && open > 0) {
+      base = trim(text.substr(0, open));
+      inner = std::string(trim(text.substr(open + 1, text.size() - open - 2)));
+    }
+  }
+  std::string name;
+  for (char c : lower(base)) {
+    if (c == ' ' || c == '\t') {
+      if (!name.empty() && name.back() != ' ') name += ' ';
+    } else {
+      name += c;
+    }
+  }
+  while (!name.empty() && (name.back() == '.' || name.back() == ' ')) name.pop_back();
+  if (name.empty()) return {std::string(text), lower(text), {}};  // "(x)" alone: a plain name
+  const bool is_function =
+      std::find(std::begin(kFunctions), std::end(kFunctions), name) != std::end(kFunctions);
+  // "Re(H)", "Phase(G1)", "abs(S21)": the brackets name the function's argument, a signal of at
+  // most 3 letters and digits that is no unit ("Phase (grad)" is an unknown unit, an error).
+  const bool signal = !inner.empty() && inner.size() <= 3 &&
+                      std::isalpha(static_cast<unsigned char>(inner[0])) &&
+                      std::all_of(inner.begin(), inner.end(),
+                                  [](char c) { return std::isalnum(static_cast<unsigned char>(c)); });
+  column.name = name;
+  if (!inner.empty() && !(is_function && signal && !is_known_unit(inner))) column.unit = inner;
+  return column;
+}
+
+std::string column_list(const std::vector<HeaderColumn>& header) {
+  std::string available;
+  for (const auto& h : header) available += (available.empty() ? "" : ", ") + h.text;
+  return available;
+}
+
+// The names parse_frf_csv recognises, for the message of a header it cannot map.
+constexpr const char* kRecognisedColumns =
+    "recognised, case-insensitive, a unit may follow in parentheses or brackets as in "
+    "'Frequency (Hz)' or 'f [Hz]': frequency: freq_hz, f_hz, freq_rad_s, w_rad_s, w, omega, "
+    "freq, frequency, f; response: re + im (real, re(H), imag, imaginary, im(H)), or a magnitude "
+    "(mag, mag_db, magnitude, amplitude, abs(H)) + a phase (phase, phase_deg, phase_rad, angle); "
+    "or map the columns explicitly (FrfCsvOptions; kestrel: --freq-col, --re-col, --im-col, "
+    "--mag-col, --phase-col)";
+
+// Resolves a column: the explicit name (must exist; matched against the cell as written or
+// its recognised name) or the first candidate name present; -1 if none.
+Index find_column(const std::vector<HeaderColumn>& header, const std::string& explicit_name,
                   std::initializer_list<std::string_view> candidates, std::string_view source,
                   std::string_view role) {
-  auto index_of = [&](std::string_view name) -> Index {
-    for (std::size_t i = 0; i < header.size(); ++i)
-      if (lower(header[i]) == lower(name)) return static_cast<Index>(i);
-    return -1;
-  };
   if (!explicit_name.empty()) {
-    const Index i = index_of(explicit_name);
-    if (i < 0) {
-      std::string available;
-      for (const auto& h : header) available += (available.empty() ? "" : ", ") + h;
-      fail_file(source, "no " + std::string(role) + " column named '" + explicit_name +
-                            "' (columns: " + available + ")");
-    }
-    return i;
+    const std::string wanted = lower(trim(explicit_name));
+    for (std::size_t i = 0; i < header.size(); ++i)
+      if (lower(header[i].text) == wanted) return static_cast<Index>(i);
+    for (std::size_t i = 0; i < header.size(); ++i)
+      if (header[i].name == wanted) return static_cast<Index>(i);
+    fail_file(source, "no " + std::string(role) + " column named '" + explicit_name +
+                          "' (columns: " + column_list(header) + ")");
   }
-  for (auto candidate : candidates) {
-    const Index i = index_of(candidate);
-    if (i >= 0) return i;
-  }
+  for (auto candidate : candidates)
+    for (std::size_t i = 0; i < header.size(); ++i)
+      if (header[i].name == candidate) return static_cast<Index>(i);
   return -1;
 }
 
-std::string column_list(const std::vector<std::string>& header) {
-  std::string available;
-  for (const auto& h : header) available += (available.empty() ? "" : ", ") + h;
-  return available;
+// The unit a header cell states in brackets, or the one its name implies ("freq_hz"). A stated
+// unit is a statement about the data, as a unit row is: it must agree with the name and with an
+// explicit option (which only overrides what a name implies).
+template <typename Unit>
+std::optional<Unit> unit_of_header(const HeaderColumn& column, std::optional<Unit> from_name,
+                                   std::optional<Unit> from_option,
+                                   std::optional<Unit> (*parse)(std::string_view),
+                                   std::string_view source, Index index, std::string_view what) {
+  if (column.unit.empty()) return from_name;
+  const std::optional<Unit> stated = parse(column.unit);
+  if (!stated) {
+    fail_file(source, "column " + std::to_string(index + 1) + " ('" + column.text +
+                          "'): unknown " + std::string(what) + " unit '" + column.unit + "'");
+  }
+  if (from_name && *from_name != *stated) {
+    fail_file(source, "column " + std::to_string(index + 1) + " ('" + column.text +
+                          "'): the unit in the header contradicts the name");
+  }
+  if (from_option && *from_option != *stated) {
+    fail_file(source, "column " + std::to_string(index + 1) + " ('" + column.text +
+                          "'): the header says " + to_string(*stated) + " but the options say " +
+                          to_string(*from_option));
+  }
+  return stated;
 }
 
 // Combines the unit implied by a column name / option with the one in the unit row.
@@ -221,19 +302,23 @@ lti::FrequencyResponse parse_frf_csv(std::string_view text, const FrfCsvOptions&
     }
   }
   const bool decimal_comma = separator == ';' || separator == '\t';
-  std::vector<std::string> header;
+  std::vector<HeaderColumn> header;
   for (auto field : split_fields(lines[0].text, separator)) {
     if (field.empty()) fail_at(source, lines[0].number, "empty column name in the header");
-    header.emplace_back(field);
+    header.push_back(parse_header_cell(field));
   }
+  auto text_of = [&](Index column) -> const std::string& {
+    return header[static_cast<std::size_t>(column)].text;
+  };
 
   // Frequency column.
-  const Index fcol = find_column(
-      header, options.frequency_column,
-      {"freq_hz", "freq_rad_s", "w_rad_s", "freq", "frequency", "f_hz", "w"}, source, "frequency");
+  const Index fcol = find_column(header, options.frequency_column,
+                                 {"freq_hz", "freq_rad_s", "w_rad_s", "freq", "frequency", "f_hz",
+                                  "frequency_hz", "w", "omega", "f"},
+                                 source, "frequency");
   if (fcol < 0) {
-    fail_file(source, "no frequency column: expected 'freq_hz' or 'freq_rad_s' (columns: " +
-                          column_list(header) + ")");
+    fail_file(source, "no frequency column (columns: " + column_list(header) + "; " +
+                          kRecognisedColumns + ")");
   }
   // Unit row.
   std::size_t first_data = 1;
@@ -264,34 +349,39 @@ lti::FrequencyResponse parse_frf_csv(std::string_view text, const FrfCsvOptions&
     return units[static_cast<std::size_t>(column)];
   };
 
-  const std::string fname = lower(header[static_cast<std::size_t>(fcol)]);
+  const std::string& fname = header[static_cast<std::size_t>(fcol)].name;
   std::optional<FrequencyUnit> unit_from_name;
-  if (fname == "freq_hz" || fname == "f_hz") unit_from_name = FrequencyUnit::kHertz;
-  if (fname == "freq_rad_s" || fname == "w_rad_s" || fname == "w")
+  if (fname == "freq_hz" || fname == "f_hz" || fname == "frequency_hz")
+    unit_from_name = FrequencyUnit::kHertz;
+  if (fname == "freq_rad_s" || fname == "w_rad_s" || fname == "w" || fname == "omega")
     unit_from_name = FrequencyUnit::kRadPerSecond;
+  unit_from_name = unit_of_header<FrequencyUnit>(header[static_cast<std::size_t>(fcol)],
+                                                 unit_from_name, options.frequency_unit,
+                                                 &frequency_unit_from_text,
+                                                 source, fcol, "frequency");
   const FrequencyUnit frequency_unit = resolve_unit<FrequencyUnit>(
       options.frequency_unit, unit_from_name, unit_of(fcol), &frequency_unit_from_text,
-      FrequencyUnit::kHertz, source, unit_line, fcol, header[static_cast<std::size_t>(fcol)],
-      "frequency");
+      FrequencyUnit::kHertz, source, unit_line, fcol, text_of(fcol), "frequency");
 
   // Response columns.
   ResponseLayout layout = ResponseLayout::kRealImaginary;
   Index col_a = -1, col_b = -1;  // re/im or mag/phase
   const Index re_col = find_column(header, options.real_column, {"re", "real"}, source, "real");
-  const Index im_col =
-      find_column(header, options.imaginary_column, {"im", "imag"}, source, "imaginary");
-  const Index mag_col =
+  const Index im_col = find_column(header, options.imaginary_column,
+                                   {"im", "imag", "imaginary"}, source, "imaginary");
+  const Index mag_col = options.layout == ResponseLayout::kRealImaginary
+                            ? -1
+                            : find_column(header, options.magnitude_column,
+                                          {"mag", "mag_db", "magnitude", "magnitude_db",
+                                           "amplitude", "abs"},
+                                          source, "magnitude");
+  const Index ph_col =
       options.layout == ResponseLayout::kRealImaginary
           ? -1
-          : find_column(header, options.magnitude_column, {"mag", "mag_db"}, source, "magnitude");
-  const Index ph_col = options.layout == ResponseLayout::kRealImaginary
-                           ? -1
-                           : find_column(header, options.phase_column,
-                                         {"phase_deg", "phase_rad", "phase"}, source, "phase");
-  const std::string no_response =
-      "no response columns: expected 're' and 'im', or a magnitude ('mag', 'mag_db') and a "
-      "phase ('phase_deg', 'phase_rad') column (columns: " +
-      column_list(header) + ")";
+          : find_column(header, options.phase_column,
+                        {"phase_deg", "phase_rad", "phase", "angle", "arg"}, source, "phase");
+  const std::string no_response = "no response columns (columns: " + column_list(header) +
+                                  "; " + kRecognisedColumns + ")";
   if (options.layout) {
     layout = *options.layout;
   } else if (re_col >= 0 && im_col >= 0) {
@@ -303,17 +393,17 @@ lti::FrequencyResponse parse_frf_csv(std::string_view text, const FrfCsvOptions&
   }
   if (layout == ResponseLayout::kRealImaginary) {
     if (re_col < 0 || im_col < 0) {
-      fail_file(source, std::string("no ") + (re_col < 0 ? "real ('re')" : "imaginary ('im')") +
-                            " column (columns: " + column_list(header) + ")");
+      fail_file(source, std::string("no ") + (re_col < 0 ? "real" : "imaginary") +
+                            " column (columns: " + column_list(header) + "; " +
+                            kRecognisedColumns + ")");
     }
     col_a = re_col;
     col_b = im_col;
   } else {
     if (mag_col < 0 || ph_col < 0) {
-      fail_file(source, std::string("no ") +
-                            (mag_col < 0 ? "magnitude ('mag', 'mag_db')"
-                                         : "phase ('phase_deg', 'phase_rad')") +
-                            " column (columns: " + column_list(header) + ")");
+      fail_file(source, std::string("no ") + (mag_col < 0 ? "magnitude" : "phase") +
+                            " column (columns: " + column_list(header) + "; " +
+                            kRecognisedColumns + ")");
     }
     col_a = mag_col;
     col_b = ph_col;
@@ -321,10 +411,14 @@ lti::FrequencyResponse parse_frf_csv(std::string_view text, const FrfCsvOptions&
   MagnitudeUnit magnitude_unit = MagnitudeUnit::kLinear;
   PhaseUnit phase_unit = PhaseUnit::kDegrees;
   if (layout == ResponseLayout::kMagnitudePhase) {
-    const std::string mname = lower(header[static_cast<std::size_t>(col_a)]);
-    const std::string pname = lower(header[static_cast<std::size_t>(col_b)]);
+    const std::string& mname = header[static_cast<std::size_t>(col_a)].name;
+    const std::string& pname = header[static_cast<std::size_t>(col_b)].name;
     std::optional<MagnitudeUnit> mag_from_name;
-    if (mname == "mag_db") mag_from_name = MagnitudeUnit::kDecibel;
+    if (mname == "mag_db" || mname == "magnitude_db") mag_from_name = MagnitudeUnit::kDecibel;
+    mag_from_name = unit_of_header<MagnitudeUnit>(header[static_cast<std::size_t>(col_a)],
+                                                  mag_from_name, options.magnitude_unit,
+                                                  &magnitude_unit_from_text,
+                                                  source, col_a, "magnitude");
     // A unit-row entry other than dB on a magnitude column only labels it (e.g. "rad/V").
     std::optional<std::string_view> mag_row = unit_of(col_a);
     if (mag_row && unit_text(*mag_row) != "db") mag_row.reset();
@@ -332,21 +426,22 @@ lti::FrequencyResponse parse_frf_csv(std::string_view text, const FrfCsvOptions&
         !unit_text(*unit_of(col_a)).empty() && unit_text(*unit_of(col_a)) != "db" &&
         !options.magnitude_unit) {
       fail_at(source, unit_line,
-              "column " + std::to_string(col_a + 1) + " ('" +
-                  header[static_cast<std::size_t>(col_a)] + "'): unit row says '" +
-                  std::string(*unit_of(col_a)) + "' but the column name implies dB");
+              "column " + std::to_string(col_a + 1) + " ('" + text_of(col_a) +
+                  "'): unit row says '" + std::string(*unit_of(col_a)) +
+                  "' but the column name implies dB");
     }
     magnitude_unit = resolve_unit<MagnitudeUnit>(
         options.magnitude_unit, mag_from_name, mag_row, &magnitude_unit_from_text,
-        MagnitudeUnit::kLinear, source, unit_line, col_a, header[static_cast<std::size_t>(col_a)],
-        "magnitude");
+        MagnitudeUnit::kLinear, source, unit_line, col_a, text_of(col_a), "magnitude");
     std::optional<PhaseUnit> phase_from_name;
     if (pname == "phase_deg") phase_from_name = PhaseUnit::kDegrees;
     if (pname == "phase_rad") phase_from_name = PhaseUnit::kRadians;
-    phase_unit =
-        resolve_unit<PhaseUnit>(options.phase_unit, phase_from_name, unit_of(col_b),
-                                &phase_unit_from_text, PhaseUnit::kDegrees, source, unit_line,
-                                col_b, header[static_cast<std::size_t>(col_b)], "phase");
+    phase_from_name = unit_of_header<PhaseUnit>(header[static_cast<std::size_t>(col_b)],
+                                                phase_from_name, options.phase_unit,
+                                                &phase_unit_from_text, source, col_b, "phase");
+    phase_unit = resolve_unit<PhaseUnit>(options.phase_unit, phase_from_name, unit_of(col_b),
+                                         &phase_unit_from_text, PhaseUnit::kDegrees, source,
+                                         unit_line, col_b, text_of(col_b), "phase");
   }
   const Index coh_col =
       find_column(header, options.coherence_column, {"coherence"}, source, "coherence");
@@ -370,7 +465,7 @@ lti::FrequencyResponse parse_frf_csv(std::string_view text, const FrfCsvOptions&
       double value = 0;
       const auto field = fields[static_cast<std::size_t>(column)];
       const std::string where = "column " + std::to_string(column + 1) + " ('" +
-                                header[static_cast<std::size_t>(column)] + "')";
+                                text_of(column) + "')";
       if (!parse_double(field, value, decimal_comma)) {
         fail_at(source, line.number,
                 where + ": expected a number, got '" + std::string(field) + "'");
@@ -380,7 +475,7 @@ lti::FrequencyResponse parse_frf_csv(std::string_view text, const FrfCsvOptions&
     };
     const double f = number(fcol);
     const std::string fwhere = "column " + std::to_string(fcol + 1) + " ('" +
-                               header[static_cast<std::size_t>(fcol)] + "')";
+                               text_of(fcol) + "')";
     if (f < 0.0) {
       fail_at(source, line.number, fwhere + ": negative frequency " + format_double(f));
     }
@@ -403,8 +498,8 @@ lti::FrequencyResponse parse_frf_csv(std::string_view text, const FrfCsvOptions&
         magnitude = std::pow(10.0, a / 20.0);
       } else if (a < 0.0) {
         fail_at(source, line.number,
-                "column " + std::to_string(col_a + 1) + " ('" +
-                    header[static_cast<std::size_t>(col_a)] + "'): negative magnitude " +
+                "column " + std::to_string(col_a + 1) + " ('" + text_of(col_a) +
+                    "'): negative magnitude " +
                     format_double(a));
       }
       const double phase = phase_unit == PhaseUnit::kDegrees ? b * std::numbers::pi / 180.0 : b;
@@ -417,8 +512,7 @@ lti::FrequencyResponse parse_frf_csv(std::string_view text, const FrfCsvOptions&
       const double g = number(coh_col);
       if (g < 0.0 || g > 1.0) {
         fail_at(source, line.number,
-                "column " + std::to_string(coh_col + 1) + " ('" +
-                    header[static_cast<std::size_t>(coh_col)] +
+                "column " + std::to_string(coh_col + 1) + " ('" + text_of(coh_col) +
                     "'): coherence must lie in [0, 1], got " + format_double(g));
       }
       coherence.push_back(Matrix::Constant(1, 1, g));
@@ -1023,17 +1117,60 @@ bool is_vector(const matvar_t& v) {
 
 }  // namespace
 
-lti::FrequencyResponse read_frf_mat(const std::filesystem::path& path) {
-  io::MatReader file(path);  // every variable's declared size checked against the file
-  const std::string& source = file.source();
-  io::MatVariable w_var = file.read("w");
-  io::MatVariable f_var;
-  if (!w_var) f_var = file.read("f");
-  if (!w_var && !f_var) {
-    fail_file(source, "no frequency variable: expected 'w' (rad/s) or 'f' (Hz)");
+namespace {
+
+// A character array as text (8-bit, UTF-8 or UTF-16 code units; non-ASCII units become '?').
+std::string mat_text(const matvar_t& v, const std::string& where) {
+  if (v.class_type != MAT_C_CHAR) fail_file(where, "expected text (a character array)");
+  const std::size_t count = element_count(v);
+  if (count > 0 && v.data == nullptr) fail_file(where, "no data");
+  std::string text;
+  if (v.data_type == MAT_T_UINT16 || v.data_type == MAT_T_UTF16 || v.data_type == MAT_T_INT16) {
+    const auto* units = static_cast<const std::uint16_t*>(v.data);
+    for (std::size_t i = 0; i < count; ++i)
+      text += units[i] < 128 ? static_cast<char>(units[i]) : '?';
+  } else if (v.data_type == MAT_T_UINT8 || v.data_type == MAT_T_UTF8 || v.data_type == MAT_T_INT8) {
+    text.assign(static_cast<const char*>(v.data), v.nbytes);
+  } else {
+    fail_file(where, "unsupported character encoding (matio data type " +
+                         std::to_string(static_cast<int>(v.data_type)) + ")");
   }
-  const matvar_t& fv = w_var ? *w_var : *f_var;
-  const std::string fwhere = source + ": variable '" + (w_var ? "w" : "f") + "'";
+  return std::string(trim(text));
+}
+
+// rad/s per unit of a MATLAB FrequencyUnit ('rad/TimeUnit' and 'cycles/TimeUnit' with the
+// TimeUnit given, 'seconds' when there is none).
+double matlab_frequency_scale(const std::string& unit, const std::string& time_unit,
+                              const std::string& where) {
+  static const std::pair<const char*, double> kTimeUnits[] = {
+      {"nanoseconds", 1e-9}, {"microseconds", 1e-6}, {"milliseconds", 1e-3}, {"seconds", 1.0},
+      {"minutes", 60.0},     {"hours", 3600.0},      {"days", 86400.0},     {"weeks", 604800.0}};
+  const std::string u = lower(unit);
+  if (u == "rad/s" || u == "rad/sec" || u == "rad/second") return 1.0;
+  if (u == "hz") return kTwoPi;
+  if (u == "khz") return kTwoPi * 1e3;
+  if (u == "mhz") return kTwoPi * 1e6;
+  if (u == "ghz") return kTwoPi * 1e9;
+  if (u == "rpm") return kTwoPi / 60.0;
+  if (u == "rad/timeunit" || u == "cycles/timeunit") {
+    const std::string t = time_unit.empty() ? "seconds" : lower(time_unit);
+    for (const auto& [name, seconds] : kTimeUnits)
+      if (t == name) return (u == "rad/timeunit" ? 1.0 : kTwoPi) / seconds;
+    fail_file(where, "TimeUnit '" + time_unit +
+                         "': expected nanoseconds, microseconds, milliseconds, seconds, minutes, "
+                         "hours, days or weeks");
+  }
+  fail_file(where, "FrequencyUnit '" + unit +
+                       "': expected rad/s, Hz, kHz, MHz, GHz, rpm, rad/TimeUnit or "
+                       "cycles/TimeUnit");
+}
+
+// The frequencies (scaled to rad/s), the response and the optional coherence of a .mat FRF,
+// wherever they were found.
+lti::FrequencyResponse mat_frequency_response(const matvar_t& fv, const std::string& fwhere,
+                                              double scale, const matvar_t& hv,
+                                              const std::string& hwhere, const matvar_t* cv,
+                                              const std::string& cwhere) {
   if (!is_vector(fv)) fail_file(fwhere, "expected a vector, got " + dims_text(fv));
   if (fv.isComplex) fail_file(fwhere, "expected real frequencies, got a complex array");
   std::vector<double> fre, fim;
@@ -1051,26 +1188,23 @@ lti::FrequencyResponse read_frf_mat(const std::filesystem::path& path) {
                             " after " + format_double(fre[k - 1]) + " at entry " +
                             std::to_string(k + 1));
     }
-    w(static_cast<Index>(k)) = w_var ? fre[k] : kTwoPi * fre[k];
+    w(static_cast<Index>(k)) = scale == 1.0 ? fre[k] : scale * fre[k];
   }
-  io::MatVariable h_var = file.read("H");
-  const std::string hwhere = source + ": variable 'H'";
-  if (!h_var) fail_file(source, "no response variable 'H'");
   std::vector<double> hre, him;
-  numeric_data(*h_var, hwhere, hre, him);
+  numeric_data(hv, hwhere, hre, him);
   Index ny = 1, nu = 1;
-  if (is_vector(*h_var)) {
+  if (is_vector(hv)) {
     if (hre.size() != nw) {
       fail_file(hwhere, "expected " + std::to_string(nw) + " entries (one per frequency), got " +
-                            dims_text(*h_var));
+                            dims_text(hv));
     }
   } else {
-    const std::size_t last = h_var->rank == 3 ? h_var->dims[2] : 1;
-    if (h_var->rank > 3 || last != nw) {
-      fail_file(hwhere, "expected ny x nu x " + std::to_string(nw) + ", got " + dims_text(*h_var));
+    const std::size_t last = hv.rank == 3 ? hv.dims[2] : 1;
+    if (hv.rank > 3 || last != nw) {
+      fail_file(hwhere, "expected ny x nu x " + std::to_string(nw) + ", got " + dims_text(hv));
     }
-    ny = static_cast<Index>(h_var->dims[0]);
-    nu = static_cast<Index>(h_var->dims[1]);
+    ny = static_cast<Index>(hv.dims[0]);
+    nu = static_cast<Index>(hv.dims[1]);
   }
   std::vector<ComplexMatrix> response(nw, ComplexMatrix(ny, nu));
   for (std::size_t k = 0; k < nw; ++k)
@@ -1080,15 +1214,13 @@ lti::FrequencyResponse read_frf_mat(const std::filesystem::path& path) {
         response[k](i, j) = Complex(hre[at], him[at]);
       }
   std::vector<Matrix> coherence;
-  io::MatVariable c_var = file.read("coherence");
-  if (c_var) {
-    const std::string cwhere = source + ": variable 'coherence'";
-    if (c_var->isComplex) fail_file(cwhere, "expected a real array, got a complex one");
+  if (cv != nullptr) {
+    if (cv->isComplex) fail_file(cwhere, "expected a real array, got a complex one");
     std::vector<double> cre, cim;
-    numeric_data(*c_var, cwhere, cre, cim);
+    numeric_data(*cv, cwhere, cre, cim);
     if (cre.size() != hre.size()) {
-      fail_file(cwhere,
-                "expected the shape of H (" + dims_text(*h_var) + "), got " + dims_text(*c_var));
+      fail_file(cwhere, "expected the shape of the response (" + dims_text(hv) + "), got " +
+                            dims_text(*cv));
     }
     coherence.assign(nw, Matrix(ny, nu));
     for (std::size_t k = 0; k < nw; ++k)
@@ -1104,6 +1236,105 @@ lti::FrequencyResponse read_frf_mat(const std::filesystem::path& path) {
         }
   }
   return lti::FrequencyResponse(std::move(w), std::move(response), std::move(coherence));
+}
+
+// "variables found: H (2 x 1), sys (1 x 1 struct: Frequency, Ts)" for a message.
+std::string mat_variables_found(io::MatReader& file) {
+  const std::vector<std::string> names = file.variable_names();
+  if (names.empty()) return "the file holds no variables";
+  std::string text = "variables found: ";
+  bool object = false;
+  for (std::size_t k = 0; k < names.size(); ++k) {
+    text += (k ? ", " : "") + file.describe(names[k]);
+    object = object || file.matlab_class(names[k]) == MAT_C_OPAQUE;
+  }
+  if (object) {
+    text += "; a MATLAB object cannot be read: save struct(sys), or [resp, freq] = frdata(sys) "
+            "and save resp and freq";
+  }
+  return text;
+}
+
+// A MATLAB frd saved as a structure (s = struct(sys), or fields set by hand): the one 1 x 1
+// structure with fields Frequency and ResponseData.
+lti::FrequencyResponse frd_structure(io::MatReader& file) {
+  const std::string& source = file.source();
+  std::vector<std::string> frds;
+  for (const std::string& name : file.variable_names()) {
+    if (file.matlab_class(name) != MAT_C_STRUCT) continue;
+    const io::MatVariable v = file.read_any(name);
+    if (Mat_VarGetStructFieldByName(v.get(), "Frequency", 0) != nullptr &&
+        Mat_VarGetStructFieldByName(v.get(), "ResponseData", 0) != nullptr)
+      frds.push_back(name);
+  }
+  if (frds.empty()) {
+    fail_file(source, "no frequency variable: expected 'w' (rad/s), 'f' (Hz) or 'freq' (rad/s, "
+                      "or the unit in 'FrequencyUnit'), or a MATLAB frd saved as a structure "
+                      "with fields Frequency and ResponseData (struct(sys)); " +
+                          mat_variables_found(file));
+  }
+  if (frds.size() > 1) {
+    fail_file(source, "several frd structures (" + frds[0] + ", " + frds[1] +
+                          (frds.size() > 2 ? ", ..." : "") + "): save one per file");
+  }
+  const io::MatVariable s = file.read_any(frds[0]);
+  const std::string where = source + ": variable '" + frds[0] + "'";
+  if (element_count(*s) != 1) fail_file(where, "expected a 1 x 1 structure, got " + dims_text(*s));
+  auto field = [&](const char* name) -> const matvar_t* {
+    return Mat_VarGetStructFieldByName(s.get(), name, 0);
+  };
+  const std::string unit_where = where + ", field 'FrequencyUnit'";
+  const std::string unit = field("FrequencyUnit") ? mat_text(*field("FrequencyUnit"), unit_where)
+                                                  : std::string("rad/TimeUnit");
+  const std::string time_unit =
+      field("TimeUnit") ? mat_text(*field("TimeUnit"), where + ", field 'TimeUnit'") : "";
+  const double scale = matlab_frequency_scale(unit, time_unit, unit_where);
+  return mat_frequency_response(*field("Frequency"), where + ", field 'Frequency'", scale,
+                                *field("ResponseData"), where + ", field 'ResponseData'", nullptr,
+                                "");
+}
+
+}  // namespace
+
+lti::FrequencyResponse read_frf_mat(const std::filesystem::path& path) {
+  io::MatReader file(path);  // every variable's declared size checked against the file
+  const std::string& source = file.source();
+  // Plain variables: w (rad/s), f (Hz), or freq in FrequencyUnit (MATLAB's default rad/s).
+  std::string frequency_name;
+  io::MatVariable frequency;
+  for (const char* name : {"w", "f", "freq"}) {
+    frequency = file.read(name);
+    if (frequency) {
+      frequency_name = name;
+      break;
+    }
+  }
+  if (!frequency) return frd_structure(file);
+  if (!is_vector(*frequency)) {
+    fail_file(source + ": variable '" + frequency_name + "'",
+              "expected a vector, got " + dims_text(*frequency));
+  }
+  double scale = frequency_name == "w" ? 1.0 : kTwoPi;
+  if (frequency_name == "freq") {
+    const io::MatVariable unit = file.read_any("FrequencyUnit");
+    const std::string where = source + ": variable 'FrequencyUnit'";
+    scale = unit ? matlab_frequency_scale(mat_text(*unit, where), "", where) : 1.0;
+  }
+  std::string response_name = "H";
+  io::MatVariable response = file.read("H");
+  if (!response) {
+    response_name = "resp";
+    response = file.read("resp");
+  }
+  if (!response) {
+    fail_file(source, "no response variable: expected 'H' or 'resp' beside '" + frequency_name +
+                          "'; " + mat_variables_found(file));
+  }
+  io::MatVariable coherence = file.read("coherence");
+  const std::string prefix = source + ": variable '";
+  return mat_frequency_response(*frequency, prefix + frequency_name + "'", scale, *response,
+                                prefix + response_name + "'", coherence.get(),
+                                prefix + "coherence'");
 }
 
 bool write_frf_mat(const std::filesystem::path& path, const lti::FrequencyResponse& data,

@@ -55,12 +55,13 @@ Vector magnitude(const lti::StateSpace& sys, const Vector& w) {
 
 // The measured runs against the nominal angle channel, the additive radius in v units (as the
 // weights floor computes it) and |W1| (rho included) on the measured grid.
-json stage_frequency_data(const std::vector<fs::path>& files, const lti::StateSpace& nominal,
+json stage_frequency_data(const std::vector<fs::path>& files, const weights::FrfCsvOptions& csv,
+                          const lti::StateSpace& nominal,
                           double input_gain, const lti::StateSpace& W1, double rho,
                           const ds::StageWeight& stage) {
   if (files.empty()) return nullptr;
   std::vector<lti::FrequencyResponse> runs;
-  for (const auto& path : files) runs.push_back(weights::read_frf_csv(path));
+  for (const auto& path : files) runs.push_back(weights::read_frf_csv(path, csv));
   runs = weights::combine_measurements(runs).measurements;
   const Vector w = runs.front().frequencies();
   const weights::UncertaintyRadius radius = weights::uncertainty_radius(runs, nominal);
@@ -88,10 +89,12 @@ json frequency_data(const ds::DesignConfig& config, const ds::DesignReport& repo
   const double lens_gain = config.nominal.lens.los_gain * config.nominal.lens.theta_fu();
   const ds::ClosedLoopAnalysis& loop = report.closed_loop;
   const Vector w = loop.frequencies_hz * kTwoPi;
-  return {{"gimbal", stage_frequency_data(config.weights.gimbal_frf, gimbal, gimbal_gain,
+  return {{"gimbal", stage_frequency_data(config.weights.gimbal_frf, config.weights.frf_csv, gimbal,
+                                          gimbal_gain,
                                           lti::select(report.design.W1, {0}, {0}),
                                           report.rho_gimbal, report.gimbal_weight)},
-          {"lens", stage_frequency_data(config.weights.lens_frf, lens, lens_gain,
+          {"lens", stage_frequency_data(config.weights.lens_frf, config.weights.frf_csv, lens,
+                                        lens_gain,
                                         lti::select(report.design.W1, {1}, {1}), report.rho_lens,
                                         report.lens_weight)},
           {"closed_loop",

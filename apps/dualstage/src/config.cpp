@@ -1,6 +1,7 @@
 #include "kestrel/dualstage/config.hpp"
 
 #include <array>
+#include <cctype>
 #include <cmath>
 #include <fstream>
 #include <initializer_list>
@@ -79,6 +80,70 @@ void reject_unknown(const json& object, std::initializer_list<const char*> known
       throw InvalidInput(prefix + it.key() + ": unknown field (expected one of " + list + ")");
     }
   }
+}
+
+// weights.frf_columns: the explicit CSV mapping (as kestrel's --freq-col ... options).
+weights::FrfCsvOptions read_frf_columns(const json& columns, const std::string& prefix) {
+  reject_unknown(columns,
+                 {"frequency", "frequency_unit", "magnitude", "magnitude_unit", "phase",
+                  "phase_unit", "real", "imaginary"},
+                 prefix);
+  weights::FrfCsvOptions csv;
+  auto text = [&](const char* key) -> std::string {
+    if (!columns.contains(key)) return "";
+    const json& value = columns.at(key);
+    if (!value.is_string() || value.get<std::string>().empty())
+      throw InvalidInput(prefix + key + ": expected a column name, got " + describe(value));
+    return value.get<std::string>();
+  };
+  auto choice = [&](const char* key, const char* first, const char* second) -> int {
+    const std::string value = text(key);
+    if (value.empty()) return -1;
+    std::string lowered = value;
+    for (char& c : lowered) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    if (lowered == first) return 0;
+    if (lowered == second) return 1;
+    throw InvalidInput(prefix + key + ": expected \"" + first + "\" or \"" + second +
+                       "\", got \"" + value + "\"");
+  };
+  csv.frequency_column = text("frequency");
+  csv.magnitude_column = text("magnitude");
+  csv.phase_column = text("phase");
+  csv.real_column = text("real");
+  csv.imaginary_column = text("imaginary");
+  if (const int u = choice("frequency_unit", "hz", "rad/s"); u >= 0)
+    csv.frequency_unit = u == 0 ? weights::FrequencyUnit::kHertz : weights::FrequencyUnit::kRadPerSecond;
+  if (const int u = choice("magnitude_unit", "db", "linear"); u >= 0)
+    csv.magnitude_unit = u == 0 ? weights::MagnitudeUnit::kDecibel : weights::MagnitudeUnit::kLinear;
+  if (const int u = choice("phase_unit", "deg", "rad"); u >= 0)
+    csv.phase_unit = u == 0 ? weights::PhaseUnit::kDegrees : weights::PhaseUnit::kRadians;
+  const bool polar = !csv.magnitude_column.empty() || !csv.phase_column.empty();
+  const bool cartesian = !csv.real_column.empty() || !csv.imaginary_column.empty();
+  if (polar && cartesian)
+    throw InvalidInput(prefix + "magnitude/phase: expected either magnitude and phase or real "
+                                "and imaginary columns, got both");
+  if (polar) csv.layout = weights::ResponseLayout::kMagnitudePhase;
+  if (cartesian) csv.layout = weights::ResponseLayout::kRealImaginary;
+  return csv;
+}
+
+json frf_columns_to_json(const weights::FrfCsvOptions& csv) {
+  json out = json::object();
+  auto put = [&](const char* key, const std::string& value) {
+    if (!value.empty()) out[key] = value;
+  };
+  put("frequency", csv.frequency_column);
+  put("magnitude", csv.magnitude_column);
+  put("phase", csv.phase_column);
+  put("real", csv.real_column);
+  put("imaginary", csv.imaginary_column);
+  if (csv.frequency_unit)
+    out["frequency_unit"] = *csv.frequency_unit == weights::FrequencyUnit::kHertz ? "hz" : "rad/s";
+  if (csv.magnitude_unit)
+    out["magnitude_unit"] = *csv.magnitude_unit == weights::MagnitudeUnit::kDecibel ? "dB" : "linear";
+  if (csv.phase_unit)
+    out["phase_unit"] = *csv.phase_unit == weights::PhaseUnit::kDegrees ? "deg" : "rad";
+  return out;
 }
 
 void read_parameter_vector(const json& document, const char* key, ParameterVector& target,
@@ -328,7 +393,8 @@ DesignConfig config_from_json(const json& document, const std::filesystem::path&
   reject_unknown(weights,
                  {"source", "gimbal_frf", "lens_frf", "fit_min_hz", "fit_max_hz", "max_order",
                   "max_zero_hz", "target_excess_db", "fit_target", "gimbal_biquad", "lens_biquad",
-                  "rho_gimbal", "rho_lens", "coarse_bandwidth_hz", "overall_bandwidth_hz"},
+                  "rho_gimbal", "rho_lens", "coarse_bandwidth_hz", "overall_bandwidth_hz",
+                  "frf_columns"},
                  "weights.");
   WeightConfig& w = config.weights;
   if (weights.contains("source")) {
@@ -345,6 +411,8 @@ DesignConfig config_from_json(const json& document, const std::filesystem::path&
   if (weights.contains("gimbal_frf"))
     w.gimbal_frf = read_paths(weights, "gimbal_frf", base, "weights.");
   if (weights.contains("lens_frf")) w.lens_frf = read_paths(weights, "lens_frf", base, "weights.");
+  if (weights.contains("frf_columns"))
+    w.frf_csv = read_frf_columns(section(weights, "frf_columns", "weights."), "weights.frf_columns.");
   read(weights, "fit_min_hz", w.fit_min_hz, "weights.");
   read(weights, "fit_max_hz", w.fit_max_hz, "weights.");
   read(weights, "max_order", w.max_order, "weights.");
@@ -460,6 +528,9 @@ json config_to_json(const DesignConfig& config) {
       {"rho_lens", w.auto_rho ? json("auto") : json(w.rho_lens)},
       {"coarse_bandwidth_hz", w.coarse_bandwidth_hz},
       {"overall_bandwidth_hz", w.overall_bandwidth_hz}};
+  // Only when set: the configuration of the bundled run stays as it was.
+  if (const json columns = frf_columns_to_json(w.frf_csv); !columns.empty())
+    out["weights"]["frf_columns"] = columns;
   out["performance"] = {{"peak_sensitivity", config.performance.peak_sensitivity},
                         {"bandwidth", config.performance.bandwidth},
                         {"dc_sensitivity", config.performance.dc_sensitivity}};

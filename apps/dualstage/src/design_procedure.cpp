@@ -92,9 +92,10 @@ lti::StateSpace scaled_output(const lti::StateSpace& sys, double factor) {
   return lti::StateSpace(sys.A(), sys.B(), factor * sys.C(), factor * sys.D());
 }
 
-std::vector<lti::FrequencyResponse> read_runs(const std::vector<std::filesystem::path>& paths) {
+std::vector<lti::FrequencyResponse> read_runs(const std::vector<std::filesystem::path>& paths,
+                                              const weights::FrfCsvOptions& csv) {
   std::vector<lti::FrequencyResponse> runs;
-  for (const auto& path : paths) runs.push_back(weights::read_frf_csv(path));
+  for (const auto& path : paths) runs.push_back(weights::read_frf_csv(path, csv));
   return weights::combine_measurements(runs).measurements;
 }
 
@@ -486,8 +487,10 @@ DesignReport design_dualstage(const DesignConfig& config) {
   const double gimbal_gain = config.nominal.gimbal.theta_yu();
   const double lens_gain = config.nominal.lens.los_gain * config.nominal.lens.theta_fu();
   std::vector<lti::FrequencyResponse> gimbal_runs, lens_runs;
-  if (!config.weights.gimbal_frf.empty()) gimbal_runs = read_runs(config.weights.gimbal_frf);
-  if (!config.weights.lens_frf.empty()) lens_runs = read_runs(config.weights.lens_frf);
+  if (!config.weights.gimbal_frf.empty())
+    gimbal_runs = read_runs(config.weights.gimbal_frf, config.weights.frf_csv);
+  if (!config.weights.lens_frf.empty())
+    lens_runs = read_runs(config.weights.lens_frf, config.weights.frf_csv);
   if (config.weights.source == WeightSource::measured_frf) {
     report.gimbal_weight =
         fit_stage_weight(gimbal_runs, angle_channel(gimbal_nominal_model(config.nominal.gimbal)),

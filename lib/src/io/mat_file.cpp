@@ -61,6 +61,7 @@ std::string class_text(int matlab_class) {
     case MAT_C_OBJECT: return "an object";
     case MAT_C_CHAR: return "a character array";
     case MAT_C_FUNCTION: return "a function handle";
+    case MAT_C_OPAQUE: return "a MATLAB object (classdef, e.g. an frd or ss saved as such)";
     default: return "class " + std::to_string(matlab_class);
   }
 }
@@ -192,12 +193,20 @@ struct Tag {
   std::uint64_t bytes = 0, data = 0, next = 0;
 };
 
+// Structures and cells nest miMATRIX elements; deeper than this is refused (the walk recurses).
+constexpr int kMaxNesting = 16;
+
 // Reads the subelements of one v5 miMATRIX element whose content is [base, base + length).
 class MatrixParser {
  public:
   MatrixParser(ElementBytes& bytes, bool swap, std::uint64_t base, std::uint64_t length,
-               std::string where)
-      : bytes_(bytes), swap_(swap), base_(base), end_(base + length), where_(std::move(where)) {}
+               std::string where, int depth = 0)
+      : bytes_(bytes),
+        swap_(swap),
+        base_(base),
+        end_(base + length),
+        where_(std::move(where)),
+        depth_(depth) {}
 
   std::uint32_t u32(std::uint64_t offset) {
     unsigned char b[4];
@@ -250,7 +259,7 @@ class MatrixParser {
     if (!name.empty() &&
         !bytes_.read(name_tag.data, reinterpret_cast<unsigned char*>(name.data()), name.size()))
       fail(where_, "ends inside its name (truncated)");
-    where_ = where_ + " ('" + name + "')";
+    if (!name.empty()) where_ = where_ + " ('" + name + "')";  // fields and cells have none
     const std::uint64_t count = element_count(entry.dims);
     const std::string declared = dims_text(entry.dims);
     if (is_numeric_class(entry.matlab_class)) {
@@ -277,6 +286,10 @@ class MatrixParser {
         if (pi_size == 0 || pi.bytes / pi_size != pr.bytes / pr_size)
           fail(where_, "imaginary values do not match the real ones (corrupt)");
       }
+    } else if (entry.matlab_class == MAT_C_CHAR) {
+      characters(name_tag.next, count, declared);
+    } else if (entry.matlab_class == MAT_C_STRUCT || entry.matlab_class == MAT_C_CELL) {
+      nested(entry, name_tag.next, count);
     } else {
       entry.problem = "expected a numeric or sparse array, got " + class_text(entry.matlab_class);
     }
@@ -297,10 +310,73 @@ class MatrixParser {
     return t;
   }
 
+  // Text: one stored value per character (UTF-16 / UCS-2 / 8-bit), or 1-4 bytes each in UTF-8.
+  void characters(std::uint64_t offset, std::uint64_t count, const std::string& declared) {
+    const Tag t = tag(offset, "characters");
+    const std::uint64_t size = stored_size(t.type);
+    if (size == 0) fail(where_, "characters: unknown data type " + std::to_string(t.type));
+    const bool fits = t.type == miUTF8 ? t.bytes >= count && t.bytes <= 4 * count
+                                       : t.bytes % size == 0 && t.bytes / size == count;
+    if (!fits)
+      fail(where_, "dimensions " + declared + " declare " + std::to_string(count) +
+                       " characters, its data hold " + std::to_string(t.bytes) +
+                       " bytes (truncated or corrupt)");
+  }
+
+  // A structure's field names, then (structures and cells alike) one miMATRIX element per
+  // element (per field), each walked as a variable of its own.
+  void nested(MatReader::Entry& entry, std::uint64_t offset, std::uint64_t count) {
+    if (depth_ >= kMaxNesting)
+      fail(where_, "structures or cells nested deeper than " + std::to_string(kMaxNesting));
+    std::uint64_t per_element = 1;
+    if (entry.matlab_class == MAT_C_STRUCT) {
+      const Tag length = tag(offset, "field name length");
+      if (length.type != miINT32 || length.bytes != 4) fail(where_, "malformed field name length");
+      const std::uint32_t name_length = u32(length.data);
+      const Tag names = tag(length.next, "field names");
+      if (names.type != miINT8 || name_length == 0 || name_length > 4096 ||
+          names.bytes % name_length != 0)
+        fail(where_, "malformed field names");
+      per_element = names.bytes / name_length;
+      std::string all(static_cast<std::size_t>(names.bytes), '\0');
+      if (!all.empty() &&
+          !bytes_.read(names.data, reinterpret_cast<unsigned char*>(all.data()), all.size()))
+        fail(where_, "ends inside its field names (truncated)");
+      for (std::uint64_t k = 0; k < per_element; ++k) {
+        const std::string field = all.substr(static_cast<std::size_t>(k * name_length), name_length);
+        entry.fields.push_back(field.substr(0, field.find('\0')));
+      }
+      offset = names.next;
+    }
+    // Each element takes at least its 8-byte tag: a count the bytes cannot hold is corrupt.
+    const std::uint64_t room = offset <= end_ ? (end_ - offset) / 8 : 0;
+    if (count > room || (per_element > 0 && count > room / per_element))
+      fail(where_, "declares " + std::to_string(count) + " elements of " +
+                       std::to_string(per_element) + " field(s), its data hold at most " +
+                       std::to_string(room) + " (truncated or corrupt)");
+    for (std::uint64_t k = 0; k < count * per_element; ++k) {
+      const std::string part =
+          entry.matlab_class == MAT_C_STRUCT
+              ? "field '" + entry.fields[static_cast<std::size_t>(k % per_element)] + "'"
+              : "cell " + std::to_string(k + 1);
+      const Tag t = tag(offset, part.c_str());
+      if (t.type != miMATRIX) fail(where_, part + ": expected a matrix element");
+      if (t.bytes > 0) {
+        std::string ignored;
+        MatrixParser inner(bytes_, swap_, t.data, t.bytes, where_ + " " + part, depth_ + 1);
+        const MatReader::Entry element = inner.parse(ignored);
+        if (entry.problem.empty() && !element.problem.empty())
+          entry.problem = part + ": " + element.problem;
+      }
+      offset = t.next;
+    }
+  }
+
   ElementBytes& bytes_;
   bool swap_;
   std::uint64_t base_, end_;
   std::string where_;
+  int depth_ = 0;
 };
 
 }  // namespace
@@ -408,18 +484,84 @@ MatReader::MatReader(const std::filesystem::path& path)
 
 MatReader::~MatReader() = default;
 
-MatVariable MatReader::read(const std::string& name) {
+MatVariable MatReader::read(const std::string& name) { return read_variable(name, false); }
+
+MatVariable MatReader::read_any(const std::string& name) { return read_variable(name, true); }
+
+std::vector<std::string> MatReader::variable_names() {
+  std::vector<std::string> names;
+  if (walked_) {
+    for (const auto& [name, entry] : entries_) names.push_back(name);
+    return names;
+  }
+  Mat_Rewind(handle_->file);
+  while (MatVariable info{Mat_VarReadNextInfo(handle_->file)}) {
+    if (info->name != nullptr) names.emplace_back(info->name);
+  }
+  Mat_Rewind(handle_->file);
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+int MatReader::matlab_class(const std::string& name) {
+  if (walked_) {
+    const auto it = entries_.find(name);
+    return it == entries_.end() ? 0 : it->second.matlab_class;
+  }
+  MatVariable info(Mat_VarReadInfo(handle_->file, name.c_str()));
+  return info ? static_cast<int>(info->class_type) : 0;
+}
+
+std::string MatReader::describe(const std::string& name) {
+  std::vector<std::size_t> dims;
+  int matlab_class = 0;
+  std::vector<std::string> fields;
+  if (walked_) {
+    const auto it = entries_.find(name);
+    if (it == entries_.end()) return name;
+    dims = it->second.dims;
+    matlab_class = it->second.matlab_class;
+    fields = it->second.fields;
+  } else {
+    MatVariable info(Mat_VarReadInfo(handle_->file, name.c_str()));
+    if (!info) return name;
+    dims.assign(info->dims, info->dims + info->rank);
+    matlab_class = info->class_type;
+    if (matlab_class == MAT_C_STRUCT) {
+      char* const* list = Mat_VarGetStructFieldnames(info.get());
+      for (unsigned k = 0; list != nullptr && k < Mat_VarGetNumberOfFields(info.get()); ++k)
+        fields.emplace_back(list[k] ? list[k] : "");
+    }
+  }
+  std::string text = name + " (" + dims_text(dims);
+  if (matlab_class == MAT_C_STRUCT) {
+    text += " struct:";
+    for (std::size_t k = 0; k < fields.size(); ++k) text += (k ? ", " : " ") + fields[k];
+  } else if (!is_numeric_class(matlab_class) && matlab_class != MAT_C_SPARSE) {
+    text += " " + class_text(matlab_class);
+  }
+  return text + ")";
+}
+
+MatVariable MatReader::read_variable(const std::string& name, bool any_class) {
   const std::string where = source_ + ": variable '" + name + "'";
+  auto readable = [&](int matlab_class) {
+    return is_numeric_class(matlab_class) || matlab_class == MAT_C_SPARSE ||
+           (any_class && (matlab_class == MAT_C_CHAR || matlab_class == MAT_C_STRUCT ||
+                          matlab_class == MAT_C_CELL));
+  };
   const Entry* entry = nullptr;
   if (walked_) {
     const auto it = entries_.find(name);
     if (it == entries_.end()) return nullptr;
     entry = &it->second;
+    if (!readable(entry->matlab_class))
+      fail(where, "expected a numeric or sparse array, got " + class_text(entry->matlab_class));
     if (!entry->problem.empty()) fail(where, entry->problem);
   } else {
     MatVariable info(Mat_VarReadInfo(handle_->file, name.c_str()));
     if (!info) return nullptr;
-    if (!is_numeric_class(info->class_type) && info->class_type != MAT_C_SPARSE)
+    if (!readable(info->class_type))
       fail(where, "expected a numeric or sparse array, got " + class_text(info->class_type));
     std::vector<std::size_t> dims(info->dims, info->dims + info->rank);
     const std::uint64_t count = element_count(dims);

@@ -39,6 +39,17 @@ class MatReader {
   // InvalidInput "<path>: variable '<name>': ..." for a variable that is not a numeric or sparse
   // array, or whose declared size the file does not hold.
   MatVariable read(const std::string& name);
+  // The same for a variable of any class that holds data: numeric, sparse, character, structure
+  // or cell (structure fields and cells walked and checked as variables are, at most 16 deep).
+  MatVariable read_any(const std::string& name);
+  // Every variable's name, sorted.
+  std::vector<std::string> variable_names();
+  // The variable's class (matio's matio_classes: MAT_C_DOUBLE = 6, MAT_C_STRUCT = 2, ...), 0
+  // when the file holds none of that name.
+  int matlab_class(const std::string& name);
+  // "H (1 x 1 x 20)", "sys (1 x 1 struct: Frequency, ResponseData)", "s (1 x 3 a character
+  // array)": a variable as an error message lists it.
+  std::string describe(const std::string& name);
 
   const std::string& source() const { return source_; }
   std::uintmax_t file_size() const { return file_size_; }
@@ -48,9 +59,12 @@ class MatReader {
     int matlab_class = 0;  // mxDOUBLE_CLASS = 6, mxSPARSE_CLASS = 5, ... (matio's matio_classes)
     std::vector<std::size_t> dims;
     std::string problem;  // empty when the variable can be read
+    std::vector<std::string> fields;  // a structure's field names, in file order
   };
 
  private:
+  MatVariable read_variable(const std::string& name, bool any_class);
+
   std::string source_;
   std::uintmax_t file_size_ = 0;
   bool walked_ = false;                 // false for v7.3: matio's HDF5 reader checks it

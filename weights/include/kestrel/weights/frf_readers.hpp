@@ -27,11 +27,20 @@ enum class ResponseLayout { kRealImaginary, kMagnitudePhase };
 enum class UnitRow { kAuto, kPresent, kAbsent };
 
 // Column mapping of a CSV/TSV FRF table (one channel per file). Every field left empty/unset is
-// found automatically from the header:
-//   frequency: "freq_hz" (Hz), "freq_rad_s" or "w_rad_s" (rad/s), "freq"/"frequency" (unit from
-//   the unit row, Hz when there is none);
-//   response: "re" + "im", else "mag" (linear) or "mag_db" (dB) + "phase_deg" or "phase_rad";
+// found automatically from the header, whose names are matched case-insensitively after a
+// trailing unit in parentheses or brackets is split off ("Frequency (Hz)", "f [Hz]",
+// "Magnitude (dB)"; "Re(H)", "Phase(G1)": a signal of up to 3 letters and digits after a
+// response name is its argument, not a unit):
+//   frequency: "freq_hz"/"f_hz" (Hz), "freq_rad_s"/"w_rad_s"/"w"/"omega" (rad/s),
+//   "freq"/"frequency"/"f" (unit from the header or the unit row, Hz when there is none);
+//   response: "re"/"real" + "im"/"imag"/"imaginary", else a magnitude ("mag", "magnitude",
+//   "amplitude", "abs": linear unless dB; "mag_db") + a phase ("phase", "angle", "arg",
+//   "phase_deg", "phase_rad"; degrees unless rad);
 //   coherence: "coherence" (magnitude-squared, gamma^2 in [0, 1]) if present.
+// An explicit column name matches the cell as written or its recognised name. A header nothing
+// maps is an InvalidInput listing the columns found and the recognised names; a unit in the
+// header must be known (Hz, rad/s, dB, deg, rad; any label on a magnitude) and agree with the
+// name, the unit row and the options.
 // Phase may be wrapped or unwrapped: only cos/sin of it are used.
 // A unit row (the line after the header) holds one unit per column: frequency "Hz" | "rad/s";
 // magnitude "dB" | "" | "-" | "1" | "lin" or any response unit (e.g. "rad/V", taken as linear);
@@ -110,9 +119,15 @@ std::string format_uff58(const std::vector<UffFrf>& frfs);
 // The same as binary 58b: complex/real double values, abscissa in double (bit-exact round trip).
 std::string format_uff58b(const std::vector<UffFrf>& frfs, bool big_endian = false);
 
-// MATLAB .mat (v5, and v7.3 when matio has HDF5): real vector `w` (rad/s) or `f` (Hz), complex
-// `H` as a vector of nw entries (1 x 1 response) or ny x nu x nw, optional real `coherence` of
-// H's shape. Messages name the variable: "<path>: variable 'H': expected ...".
+// MATLAB .mat (v5, and v7.3 when matio has HDF5): real vector `w` (rad/s), `f` (Hz) or `freq`
+// (unit from a text variable `FrequencyUnit`, else rad/s), complex `H` or `resp` as a vector of
+// nw entries (1 x 1 response) or ny x nu x nw, optional real `coherence` of its shape. Without
+// those, MATLAB's frd saved as a structure (struct(sys)): the one 1 x 1 structure with fields
+// `Frequency` and `ResponseData` (ny x nu x nw), `FrequencyUnit` ('rad/s', 'Hz', 'kHz', 'MHz',
+// 'GHz', 'rpm', 'rad/TimeUnit', 'cycles/TimeUnit' with field `TimeUnit`; absent:
+// 'rad/TimeUnit' in seconds, MATLAB's default). Messages name the variable (and field):
+// "<path>: variable 'H': expected ..."; a missing variable lists the variables found, with each
+// structure's fields.
 lti::FrequencyResponse read_frf_mat(const std::filesystem::path& path);
 
 enum class MatVersion { kV5, kV73 };

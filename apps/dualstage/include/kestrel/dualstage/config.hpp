@@ -1,5 +1,5 @@
 // The dual-stage design configuration: everything `kestrel dualstage design` needs, with the
-// defaults of ../shared/docs/dualstage-model.md (decisions in docs/dualstage.md).
+// defaults of docs/dualstage-model.md (decisions in docs/dualstage.md).
 #pragma once
 
 #include <filesystem>
@@ -10,6 +10,7 @@
 #include "kestrel/dualstage/design.hpp"
 #include "kestrel/dualstage/parameters.hpp"
 #include "kestrel/dualstage/unmodeled_dynamics.hpp"
+#include "kestrel/weights/frf_readers.hpp"
 
 namespace kestrel::dualstage {
 
@@ -41,6 +42,10 @@ struct WeightConfig {
   WeightSource source = WeightSource::measured_frf;
   std::vector<std::filesystem::path> gimbal_frf;  // theta/umy [rad/V] runs
   std::vector<std::filesystem::path> lens_frf;    // LOS theta_f/uf [rad/V] runs
+  // "frf_columns": the CSV column mapping of those files where their headers are not recognised
+  // (frequency, frequency_unit hz|rad/s, magnitude, magnitude_unit dB|linear, phase,
+  // phase_unit deg|rad, real, imaginary); empty: found from the header.
+  weights::FrfCsvOptions frf_csv;
   // The band the weights are fitted (and certified) on. Below a few Hz the additive deviation of
   // an integrating plant's H1 estimate is its random error (about 1 percent of |G| ~ 1/w^2),
   // which is measurement noise, not plant uncertainty (docs/dualstage.md).
