@@ -39,7 +39,24 @@ foreach(file ${targets_files})
   endif()
 endforeach()
 
-set(expected_gain "K = \\[1, 1.7320508075688772\\]")
+# The program checks K and the poles against the closed form itself (1e-12) and says so.
+# The installed kestrel reads its own share/kestrel/data (before the source tree's data/):
+# CAREX 1.3 reads BB01103.dat; with the installed copy hidden the example is not there.
+set(ENV{KESTREL_DATA} "")
+set(ENV{KESTREL_RICCATI_DATA} "")
+set(bench ${prefix}/bin/kestrel bench riccati --suite carex --examples 1.3 --methods schur)
+run(${bench})
+if(NOT run_output MATCHES "carex 1\\.3 +4 schur +ok")
+  message(FATAL_ERROR "installed kestrel bench riccati printed\n${run_output}")
+endif()
+file(RENAME ${prefix}/share/kestrel/data/slicot ${prefix}/share/kestrel/data/slicot.hidden)
+execute_process(COMMAND ${bench} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+file(RENAME ${prefix}/share/kestrel/data/slicot.hidden ${prefix}/share/kestrel/data/slicot)
+if(rc EQUAL 0 OR NOT err MATCHES "no example 1\\.3")
+  message(FATAL_ERROR "installed kestrel did not read share/kestrel/data: exit ${rc}\n${out}${err}")
+endif()
+
+set(expected_gain "K = \\[1[.0-9]*, 1\\.732050807568877[0-9]*\\] .*agree with the closed form to 1e-12")
 
 # 1. CMake: find_package(Kestrel) and Kestrel::weights.
 set(launcher_args)

@@ -44,5 +44,6 @@ int main() {
     std::cerr << "expected K = [1, sqrt(3)] and poles (-sqrt(3) +- i)/2\n";
     return 1;
   }
+  std::cout << "K = [1, sqrt(3)] and the closed-loop poles agree with the closed form to 1e-12\n";
   return 0;
 }
