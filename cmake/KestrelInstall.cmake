@@ -1,8 +1,8 @@
 # `cmake --install`: the kestrel executable, the static libraries of the floors and of the
 # applications, their public headers, the docs, the bundled data, a CMake package
 # (find_package(Kestrel): Kestrel::solvers, Kestrel::lti, Kestrel::weights, Kestrel::dualstage,
-# Kestrel::campaign) and a pkg-config file (kestrel.pc). KestrelConfig.cmake finds the
-# dependencies again the way cmake/KestrelDependencies.cmake finds them here.
+# Kestrel::campaign, Kestrel::design) and a pkg-config file (kestrel.pc). KestrelConfig.cmake
+# finds the dependencies again the way cmake/KestrelDependencies.cmake finds them here.
 include(CMakePackageConfigHelpers)
 
 set(KESTREL_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/Kestrel)
@@ -10,7 +10,7 @@ set(KESTREL_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/Kestrel)
 set(KESTREL_INSTALL_DATADIR ${CMAKE_INSTALL_DATADIR}/kestrel/data)
 
 # The exported names, and the same names inside this build (for add_subdirectory users).
-foreach(name solvers lti weights dualstage campaign)
+foreach(name solvers lti weights dualstage campaign design)
   set_target_properties(kestrel_${name} PROPERTIES EXPORT_NAME ${name})
   add_library(Kestrel::${name} ALIAS kestrel_${name})
 endforeach()
@@ -21,11 +21,12 @@ set_target_properties(kestrel_suitesparse PROPERTIES EXPORT_NAME detail_suitespa
 install(TARGETS kestrel
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(TARGETS kestrel_solvers kestrel_lti kestrel_weights kestrel_dualstage kestrel_campaign
+                kestrel_design
                 kestrel_lapack kestrel_suitesparse
         EXPORT KestrelTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-foreach(floor solvers lib weights apps/dualstage apps/campaign)
+foreach(floor solvers lib weights apps/dualstage apps/campaign apps/design)
   install(DIRECTORY ${PROJECT_SOURCE_DIR}/${floor}/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 endforeach()
 install(EXPORT KestrelTargets NAMESPACE Kestrel:: DESTINATION ${KESTREL_INSTALL_CMAKEDIR})
