@@ -111,4 +111,50 @@ HankelSingularValuesResult hankel_singular_values(const StateSpace& sys) {
   return result;
 }
 
+BalancedRealizationResult balanced_realization(const StateSpace& sys) {
+  BalancedRealizationResult result;
+  result.system = sys;
+  const Index n = sys.num_states();
+  result.T = Matrix::Identity(n, n);
+  result.T_inverse = Matrix::Identity(n, n);
+  if (n == 0) {
+    result.hankel_singular_values = Vector(0);
+    result.message = "static gain: nothing to balance";
+    return result;
+  }
+  const GramianFactorResult rc = gramian_factor(sys, GramianType::controllability);
+  const GramianFactorResult ro =
+      rc.ok() ? gramian_factor(sys, GramianType::observability) : GramianFactorResult{};
+  if (!rc.ok() || !ro.ok()) {
+    result.status = rc.ok() ? ro.status : rc.status;
+    result.message = rc.ok() ? ro.message : rc.message;
+    result.hankel_singular_values = Vector::Constant(n, kNaN);
+    return result;
+  }
+  const Eigen::JacobiSVD<Matrix> svd(ro.R * rc.R.transpose(),
+                                     Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Vector& sigma = svd.singularValues();
+  result.hankel_singular_values = sigma;
+  if (!(sigma(n - 1) > 1e-13 * sigma(0))) {
+    result.status = Status::ill_conditioned;
+    result.message = "not minimal: Hankel singular value sigma_" + std::to_string(n) + " = " +
+                     format_double(sigma(n - 1)) + " <= 1e-13 sigma_1 = " +
+                     format_double(sigma(0)) + " (remove the state first: minimal_realization)";
+    return result;
+  }
+  const Vector root = sigma.cwiseSqrt().cwiseInverse();  // S^-1/2
+  result.T = rc.R.transpose() * svd.matrixV() * root.asDiagonal();
+  result.T_inverse = root.asDiagonal() * svd.matrixU().transpose() * ro.R;
+  const Matrix& Ti = result.T_inverse;
+  result.system = StateSpace(Ti * sys.A() * result.T, Ti * sys.B(), sys.C() * result.T, sys.D(),
+                             sys.sample_time(), sys.input_names(), sys.output_names());
+  const GramianResult wc = gramian(result.system, GramianType::controllability);
+  const GramianResult wo = gramian(result.system, GramianType::observability);
+  result.gramian_mismatch =
+      wc.ok() && wo.ok() ? (wc.W - wo.W).cwiseAbs().maxCoeff() / sigma(0) : kNaN;
+  result.message = "balanced by the square-root method; Hankel singular values " +
+                   format_double(sigma(0)) + " .. " + format_double(sigma(n - 1));
+  return result;
+}
+
 }  // namespace kestrel::lti

@@ -129,5 +129,43 @@ TEST(Gramians, StaticGainHasEmptyGramians) {
   EXPECT_EQ(h.values.size(), 0);
 }
 
+TEST(Gramians, BalancedRealizationEqualizesTheGramians) {
+  for (const bool discrete : {false, true}) {
+    const StateSpace sys = discrete ? random_discrete(5, 2, 3, 41) : random_continuous(5, 2, 3, 41);
+    const BalancedRealizationResult b = balanced_realization(sys);
+    ASSERT_TRUE(b.ok()) << b.message;
+    const HankelSingularValuesResult h = hankel_singular_values(sys);
+    EXPECT_LT((b.hankel_singular_values - h.values).norm(), 1e-10 * h.values(0));
+    // Both Gramians of the result, solved independently, are diag(sigma).
+    const Matrix S = b.hankel_singular_values.asDiagonal();
+    EXPECT_LT((gramian(b.system, GramianType::controllability).W - S).norm(), 1e-10 * h.values(0));
+    EXPECT_LT((gramian(b.system, GramianType::observability).W - S).norm(), 1e-10 * h.values(0));
+    EXPECT_LT(b.gramian_mismatch, 1e-10);
+    // A similarity: T T^-1 = I and the transfer function at a test point is unchanged.
+    EXPECT_LT((b.T * b.T_inverse - Matrix::Identity(5, 5)).norm(), 1e-10);
+    const Complex s = discrete ? std::polar(1.0, 0.7) : Complex(0.3, 1.7);
+    const auto transfer = [&](const StateSpace& g) -> ComplexMatrix {
+      const ComplexMatrix I = ComplexMatrix::Identity(5, 5);
+      return g.C() * (s * I - g.A()).partialPivLu().solve(g.B().cast<Complex>()) + g.D();
+    };
+    EXPECT_LT((transfer(b.system) - transfer(sys)).norm(), 1e-10 * transfer(sys).norm());
+  }
+}
+
+TEST(Gramians, BalancedRealizationRefusesNonMinimalAndUnstableModels) {
+  // The second state is unobservable: sigma_2 = 0.
+  Matrix A = Matrix::Zero(2, 2);
+  A.diagonal() << -1.0, -2.0;
+  const StateSpace hidden(A, Matrix::Ones(2, 1), (Matrix(1, 2) << 1.0, 0.0).finished(),
+                          Matrix::Zero(1, 1));
+  const BalancedRealizationResult b = balanced_realization(hidden);
+  EXPECT_EQ(b.status, Status::ill_conditioned);
+  EXPECT_NE(b.message.find("not minimal"), std::string::npos) << b.message;
+  EXPECT_EQ(b.system.A(), hidden.A());  // the input, unchanged
+  A(1, 1) = 0.5;
+  const StateSpace unstable(A, Matrix::Ones(2, 1), Matrix::Ones(1, 2), Matrix::Zero(1, 1));
+  EXPECT_EQ(balanced_realization(unstable).status, Status::unstable);
+}
+
 }  // namespace
 }  // namespace kestrel::lti

@@ -55,6 +55,24 @@ struct HankelSingularValuesResult {
 // (square-root method; no product Wc Wo is formed). Requires A stable.
 HankelSingularValuesResult hankel_singular_values(const StateSpace& sys);
 
+struct BalancedRealizationResult {
+  Status status = Status::ok;
+  std::string message;
+  StateSpace system = StateSpace::gain(Matrix::Zero(0, 0));  // T^-1 A T, T^-1 B, C T, D
+  Vector hankel_singular_values;  // n, descending: both Gramians of `system` equal diag of these
+  Matrix T, T_inverse;            // n x n: x = T z (x the given states, z the balanced ones)
+  double gramian_mismatch = 0.0;  // max |Wc - Wo| of `system`, relative to sigma_1 (the check)
+  bool ok() const { return status == Status::ok; }
+};
+
+// Balanced realization (Laub, Heath, Paige & Ward 1987, square-root form): with Wc = Rc' Rc,
+// Wo = Ro' Ro (gramian_factor) and the SVD Ro Rc' = U S V', T = Rc' V S^-1/2 and
+// T^-1 = S^-1/2 U' Ro, so that both Gramians of the result are S. Requires A stable
+// (Status::unstable otherwise) and a minimal model: when sigma_n <= 1e-13 sigma_1 the transform
+// would be singular and status is ill_conditioned (system then holds the input unchanged).
+// The transfer function is unchanged; the states are the balanced coordinates.
+BalancedRealizationResult balanced_realization(const StateSpace& sys);
+
 // "unstable: pole 0.5+0i has Re(p) >= 0" for the first pole outside the stability region
 // (open left half-plane, or open unit disc when discrete); empty when all are inside.
 std::string unstable_pole(const ComplexVector& poles, bool discrete);
