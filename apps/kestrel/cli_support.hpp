@@ -27,6 +27,7 @@ void register_step(CLI::App& app);
 void register_hinfnorm(CLI::App& app);
 void register_hinfsyn(CLI::App& app);
 void register_weights(CLI::App& app);
+void register_identify(CLI::App& app);  // kestrel identify (command_identify.cpp)
 void register_care(CLI::App& app);
 void register_dare(CLI::App& app);
 void register_bench(CLI::App& app);

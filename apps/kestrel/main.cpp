@@ -35,6 +35,7 @@ int main(int argc, char** argv) {
   kestrel::cli::register_margins(app);
   kestrel::cli::register_hinfsyn(app);
   kestrel::cli::register_weights(app);
+  kestrel::cli::register_identify(app);
   kestrel::cli::register_care(app);
   kestrel::cli::register_dare(app);
   kestrel::cli::register_bench(app);

@@ -184,7 +184,8 @@ OrderFit fit_order(const FitData& data, int order, const IdentificationOptions& 
     const detail::VectorFitProblem p = problem_at(data, tau, direct);
     const detail::VectorFit fit = detail::vector_fit(
         p, start, std::min(options.max_iterations, kSearchIterations), options.pole_tolerance);
-    return rms_relative(fit, p);
+    // The fit's own criterion (coherence weights included): (tau, G) minimize one objective.
+    return detail::weighted_error(p, fit);
   };
   if (result.bound == 0.0) {
     full_fit(0.0);

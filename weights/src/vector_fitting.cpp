@@ -176,11 +176,6 @@ void fit_residues(const VectorFitProblem& problem, VectorFit& fit) {
   fit.direct = problem.direct_term ? x(n) : 0.0;
 }
 
-// ||q (fit - f)||_2, the least-squares objective.
-double weighted_error(const VectorFitProblem& problem, const VectorFit& fit) {
-  return (problem.weight.cast<Complex>().cwiseProduct(evaluate(fit, problem.s) - problem.f)).norm();
-}
-
 }  // namespace
 
 PoleSet initial_poles(const VectorFitProblem& problem, int order) {
@@ -255,6 +250,10 @@ VectorFit vector_fit(const VectorFitProblem& problem, PoleSet start, int max_ite
 ComplexVector evaluate(const VectorFit& fit, const ComplexVector& s) {
   return basis(fit.poles, s) * fit.residues.cast<Complex>() +
          ComplexVector::Constant(s.size(), fit.direct);
+}
+
+double weighted_error(const VectorFitProblem& problem, const VectorFit& fit) {
+  return (problem.weight.cast<Complex>().cwiseProduct(evaluate(fit, problem.s) - problem.f)).norm();
 }
 
 lti::StateSpace modal_realization(const VectorFit& fit) {

@@ -46,6 +46,9 @@ VectorFit vector_fit(const VectorFitProblem& problem, PoleSet start, int max_ite
 // The fitted rational function at the points s.
 ComplexVector evaluate(const VectorFit& fit, const ComplexVector& s);
 
+// ||q (fit(s) - f)||_2, the weighted least-squares objective.
+double weighted_error(const VectorFitProblem& problem, const VectorFit& fit);
+
 // x' = A x + B u, y = C x + D u with A block diagonal (a, or [Re a, Im a; -Im a, Re a]).
 lti::StateSpace modal_realization(const VectorFit& fit);
 

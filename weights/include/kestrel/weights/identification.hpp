@@ -40,7 +40,8 @@
 // (the mean's own scatter) and not when a single centre run is fitted.
 // Each fit keeps the iterate of smallest weighted error: with more poles than the data need the
 // spare poles wander and the last iterate of an unconverged fit can be worse than an earlier one.
-// Automatic delay: tau in [0, tau_max] minimizing e(tau) at the order, by a grid of 32 points and
+// Automatic delay: tau in [0, tau_max] minimizing the fit's weighted least-squares objective
+// ||q (G(jw) - H e^{jw tau})|| at the order (so tau and G minimize one criterion), by a grid of 32 points and
 // then golden-section refinement of the best bracket to 1e-7 tau_max. tau_max comes from the phase
 // slope: with phi the unwrapped phase, phi(w) = phi_G(w) - w tau and the phase of a proper G with
 // at most n zeros rising by at most n pi/2 over the band, tau <= -(phi_K - phi_1)/(w_K - w_1) +
