@@ -122,7 +122,33 @@ TEST(Identification, AutomaticOrderPicksTheTrueOrder) {
   for (int n = 1; n <= 12; ++n) EXPECT_EQ(r.order_table[n - 1].order, n);
   // Orders below 6 cannot fit three modes; order 6 fits to rounding.
   EXPECT_GT(r.order_table[4].rms_relative_error, 1e-3);
-  EXPECT_LT(r.order_table[5].rms_relative_error, 1e-9);
+  // Every order above fits as well: the spare poles must not spoil the fit (each fit keeps its
+  // best iterate; the last iterates of orders 10 and 12 were 1e-4 and 0.16 off).
+  for (int n = 6; n <= 12; ++n) EXPECT_LT(r.order_table[n - 1].rms_relative_error, 1e-9) << n;
+}
+
+TEST(Identification, AnAnalyserDcLineIsFitted) {
+  Vector w(401);
+  w << 0.0, kGrid;
+  IdentificationOptions options;
+  options.order = 6;
+  const IdentificationResult r = identify_model({measure(three_modes(), w)}, options);
+  EXPECT_EQ(r.real_equations, 801);  // the DC point's imaginary part is no equation
+  EXPECT_LT(max_relative_difference(r.model, three_modes(), w), 1e-8);
+}
+
+TEST(Identification, UnstableDataGiveAStableModelAndSayHowFarOff) {
+  // 1/(s - 5) has the magnitude of 1/(s + 5) and another phase: the flipped pole fits the
+  // magnitude and the error reports the phase that no stable model can match.
+  const lti::StateSpace unstable(Matrix::Constant(1, 1, 5.0), Matrix::Ones(1, 1),
+                                 Matrix::Ones(1, 1), Matrix::Zero(1, 1));
+  IdentificationOptions options;
+  options.order = 1;
+  const IdentificationResult r = identify_model({measure(unstable, kGrid)}, options);
+  EXPECT_TRUE(lti::is_stable(r.model));
+  ASSERT_EQ(r.poles.size(), 1u);
+  EXPECT_LT(r.poles[0].pole.real(), 0.0);
+  EXPECT_GT(r.fit.rms_relative_error, 0.1);
 }
 
 TEST(Identification, KnownDelayIsRecovered) {
