@@ -116,15 +116,21 @@ TEST(Identification, StrictlyProperChoiceGivesZeroDirectTerm) {
 TEST(Identification, AutomaticOrderPicksTheTrueOrder) {
   IdentificationOptions options;
   options.max_order = 12;
-  const IdentificationResult r = identify_model({measure(three_modes(), kGrid)}, options);
+  const lti::FrequencyResponse data = measure(three_modes(), kGrid);
+  const IdentificationResult r = identify_model({data}, options);
   EXPECT_EQ(r.order, 6) << r.message;
-  ASSERT_EQ(r.order_table.size(), 12u);
-  for (int n = 1; n <= 12; ++n) EXPECT_EQ(r.order_table[n - 1].order, n);
+  // The sweep stops at the first order at the floor (1e-9 without a noise estimate).
+  ASSERT_EQ(r.order_table.size(), 6u);
+  for (int n = 1; n <= 6; ++n) EXPECT_EQ(r.order_table[n - 1].order, n);
   // Orders below 6 cannot fit three modes; order 6 fits to rounding.
   EXPECT_GT(r.order_table[4].rms_relative_error, 1e-3);
+  EXPECT_LT(r.order_table[5].rms_relative_error, 1e-9);
   // Every order above fits as well: the spare poles must not spoil the fit (each fit keeps its
   // best iterate; the last iterates of orders 10 and 12 were 1e-4 and 0.16 off).
-  for (int n = 6; n <= 12; ++n) EXPECT_LT(r.order_table[n - 1].rms_relative_error, 1e-9) << n;
+  for (int n = 7; n <= 12; ++n) {
+    options.order = n;
+    EXPECT_LT(identify_model({data}, options).fit.rms_relative_error, 1e-9) << n;
+  }
 }
 
 TEST(Identification, AnAnalyserDcLineIsFitted) {

@@ -322,17 +322,18 @@ IdentificationResult identify_model(const std::vector<lti::FrequencyResponse>& r
   }
 
   result.noise_floor = noise_floor(set.measurements, data.h, fitting_mean);
+  // Orders upward; the sweep stops at the first order at the floor (no higher one is chosen).
+  const double floor = std::max(kNumericalFloor, result.noise_floor);
   std::vector<OrderFit> fits;
   for (int n : orders) {
     fits.push_back(fit_order(data, n, options));
     const OrderFit& f = fits.back();
     result.order_table.push_back({n, f.error, f.tau, f.fit.iterations, f.fit.converged});
+    if (f.error <= floor) break;
   }
+  const bool automatic = options.order < 0;
   const std::size_t chosen =
-      orders.size() == 1 ? 0
-                         : choose_order(result.order_table,
-                                        std::max(kNumericalFloor, result.noise_floor),
-                                        options.improvement_threshold);
+      automatic ? choose_order(result.order_table, floor, options.improvement_threshold) : 0;
   const OrderFit& best = fits[chosen];
 
   // Realization: modal, balanced, then back from s / w_ref to s (A w_ref, B and C sqrt(w_ref),
@@ -372,8 +373,8 @@ IdentificationResult identify_model(const std::vector<lti::FrequencyResponse>& r
     result.runs.push_back(run_error(data.w, response, channel(run)));
 
   result.message = "order " + std::to_string(result.order) + " (" +
-                   (orders.size() == 1 ? std::string("fixed") : "automatic, of 1.." +
-                                                                    std::to_string(orders.back())) +
+                   (automatic ? "automatic, of 1.." + std::to_string(result.order_table.back().order)
+                              : std::string("fixed")) +
                    "), " + std::string(to_string(result.status)) + " after " +
                    std::to_string(result.iterations) + " iterations (pole change " +
                    text(result.pole_change) + "), rms relative error " +

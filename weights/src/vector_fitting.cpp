@@ -14,6 +14,11 @@ namespace {
 // with d~ fixed at the bound (Gustavsen 2006, as vectfit3's TOLlow / TOLhigh).
 constexpr double kSigmaLow = 1e-18;
 constexpr double kSigmaHigh = 1e18;
+// Poles relocated beyond kFarPole times the top of the band are pulled back to that modulus: such a
+// pole is a constant over the band, and a larger modulus only ruins the realization's
+// conditioning (a spare real pole of order 7 on the three-mode data went to -2e19 rad/s and the
+// realized model was 6e-4 off where the rational fit was 1e-15 off).
+constexpr double kFarPole = 1e3;
 
 // Basis functions at the points, one column per real unknown: 1/(s-a) for a real pole a;
 // 1/(s-a) + 1/(s-a*) and j/(s-a) - j/(s-a*) for a pair.
@@ -145,8 +150,10 @@ PoleSet relocate(const VectorFitProblem& problem, const PoleSet& poles) {
   const Eigen::EigenSolver<Matrix> eig(zeros_matrix, false);
   PoleSet next;
   const ComplexVector& values = eig.eigenvalues();
+  const double far = kFarPole * problem.s.cwiseAbs().maxCoeff();
   for (Index i = 0; i < values.size(); ++i) {
-    const Complex z = values(i);
+    Complex z = values(i);
+    if (std::abs(z) > far) z *= far / std::abs(z);
     const Complex flipped(-std::abs(z.real()), z.imag());  // pole flipping
     if (z.imag() == 0.0) {
       next.real.push_back(flipped.real());
@@ -233,9 +240,10 @@ VectorFit vector_fit(const VectorFitProblem& problem, PoleSet start, int max_ite
     fit_residues(problem, current);
     current.converged = current.pole_change <= tolerance;
     const double error = weighted_error(problem, current);
-    // Keep the best iterate: with more poles than the data need, the spare ones wander and an
-    // unconverged last iterate can fit worse than an earlier one.
-    if (current.converged || !(error >= best_error)) {
+    // Keep the best iterate: with more poles than the data need the spare ones wander, and the
+    // last iterate, even a converged one (order 7 on the three-mode test data: 6e-4 where an
+    // earlier iterate had 1e-15), can fit worse than an earlier one.
+    if (!(error >= best_error)) {
       best = current;
       best_error = error;
     }

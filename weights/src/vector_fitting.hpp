@@ -38,8 +38,9 @@ struct VectorFit {
 // Starting poles of the given order for the data (see identification.hpp).
 PoleSet initial_poles(const VectorFitProblem& problem, int order);
 
-// Relocates the poles until their relative change is <= tolerance or max_iterations, then fits
-// the residues.
+// Relocates the poles until their relative change is <= tolerance or max_iterations, fitting the
+// residues at each iterate; returns the iterate of smallest weighted error (with the iteration
+// count, the last pole change and whether the poles converged).
 VectorFit vector_fit(const VectorFitProblem& problem, PoleSet start, int max_iterations,
                      double tolerance);
 

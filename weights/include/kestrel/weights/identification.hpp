@@ -13,9 +13,10 @@
 //     (a complex pair a, a* gives phi = 1/(s-a) + 1/(s-a*) and j/(s-a) - j/(s-a*)), solved by
 //     column-pivoting Householder QR of the column-scaled real matrix. The zeros of sigma,
 //     eig(A - b c~' / d~) of its real modal realization, become the new poles; unstable ones are
-//     flipped into the left half-plane (Re p -> -Re p). Repeated until the largest relative pole
-//     change is below `pole_tolerance` (converged) or `max_iterations` (not converged: the model
-//     is still usable and stable, the report says so);
+//     flipped into the left half-plane (Re p -> -Re p), and poles beyond 1000 times the band's
+//     top are pulled back to that modulus (a constant over the band, better conditioned).
+//     Repeated until the largest relative pole change is below `pole_tolerance` (converged) or
+//     `max_iterations` (not converged: the model is still stable, the report says so);
 //  2. residues: f ~ sum_i r_i phi_i + d with the final poles (same weighted real least squares);
 //  3. realization: real modal form (2 x 2 blocks [a b; -b a] for pairs), then balanced
 //     (lti::balanced_realization) and scaled back from s / w_ref to s.
@@ -29,8 +30,8 @@
 // Errors are relative RMS errors of the model (delay included) against data:
 //   e = sqrt(mean_k |G(jw_k) e^{-jw_k tau} - H_k|^2 / |H_k|^2).
 //
-// Automatic order: orders 1..max_order are fitted (at each its own delay when the delay is
-// automatic); the chosen order is the smallest n whose error e(n) is at or below the floor
+// Automatic order: orders 1, 2, .. max_order are fitted (at each its own delay when the delay is
+// automatic) until one reaches the floor below; the chosen order is the smallest n whose error e(n) is at or below the floor
 // max(1e-9, noise floor), or that no order tried improves on by more than
 // `improvement_threshold` (10 %): min_m e(m) >= (1 - threshold) e(n). (A local rule, "less than
 // 10 % better than the next two orders", stops too early on well separated modes: on three modes
