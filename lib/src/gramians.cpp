@@ -111,7 +111,11 @@ HankelSingularValuesResult hankel_singular_values(const StateSpace& sys) {
   return result;
 }
 
-BalancedRealizationResult balanced_realization(const StateSpace& sys) {
+BalancedRealizationResult balanced_realization(const StateSpace& sys,
+                                               double truncation_tolerance) {
+  if (!(truncation_tolerance >= 0.0 && truncation_tolerance < 1.0))
+    throw_invalid("truncation_tolerance",
+                  "expected a value in [0, 1), got " + format_double(truncation_tolerance));
   BalancedRealizationResult result;
   result.system = sys;
   const Index n = sys.num_states();
@@ -135,16 +139,23 @@ BalancedRealizationResult balanced_realization(const StateSpace& sys) {
                                      Eigen::ComputeFullU | Eigen::ComputeFullV);
   const Vector& sigma = svd.singularValues();
   result.hankel_singular_values = sigma;
-  if (!(sigma(n - 1) > 1e-13 * sigma(0))) {
+  Index kept = n;
+  if (truncation_tolerance > 0.0) {
+    while (kept > 1 && !(sigma(kept - 1) > truncation_tolerance * sigma(0))) --kept;
+  }
+  if (!(sigma(kept - 1) > 1e-13 * sigma(0))) {
     result.status = Status::ill_conditioned;
-    result.message = "not minimal: Hankel singular value sigma_" + std::to_string(n) + " = " +
-                     format_double(sigma(n - 1)) + " <= 1e-13 sigma_1 = " +
-                     format_double(sigma(0)) + " (remove the state first: minimal_realization)";
+    result.message = "not minimal: Hankel singular value sigma_" + std::to_string(kept) + " = " +
+                     format_double(sigma(kept - 1)) + " <= 1e-13 sigma_1 = " +
+                     format_double(sigma(0)) +
+                     " (remove the state first: minimal_realization, or truncate)";
     return result;
   }
-  const Vector root = sigma.cwiseSqrt().cwiseInverse();  // S^-1/2
-  result.T = rc.R.transpose() * svd.matrixV() * root.asDiagonal();
-  result.T_inverse = root.asDiagonal() * svd.matrixU().transpose() * ro.R;
+  result.truncated = n - kept;
+  result.truncation_error_bound = 2.0 * sigma.tail(n - kept).sum();
+  const Vector root = sigma.head(kept).cwiseSqrt().cwiseInverse();  // S^-1/2
+  result.T = rc.R.transpose() * svd.matrixV().leftCols(kept) * root.asDiagonal();
+  result.T_inverse = root.asDiagonal() * svd.matrixU().leftCols(kept).transpose() * ro.R;
   const Matrix& Ti = result.T_inverse;
   result.system = StateSpace(Ti * sys.A() * result.T, Ti * sys.B(), sys.C() * result.T, sys.D(),
                              sys.sample_time(), sys.input_names(), sys.output_names());
@@ -153,7 +164,12 @@ BalancedRealizationResult balanced_realization(const StateSpace& sys) {
   result.gramian_mismatch =
       wc.ok() && wo.ok() ? (wc.W - wo.W).cwiseAbs().maxCoeff() / sigma(0) : kNaN;
   result.message = "balanced by the square-root method; Hankel singular values " +
-                   format_double(sigma(0)) + " .. " + format_double(sigma(n - 1));
+                   format_double(sigma(0)) + " .. " + format_double(sigma(kept - 1));
+  if (result.truncated > 0)
+    result.message += "; " + std::to_string(result.truncated) +
+                      " states with sigma <= " + format_double(truncation_tolerance) +
+                      " sigma_1 truncated (||G - G_r||_inf <= " +
+                      format_double(result.truncation_error_bound) + ")";
   return result;
 }
 

@@ -162,6 +162,15 @@ TEST(Gramians, BalancedRealizationRefusesNonMinimalAndUnstableModels) {
   EXPECT_EQ(b.status, Status::ill_conditioned);
   EXPECT_NE(b.message.find("not minimal"), std::string::npos) << b.message;
   EXPECT_EQ(b.system.A(), hidden.A());  // the input, unchanged
+  // Truncation removes it; the response is that of the observable part 1/(s + 1).
+  const BalancedRealizationResult t = balanced_realization(hidden, 1e-12);
+  ASSERT_TRUE(t.ok()) << t.message;
+  EXPECT_EQ(t.truncated, 1);
+  ASSERT_EQ(t.system.num_states(), 1);
+  EXPECT_NEAR(t.system.A()(0, 0), -1.0, 1e-12);
+  EXPECT_NEAR(t.system.C()(0, 0) * t.system.B()(0, 0), 1.0, 1e-12);
+  EXPECT_LT(t.truncation_error_bound, 1e-12);
+  EXPECT_THROW(balanced_realization(hidden, 1.0), InvalidInput);
   A(1, 1) = 0.5;
   const StateSpace unstable(A, Matrix::Ones(2, 1), Matrix::Ones(1, 2), Matrix::Zero(1, 1));
   EXPECT_EQ(balanced_realization(unstable).status, Status::unstable);

@@ -127,9 +127,15 @@ TEST(Identification, AutomaticOrderPicksTheTrueOrder) {
   EXPECT_LT(r.order_table[5].rms_relative_error, 1e-9);
   // Every order above fits as well: the spare poles must not spoil the fit (each fit keeps its
   // best iterate; the last iterates of orders 10 and 12 were 1e-4 and 0.16 off).
+  // The spare poles cancel: balanced truncation (Hankel singular values <= 1e-12 sigma_1) leaves
+  // the six states of the plant and its response.
   for (int n = 7; n <= 12; ++n) {
     options.order = n;
-    EXPECT_LT(identify_model({data}, options).fit.rms_relative_error, 1e-9) << n;
+    const IdentificationResult over = identify_model({data}, options);
+    EXPECT_LT(over.fit.rms_relative_error, 1e-9) << n;
+    EXPECT_TRUE(over.balanced) << over.message;
+    EXPECT_EQ(over.model.num_states(), 6) << n;
+    EXPECT_LT(max_relative_difference(over.model, three_modes(), kGrid), 1e-8) << n;
   }
 }
 

@@ -22,6 +22,7 @@ constexpr double kRandomErrorFloor = 1e-3;  // coherence weighting: eps_k >= thi
 constexpr int kDelayGridPoints = 32;
 constexpr double kDelayTolerance = 1e-7;    // golden section stops at this fraction of tau_max
 constexpr int kSearchIterations = 20;       // relocations per fit inside the delay search
+constexpr double kTruncationTolerance = 1e-12;
 
 std::string text(double x) { return format_double(x); }
 
@@ -339,7 +340,10 @@ IdentificationResult identify_model(const std::vector<lti::FrequencyResponse>& r
   // Realization: modal, balanced, then back from s / w_ref to s (A w_ref, B and C sqrt(w_ref),
   // which keeps the Gramians equal).
   lti::StateSpace model = detail::modal_realization(best.fit);
-  const lti::BalancedRealizationResult balanced = lti::balanced_realization(model);
+  // States of Hankel singular value <= 1e-12 sigma_1 are the numerically cancelled spare poles
+  // of an order above the data's (their removal changes G by <= 2 n 1e-12 ||G||_inf).
+  const lti::BalancedRealizationResult balanced =
+      lti::balanced_realization(model, kTruncationTolerance);
   result.balanced = balanced.ok();
   if (balanced.ok()) model = balanced.system;
   const double root = std::sqrt(data.w_ref);
@@ -356,8 +360,10 @@ IdentificationResult identify_model(const std::vector<lti::FrequencyResponse>& r
   result.pole_change = best.fit.pole_change;
   result.status = best.fit.converged ? IdentificationStatus::kConverged
                                      : IdentificationStatus::kNotConverged;
-  for (double p : best.fit.poles.real) result.poles.push_back({Complex(p * data.w_ref, 0.0), 0, 0});
-  for (const Complex& p : best.fit.poles.pairs) result.poles.push_back({p * data.w_ref, 0, 0});
+  // The model's poles (after any truncation), one per conjugate pair.
+  const ComplexVector model_poles = lti::poles(model);
+  for (Index i = 0; i < model_poles.size(); ++i)
+    if (model_poles(i).imag() >= 0.0) result.poles.push_back({model_poles(i), 0.0, 0.0});
   for (auto& p : result.poles) {
     p.frequency_hz = std::abs(p.pole) / (2.0 * std::numbers::pi);
     p.damping = -p.pole.real() / std::abs(p.pole);
@@ -379,7 +385,8 @@ IdentificationResult identify_model(const std::vector<lti::FrequencyResponse>& r
                    std::to_string(result.iterations) + " iterations (pole change " +
                    text(result.pole_change) + "), rms relative error " +
                    text(result.fit.rms_relative_error) + " against the " + result.centre +
-                   (result.balanced ? "; balanced" : "; modal form (" + balanced.message + ")");
+                   (result.balanced ? "; " + balanced.message
+                                    : "; modal form (" + balanced.message + ")");
   return result;
 }
 
@@ -435,6 +442,7 @@ nlohmann::json to_json(const IdentificationResult& r) {
                                   "model(s) exp(-s delay)"}}},
               {"reference_frequency_rad_s", r.reference_frequency},
               {"balanced", r.balanced},
+              {"states", r.model.num_states()},
               {"stable", lti::is_stable(r.model)},
               {"poles", poles},
               {"fit", run_json(r.fit)},

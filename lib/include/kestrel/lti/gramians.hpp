@@ -59,8 +59,12 @@ struct BalancedRealizationResult {
   Status status = Status::ok;
   std::string message;
   StateSpace system = StateSpace::gain(Matrix::Zero(0, 0));  // T^-1 A T, T^-1 B, C T, D
-  Vector hankel_singular_values;  // n, descending: both Gramians of `system` equal diag of these
-  Matrix T, T_inverse;            // n x n: x = T z (x the given states, z the balanced ones)
+  // n of the input, descending: both Gramians of `system` equal the diagonal of the first
+  // system.num_states() of them.
+  Vector hankel_singular_values;
+  Matrix T, T_inverse;            // n x r and r x n: x ~ T z, z = T_inverse x (r states kept)
+  Index truncated = 0;            // states removed (sigma_i <= truncation_tolerance sigma_1)
+  double truncation_error_bound = 0.0;  // 2 sum of the removed sigma_i, bounds ||G - G_r||_inf
   double gramian_mismatch = 0.0;  // max |Wc - Wo| of `system`, relative to sigma_1 (the check)
   bool ok() const { return status == Status::ok; }
 };
@@ -68,10 +72,14 @@ struct BalancedRealizationResult {
 // Balanced realization (Laub, Heath, Paige & Ward 1987, square-root form): with Wc = Rc' Rc,
 // Wo = Ro' Ro (gramian_factor) and the SVD Ro Rc' = U S V', T = Rc' V S^-1/2 and
 // T^-1 = S^-1/2 U' Ro, so that both Gramians of the result are S. Requires A stable
-// (Status::unstable otherwise) and a minimal model: when sigma_n <= 1e-13 sigma_1 the transform
-// would be singular and status is ill_conditioned (system then holds the input unchanged).
-// The transfer function is unchanged; the states are the balanced coordinates.
-BalancedRealizationResult balanced_realization(const StateSpace& sys);
+// (Status::unstable otherwise). truncation_tolerance = 0: the model must be minimal, and when
+// sigma_n <= 1e-13 sigma_1 (the transform would be singular) status is ill_conditioned and
+// system holds the input unchanged. truncation_tolerance > 0 (below 1): the states with
+// sigma_i <= truncation_tolerance sigma_1 are removed by balanced truncation (U, V, S cut to the
+// kept columns; ||G - G_r||_inf <= 2 sum of the removed sigma_i, Glover 1984), which removes the
+// numerically uncontrollable or unobservable part.
+BalancedRealizationResult balanced_realization(const StateSpace& sys,
+                                               double truncation_tolerance = 0.0);
 
 // "unstable: pole 0.5+0i has Re(p) >= 0" for the first pole outside the stability region
 // (open left half-plane, or open unit disc when discrete); empty when all are inside.

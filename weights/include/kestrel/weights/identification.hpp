@@ -19,7 +19,9 @@
 //     `max_iterations` (not converged: the model is still stable, the report says so);
 //  2. residues: f ~ sum_i r_i phi_i + d with the final poles (same weighted real least squares);
 //  3. realization: real modal form (2 x 2 blocks [a b; -b a] for pairs), then balanced
-//     (lti::balanced_realization) and scaled back from s / w_ref to s.
+//     (lti::balanced_realization; states of Hankel singular value <= 1e-12 sigma_1, the
+//     cancelled spare poles of an order above the data's, are truncated, so the model can have
+//     fewer states than `order`) and scaled back from s / w_ref to s.
 // Initial poles: a complex pair at each resonance peak of |f| (a local maximum at least 6 dB above
 // the minimum within half a decade on either side; damping 0.01), the remaining pairs log-spaced over
 // the band with Re = -Im / 100, and one real pole at -w_ref for an odd order.
@@ -117,7 +119,8 @@ enum class IdentificationStatus {
 std::string_view to_string(IdentificationStatus status);
 
 struct IdentificationResult {
-  // Stable, continuous, 1 x 1, balanced (or modal when balancing fails: see message); the delay
+  // Stable, continuous, 1 x 1, balanced (or modal when balancing fails: see message), order or
+  // fewer states (see step 3); the delay
   // is NOT part of it: the plant is model(s) e^{-s delay}.
   lti::StateSpace model = lti::StateSpace::gain(Matrix::Zero(1, 1));
   double delay = 0.0;  // s
