@@ -111,8 +111,7 @@ HankelSingularValuesResult hankel_singular_values(const StateSpace& sys) {
   return result;
 }
 
-BalancedRealizationResult balanced_realization(const StateSpace& sys,
-                                               double truncation_tolerance) {
+BalancedRealizationResult balanced_realization(const StateSpace& sys, double truncation_tolerance) {
   if (!(truncation_tolerance >= 0.0 && truncation_tolerance < 1.0))
     throw_invalid("truncation_tolerance",
                   "expected a value in [0, 1), got " + format_double(truncation_tolerance));
@@ -146,8 +145,8 @@ BalancedRealizationResult balanced_realization(const StateSpace& sys,
   if (!(sigma(kept - 1) > 1e-13 * sigma(0))) {
     result.status = Status::ill_conditioned;
     result.message = "not minimal: Hankel singular value sigma_" + std::to_string(kept) + " = " +
-                     format_double(sigma(kept - 1)) + " <= 1e-13 sigma_1 = " +
-                     format_double(sigma(0)) +
+                     format_double(sigma(kept - 1)) +
+                     " <= 1e-13 sigma_1 = " + format_double(sigma(0)) +
                      " (remove the state first: minimal_realization, or truncate)";
     return result;
   }
@@ -166,10 +165,11 @@ BalancedRealizationResult balanced_realization(const StateSpace& sys,
   result.message = "balanced by the square-root method; Hankel singular values " +
                    format_double(sigma(0)) + " .. " + format_double(sigma(kept - 1));
   if (result.truncated > 0)
-    result.message += "; " + std::to_string(result.truncated) +
-                      " states with sigma <= " + format_double(truncation_tolerance) +
-                      " sigma_1 truncated (||G - G_r||_inf <= " +
-                      format_double(result.truncation_error_bound) + ")";
+    result.message +=
+        "; " + std::to_string(result.truncated) +
+        " states with sigma <= " + format_double(truncation_tolerance) +
+        " sigma_1 truncated (||G - G_r||_inf <= " + format_double(result.truncation_error_bound) +
+        ")";
   return result;
 }
 

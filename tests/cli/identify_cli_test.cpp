@@ -38,8 +38,8 @@ std::string frf_csv(double tau, Index count = 400, double scale = 0.0) {
   char line[128];
   for (Index k = 0; k < w.size(); ++k) {
     const Complex z = h.at(k)(0, 0) * std::polar(1.0 + scale, -w(k) * tau);
-    std::snprintf(line, sizeof line, "%.17g,%.17g,%.17g\n", w(k) / (2 * std::numbers::pi),
-                  z.real(), z.imag());
+    std::snprintf(line, sizeof line, "%.17g,%.17g,%.17g\n", w(k) / (2 * std::numbers::pi), z.real(),
+                  z.imag());
     text += line;
   }
   return text;
@@ -79,8 +79,7 @@ TEST_F(IdentifyCli, TwoRunsWithDelayGiveTheModelTheDelayAndTheReport) {
   EXPECT_NEAR(report["runs"][0]["rms_relative_error"].get<double>(), 0.01 / 1.01, 1e-5);
   EXPECT_NEAR(report["runs"][1]["rms_relative_error"].get<double>(), 0.01 / 0.99, 1e-5);
   ASSERT_EQ(report["poles"].size(), 3u);
-  EXPECT_NEAR(report["poles"][1]["frequency_hz"].get<double>(), 100 / (2 * std::numbers::pi),
-              1e-3);
+  EXPECT_NEAR(report["poles"][1]["frequency_hz"].get<double>(), 100 / (2 * std::numbers::pi), 1e-3);
   EXPECT_NEAR(report["poles"][1]["damping"].get<double>(), 0.01, 1e-4);
   ASSERT_EQ(report["order_table"].size(), 1u);
   EXPECT_EQ(report["files"].size(), 2u);
@@ -96,8 +95,7 @@ TEST_F(IdentifyCli, BundledMslRunsGiveTheirOrderPolesAndDelay) {
                           ("msl_run" + std::to_string(i) + ".csv"))
                              .string();
   const RunResult r = run("identify" + files + " --order auto --max-order 7 --delay auto --out " +
-                          (dir_ / "G.json").string() + " --report " +
-                          (dir_ / "fit.json").string());
+                          (dir_ / "G.json").string() + " --report " + (dir_ / "fit.json").string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json report = io::parse_json(io::read_file(dir_ / "fit.json"));
   EXPECT_EQ(report["order"], 5) << report["message"];

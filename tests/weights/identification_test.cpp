@@ -189,8 +189,7 @@ TEST(Identification, NoisyDataGiveAStableModelAndAnHonestError) {
   const lti::StateSpace truth = three_modes();
   IdentificationOptions options;
   options.order = 6;
-  const IdentificationResult r =
-      identify_model({measure(truth, kGrid, 0.0, noise, 7)}, options);
+  const IdentificationResult r = identify_model({measure(truth, kGrid, 0.0, noise, 7)}, options);
   EXPECT_TRUE(lti::is_stable(r.model));
   // Residual of a 14-parameter fit to 800 real equations: noise * sqrt(1 - 14/800).
   EXPECT_GT(r.fit.rms_relative_error, 0.8 * noise);

@@ -17,11 +17,11 @@ namespace kestrel::weights {
 
 namespace {
 
-constexpr double kNumericalFloor = 1e-9;   // relative errors below this are rounding
+constexpr double kNumericalFloor = 1e-9;    // relative errors below this are rounding
 constexpr double kRandomErrorFloor = 1e-3;  // coherence weighting: eps_k >= this
 constexpr int kDelayGridPoints = 32;
-constexpr double kDelayTolerance = 1e-7;    // golden section stops at this fraction of tau_max
-constexpr int kSearchIterations = 20;       // relocations per fit inside the delay search
+constexpr double kDelayTolerance = 1e-7;  // golden section stops at this fraction of tau_max
+constexpr int kSearchIterations = 20;     // relocations per fit inside the delay search
 constexpr double kTruncationTolerance = 1e-12;
 
 std::string text(double x) { return format_double(x); }
@@ -48,10 +48,10 @@ void validate(const IdentificationOptions& o, std::size_t runs) {
 
 // The data the fit sees: the centre response, its weights and the grid.
 struct FitData {
-  Vector w;              // rad/s
-  ComplexVector h;       // centre response
-  Vector weight;         // relative (and coherence) weights
-  double w_ref = 1.0;    // normalization
+  Vector w;            // rad/s
+  ComplexVector h;     // centre response
+  Vector weight;       // relative (and coherence) weights
+  double w_ref = 1.0;  // normalization
   Index real_equations = 0;
 };
 
@@ -198,7 +198,8 @@ OrderFit fit_order(const FitData& data, int order, const IdentificationOptions& 
     grid[i] = result.bound * i / (kDelayGridPoints - 1);
     errors[i] = error_at(grid[i]);
   }
-  const int best = static_cast<int>(std::min_element(errors.begin(), errors.end()) - errors.begin());
+  const int best =
+      static_cast<int>(std::min_element(errors.begin(), errors.end()) - errors.begin());
   double a = grid[std::max(best - 1, 0)], b = grid[std::min(best + 1, kDelayGridPoints - 1)];
   const double ratio = (std::sqrt(5.0) - 1.0) / 2.0;
   double x1 = b - ratio * (b - a), x2 = a + ratio * (b - a);
@@ -253,8 +254,10 @@ ComplexVector channel(const lti::FrequencyResponse& r) {
 
 std::string_view to_string(IdentificationStatus status) {
   switch (status) {
-    case IdentificationStatus::kConverged: return "converged";
-    case IdentificationStatus::kNotConverged: return "not_converged";
+    case IdentificationStatus::kConverged:
+      return "converged";
+    case IdentificationStatus::kNotConverged:
+      return "not_converged";
   }
   return "unknown";
 }
@@ -282,9 +285,10 @@ IdentificationResult identify_model(const std::vector<lti::FrequencyResponse>& r
 
   FitData data;
   data.w = set.frequencies;
-  data.h = fitting_mean
-               ? channel(measurement_centre(set.measurements, CloudCentre::kMean))
-               : channel(set.measurements[static_cast<std::size_t>(std::max(options.centre_run, 0))]);
+  data.h =
+      fitting_mean
+          ? channel(measurement_centre(set.measurements, CloudCentre::kMean))
+          : channel(set.measurements[static_cast<std::size_t>(std::max(options.centre_run, 0))]);
   const Index K = data.w.size();
   for (Index k = 0; k < K; ++k) {
     if (!(std::abs(data.h(k)) > 0.0))
@@ -299,8 +303,9 @@ IdentificationResult identify_model(const std::vector<lti::FrequencyResponse>& r
   result.reference_frequency = data.w_ref;
   data.weight = data.h.cwiseAbs().cwiseInverse();
   const Vector eps =
-      options.coherence_weighting ? random_error(set.measurements, fitting_mean ? -1 : std::max(options.centre_run, 0))
-                                  : Vector();
+      options.coherence_weighting
+          ? random_error(set.measurements, fitting_mean ? -1 : std::max(options.centre_run, 0))
+          : Vector();
   if (eps.size() == K) data.weight = data.weight.cwiseQuotient(eps.cwiseMax(kRandomErrorFloor));
 
   // What the data support.
@@ -358,8 +363,8 @@ IdentificationResult identify_model(const std::vector<lti::FrequencyResponse>& r
   result.delay_evaluations = best.evaluations;
   result.iterations = best.fit.iterations;
   result.pole_change = best.fit.pole_change;
-  result.status = best.fit.converged ? IdentificationStatus::kConverged
-                                     : IdentificationStatus::kNotConverged;
+  result.status =
+      best.fit.converged ? IdentificationStatus::kConverged : IdentificationStatus::kNotConverged;
   // The model's poles (after any truncation), one per conjugate pair.
   const ComplexVector model_poles = lti::poles(model);
   for (Index i = 0; i < model_poles.size(); ++i)
@@ -378,15 +383,15 @@ IdentificationResult identify_model(const std::vector<lti::FrequencyResponse>& r
   for (const auto& run : set.measurements)
     result.runs.push_back(run_error(data.w, response, channel(run)));
 
-  result.message = "order " + std::to_string(result.order) + " (" +
-                   (automatic ? "automatic, of 1.." + std::to_string(result.order_table.back().order)
-                              : std::string("fixed")) +
-                   "), " + std::string(to_string(result.status)) + " after " +
-                   std::to_string(result.iterations) + " iterations (pole change " +
-                   text(result.pole_change) + "), rms relative error " +
-                   text(result.fit.rms_relative_error) + " against the " + result.centre +
-                   (result.balanced ? "; " + balanced.message
-                                    : "; modal form (" + balanced.message + ")");
+  result.message =
+      "order " + std::to_string(result.order) + " (" +
+      (automatic ? "automatic, of 1.." + std::to_string(result.order_table.back().order)
+                 : std::string("fixed")) +
+      "), " + std::string(to_string(result.status)) + " after " +
+      std::to_string(result.iterations) + " iterations (pole change " + text(result.pole_change) +
+      "), rms relative error " + text(result.fit.rms_relative_error) + " against the " +
+      result.centre +
+      (result.balanced ? "; " + balanced.message : "; modal form (" + balanced.message + ")");
   return result;
 }
 
@@ -433,13 +438,15 @@ nlohmann::json to_json(const IdentificationResult& r) {
               {"iterations", r.iterations},
               {"converged", r.ok()},
               {"pole_change", r.pole_change},
-              {"delay", {{"seconds", r.delay},
-                         {"mode", mode},
-                         {"search_bound_s", r.delay_bound},
-                         {"search_fits", r.delay_evaluations},
-                         {"in_model", false},
-                         {"note", "the state-space model excludes the delay: plant = "
-                                  "model(s) exp(-s delay)"}}},
+              {"delay",
+               {{"seconds", r.delay},
+                {"mode", mode},
+                {"search_bound_s", r.delay_bound},
+                {"search_fits", r.delay_evaluations},
+                {"in_model", false},
+                {"note",
+                 "the state-space model excludes the delay: plant = "
+                 "model(s) exp(-s delay)"}}},
               {"reference_frequency_rad_s", r.reference_frequency},
               {"balanced", r.balanced},
               {"states", r.model.num_states()},

@@ -62,8 +62,8 @@ struct BalancedRealizationResult {
   // n of the input, descending: both Gramians of `system` equal the diagonal of the first
   // system.num_states() of them.
   Vector hankel_singular_values;
-  Matrix T, T_inverse;            // n x r and r x n: x ~ T z, z = T_inverse x (r states kept)
-  Index truncated = 0;            // states removed (sigma_i <= truncation_tolerance sigma_1)
+  Matrix T, T_inverse;                  // n x r and r x n: x ~ T z, z = T_inverse x (r states kept)
+  Index truncated = 0;                  // states removed (sigma_i <= truncation_tolerance sigma_1)
   double truncation_error_bound = 0.0;  // 2 sum of the removed sigma_i, bounds ||G - G_r||_inf
   double gramian_mismatch = 0.0;  // max |Wc - Wo| of `system`, relative to sigma_1 (the check)
   bool ok() const { return status == Status::ok; }

@@ -22,9 +22,9 @@
 //     (lti::balanced_realization; states of Hankel singular value <= 1e-12 sigma_1, the
 //     cancelled spare poles of an order above the data's, are truncated, so the model can have
 //     fewer states than `order`) and scaled back from s / w_ref to s.
-// Initial poles: a complex pair at each resonance peak of |f| (a local maximum at least 6 dB above
-// the minimum within half a decade on either side; damping 0.01), the remaining pairs log-spaced over
-// the band with Re = -Im / 100, and one real pole at -w_ref for an odd order.
+// Initial poles: a complex pair at each resonance peak of |f| (a local maximum at least 6 dB
+// above the minimum within half a decade on either side; damping 0.01), the remaining pairs
+// log-spaced over the band with Re = -Im / 100, and one real pole at -w_ref for an odd order.
 // Weights: relative (1 / |f_k|), times 1 / eps_k with eps_k = sqrt(1 - gamma^2) / gamma the FRF's
 // random error from its coherence (Bendat & Piersol) when every run has coherence and
 // coherence_weighting is on (eps_k floored at 1e-3).
@@ -33,8 +33,8 @@
 //   e = sqrt(mean_k |G(jw_k) e^{-jw_k tau} - H_k|^2 / |H_k|^2).
 //
 // Automatic order: orders 1, 2, .. max_order are fitted (at each its own delay when the delay is
-// automatic) until one reaches the floor below; the chosen order is the smallest n whose error e(n) is at or below the floor
-// max(1e-9, noise floor), or that no order tried improves on by more than
+// automatic) until one reaches the floor max(1e-9, noise floor); the chosen order is the smallest
+// n whose error e(n) is at that floor, or that no order tried improves on by more than
 // `improvement_threshold` (10 %): min_m e(m) >= (1 - threshold) e(n). (A local rule, "less than
 // 10 % better than the next two orders", stops too early on well separated modes: on three modes
 // at 10, 100, 1000 rad/s the errors of orders 1..4 are 0.925, 0.873, 0.843, 0.629 and order 6
@@ -42,13 +42,15 @@
 // runs' relative standard deviation about their mean, divided by sqrt(R) when the mean is fitted
 // (the mean's own scatter) and not when a single centre run is fitted.
 // Each fit keeps the iterate of smallest weighted error: with more poles than the data need the
-// spare poles wander and the last iterate of an unconverged fit can be worse than an earlier one.
+// spare poles wander, and the last iterate, converged or not, can fit worse than an earlier one.
+//
 // Automatic delay: tau in [0, tau_max] minimizing the fit's weighted least-squares objective
-// ||q (G(jw) - H e^{jw tau})|| at the order (so tau and G minimize one criterion), by a grid of 32 points and
-// then golden-section refinement of the best bracket to 1e-7 tau_max. tau_max comes from the phase
-// slope: with phi the unwrapped phase, phi(w) = phi_G(w) - w tau and the phase of a proper G with
-// at most n zeros rising by at most n pi/2 over the band, tau <= -(phi_K - phi_1)/(w_K - w_1) +
-// n pi / (2 (w_K - w_1)).
+// ||q (G(jw) - H e^{jw tau})|| at the order (so that tau and G minimize one criterion): a grid of
+// 32 delays, then golden-section refinement of the best point's bracket to 1e-7 tau_max, each
+// search fit limited to 20 relocations, then a full fit at the delay found. tau_max comes from
+// the phase slope: with phi the unwrapped phase, phi(w) = phi_G(w) - w tau, and the phase of a
+// proper G with at most n zeros rises by at most n pi/2 over the band, so
+// tau <= -(phi_K - phi_1) / (w_K - w_1) + n pi / (2 (w_K - w_1)).
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -69,15 +71,15 @@ enum class DirectTerm {
 };
 
 struct IdentificationOptions {
-  int order = -1;       // number of poles (states), >= 1; -1 = automatic
-  int max_order = 20;   // automatic order: highest order tried, >= 1 (lowered to what the data support)
+  int order = -1;      // number of poles (states), >= 1; -1 = automatic
+  int max_order = 20;  // automatic: highest order tried, >= 1 (lowered to what the data support)
   DelayMode delay_mode = DelayMode::kNone;
-  double delay = 0.0;   // seconds, >= 0, for kFixed
+  double delay = 0.0;  // seconds, >= 0, for kFixed
   DirectTerm direct_term = DirectTerm::kFree;
   int centre_run = -1;  // -1: the complex mean of the runs; else the index of the run fitted
   bool coherence_weighting = true;
-  int max_iterations = 100;       // pole relocations per fit, >= 1
-  double pole_tolerance = 1e-10;  // converged when max_i |p_i' - p_i| / |p_i| <= this, > 0
+  int max_iterations = 100;            // pole relocations per fit, >= 1
+  double pole_tolerance = 1e-10;       // converged when max_i |p_i' - p_i| / |p_i| <= this, > 0
   double improvement_threshold = 0.1;  // automatic order, in (0, 1)
 };
 
@@ -106,7 +108,7 @@ struct OrderRow {
 };
 
 struct IdentifiedPole {
-  Complex pole;            // rad/s (one per conjugate pair, Im >= 0)
+  Complex pole;               // rad/s (one per conjugate pair, Im >= 0)
   double frequency_hz = 0.0;  // |p| / 2 pi
   double damping = 0.0;       // -Re p / |p|
 };
@@ -125,23 +127,23 @@ struct IdentificationResult {
   lti::StateSpace model = lti::StateSpace::gain(Matrix::Zero(1, 1));
   double delay = 0.0;  // s
   DelayMode delay_mode = DelayMode::kNone;
-  double delay_bound = 0.0;     // s, tau_max of the automatic search (0 otherwise)
-  int delay_evaluations = 0;    // fits the automatic search made at the chosen order
+  double delay_bound = 0.0;   // s, tau_max of the automatic search (0 otherwise)
+  int delay_evaluations = 0;  // fits the automatic search made at the chosen order
   IdentificationStatus status = IdentificationStatus::kConverged;
   std::string message;
   int order = 0;
   int iterations = 0;
-  double pole_change = 0.0;   // the last iteration's max relative pole change
+  double pole_change = 0.0;          // the last iteration's max relative pole change
   double reference_frequency = 0.0;  // w_ref, rad/s
   bool balanced = false;
   std::vector<IdentifiedPole> poles;  // sorted by frequency
-  RunError fit;                        // against the fitted data (mean or centre run)
-  std::vector<RunError> runs;          // against each measured run, in input order
-  double noise_floor = 0.0;            // 0 with one run
-  std::vector<OrderRow> order_table;   // every order fitted (one row for a fixed order)
-  Index real_equations = 0;            // 2 K (2 K - 1 with a DC point)
-  std::string centre;                  // "mean of R runs" or "run i"
-  std::string grid;                    // what combine_measurements did
+  RunError fit;                       // against the fitted data (mean or centre run)
+  std::vector<RunError> runs;         // against each measured run, in input order
+  double noise_floor = 0.0;           // 0 with one run
+  std::vector<OrderRow> order_table;  // every order fitted (one row for a fixed order)
+  Index real_equations = 0;           // 2 K (2 K - 1 with a DC point)
+  std::string centre;                 // "mean of R runs" or "run i"
+  std::string grid;                   // what combine_measurements did
   bool ok() const { return status == IdentificationStatus::kConverged; }
 };
 
