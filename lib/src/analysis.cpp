@@ -488,27 +488,59 @@ bool is_detectable(const StateSpace& sys, const StructureOptions& options) {
   return check_detectable("detectable", sys.A(), sys.C(), o).holds;
 }
 
+namespace {
+
+// The controllable part of (A, B) for minimal_realization. The staircase at the strict
+// tolerance (the backward error of its orthogonal steps) can keep an exactly uncontrollable
+// part: after a small but genuine sub-diagonal block the later ones carry the rounding
+// amplified by ||A|| / that block (issue 20: two copies of G driven by the same u, the hidden
+// block's coupling 9e-9 = 2.3e-12 ||A|| against a strict tolerance of 1.4e-13 ||A||). So the
+// staircase is also run at the loose tolerance (sqrt(eps), MATLAB minreal's default), and its
+// cut is taken only when PBH confirms every mode it hides: sigma_min([A - lambda I, B]) at most
+// sqrt(eps) ||[A B]||_F (the threshold of StructureForm's PBH checks).
+PairStaircase controllable_part(const Matrix& A, const Matrix& B, double strict, double loose) {
+  PairStaircase tight = pair_staircase(A, B, strict);
+  if (!(loose > strict) || tight.dimension == 0) return tight;
+  PairStaircase wide = pair_staircase(A, B, loose);
+  if (wide.dimension >= tight.dimension) return tight;
+  const Index n = A.rows(), hidden = n - wide.dimension;
+  Matrix AB(n, n + B.cols());
+  AB << A, B;
+  const ComplexVector modes = sorted_eigenvalues(wide.A.bottomRightCorner(hidden, hidden));
+  for (const PbhCheck& check : pbh_checks(A, B, modes, AB.norm(), std::sqrt(kEps)))
+    if (check.full_rank) return tight;  // the loose cut would hide a controllable mode
+  return wide;
+}
+
+}  // namespace
+
 StateSpace minimal_realization(const StateSpace& sys, double tolerance) {
   validated_tolerance(tolerance, "tolerance");
-  const Index n = sys.num_states();
-  if (n == 0) return sys;
-  Matrix system = Matrix::Zero(n + sys.num_outputs(), n + sys.num_inputs());
-  system << sys.A(), sys.B(), sys.C(), Matrix::Zero(sys.num_outputs(), sys.num_inputs());
-  StructureOptions options;
-  options.tolerance =
-      tolerance > 0.0 ? tolerance : 10.0 * double(n) * double(n) * kEps * system.norm();
-  if (options.tolerance == 0.0) options.tolerance = std::numeric_limits<double>::min();
-  const PairStaircase c = pair_staircase(sys.A(), sys.B(), options.tolerance);
-  const Index nc = c.dimension;
-  const Matrix Ac = c.A.topLeftCorner(nc, nc);
-  const Matrix Bc = c.B.topRows(nc);
-  const Matrix Cc = (sys.C() * c.Q).leftCols(nc);
-  const PairStaircase o = pair_staircase(Ac.transpose(), Cc.transpose(), options.tolerance);
-  const Index no = o.dimension;
-  const Matrix Ao = o.A.transpose().topLeftCorner(no, no);
-  const Matrix Bo = (o.Q.transpose() * Bc).topRows(no);
-  const Matrix Co = o.B.transpose().leftCols(no);
-  return StateSpace(Ao, Bo, Co, sys.D(), sys.sample_time(), sys.input_names(), sys.output_names());
+  if (sys.num_states() == 0) return sys;
+  Matrix A = sys.A(), B = sys.B(), C = sys.C();
+  // Uncontrollable, then unobservable parts out, again until the order stops falling: a
+  // tolerance-based cut can expose more (one pass suffices only in exact arithmetic).
+  for (Index previous = -1; A.rows() > 0 && A.rows() != previous;) {
+    previous = A.rows();
+    const Index n = A.rows();
+    Matrix system = Matrix::Zero(n + C.rows(), n + B.cols());
+    system << A, B, C, Matrix::Zero(C.rows(), B.cols());
+    double strict =
+        tolerance > 0.0 ? tolerance : 10.0 * double(n) * double(n) * kEps * system.norm();
+    if (strict == 0.0) strict = std::numeric_limits<double>::min();
+    const double loose = tolerance > 0.0 ? 0.0 : std::sqrt(kEps) * system.norm();
+    const PairStaircase c = controllable_part(A, B, strict, loose);
+    const Index nc = c.dimension;
+    const Matrix Ac = c.A.topLeftCorner(nc, nc);
+    const Matrix Bc = c.B.topRows(nc);
+    const Matrix Cc = (C * c.Q).leftCols(nc);
+    const PairStaircase o = controllable_part(Ac.transpose(), Cc.transpose(), strict, loose);
+    const Index no = o.dimension;
+    A = o.A.transpose().topLeftCorner(no, no);
+    B = (o.Q.transpose() * Bc).topRows(no);
+    C = o.B.transpose().leftCols(no);
+  }
+  return StateSpace(A, B, C, sys.D(), sys.sample_time(), sys.input_names(), sys.output_names());
 }
 
 }  // namespace kestrel::lti

@@ -1,4 +1,5 @@
 #include "kestrel/lti/analysis.hpp"
+#include "kestrel/lti/interconnect.hpp"
 
 #include <gtest/gtest.h>
 #include <lapacke.h>
@@ -85,19 +86,7 @@ void expect_same_set(const ComplexVector& actual, const ComplexVector& reference
   }
 }
 
-// Series connection u -> g -> h -> y.
-StateSpace series(const StateSpace& g, const StateSpace& h) {
-  const Index ng = g.num_states(), nh = h.num_states();
-  Matrix A = Matrix::Zero(ng + nh, ng + nh);
-  A.topLeftCorner(ng, ng) = g.A();
-  A.bottomLeftCorner(nh, ng) = h.B() * g.C();
-  A.bottomRightCorner(nh, nh) = h.A();
-  Matrix B(ng + nh, g.num_inputs());
-  B << g.B(), h.B() * g.D();
-  Matrix C(h.num_outputs(), ng + nh);
-  C << h.D() * g.C(), h.C();
-  return StateSpace(A, B, C, h.D() * g.D(), g.sample_time());
-}
+// series, vertcat: lti/interconnect.hpp.
 
 TEST(Poles, AreEigenvaluesSortedByRealThenImaginaryPart) {
   // Companion form of (s + 1)(s + 2)(s + 3) = s^3 + 6 s^2 + 11 s + 6.
@@ -581,6 +570,60 @@ TEST(MinimalRealization, RandomMimoSystemWithHiddenPartsKeepsItsTransferMatrix) 
   EXPECT_EQ(controllability(sys).dimension, nm + no);
   EXPECT_EQ(observability(sys).dimension, nm + nu);
   EXPECT_EQ(minimal.input_names(), sys.input_names());
+}
+
+// A random stable model of order n with seeds from `seed` (D nonzero).
+StateSpace random_stable(Index n, Index p, Index m, std::uint64_t seed) {
+  return StateSpace(random_stable_matrix(n, seed), random_matrix(n, m, seed + 1),
+                    random_matrix(p, n, seed + 2), random_matrix(p, m, seed + 3));
+}
+
+// Issue 20: vertcat(W1 G, G) stacks two copies of G driven by the same u; their difference is
+// uncontrollable, so of the 3 + 2 + 3 states 5 are minimal. With the strict staircase
+// tolerance alone 8 of these 400 seeds kept all 8 states (2, 25, 118, 201, ...: a sub-diagonal
+// block of 0.015 amplifies the rounding of the hidden coupling to 9e-9 = 2.3e-12 ||A||).
+TEST(MinimalRealization, TwoCopiesOfAPlantDrivenByTheSameInputShareTheirStates) {
+  for (std::uint64_t seed = 1; seed < 400; ++seed) {
+    const StateSpace G = random_stable(3, 1, 1, seed);
+    const StateSpace W1 = random_stable(2, 1, 1, seed + 5000);
+    const StateSpace stacked = vertcat(W1 * G, G);
+    ASSERT_EQ(stacked.num_states(), 8);
+    const StateSpace minimal = minimal_realization(stacked);
+    ASSERT_EQ(minimal.num_states(), 5) << "seed " << seed;
+    // The cut drops the coupling delta of the hidden block (the sub-diagonal entry after the
+    // 5th step of the strict, single-input staircase): to first order G changes by
+    // delta ||C R|| ||R B||, R = (jw I - A)^-1. Below 1e-10 relative except where that
+    // conditioning is large (seed 2: ||A||_F = 3.9e3 for poles of modulus 19, delta = 9e-9).
+    const StructureForm strict = controllability(stacked);
+    const double delta = strict.dimension > 5 ? std::abs(strict.A(5, 4)) : 0.0;
+    for (int k = 0; k < 40; ++k) {
+      const Complex s(0.0, std::pow(10.0, -2.0 + 4.0 * k / 39.0));
+      ComplexMatrix R = -stacked.A().cast<Complex>();
+      R.diagonal().array() += s;
+      const ComplexMatrix RB = R.partialPivLu().solve(stacked.B().cast<Complex>());
+      const ComplexMatrix CR =
+          R.transpose().partialPivLu().solve(stacked.C().transpose().cast<Complex>()).transpose();
+      const ComplexMatrix reference = evaluate_transfer(stacked, s);
+      const double sensitivity = CR.norm() * RB.norm() / reference.norm();
+      EXPECT_LT(relative_difference(evaluate_transfer(minimal, s), reference),
+                1e-10 + 10.0 * delta * sensitivity)
+          << "seed " << seed << ", w = " << s.imag();
+    }
+  }
+}
+
+TEST(MinimalRealization, TwoCopiesOfAMimoPlantShareTheirStates) {
+  // G 2 x 2 of order 3, W1 2 x 2 of order 2: [W1 G; G] has 8 states, 5 minimal.
+  const StateSpace G = random_stable(3, 2, 2, 300);
+  const StateSpace W1 = random_stable(2, 2, 2, 310);
+  const StateSpace stacked = vertcat(W1 * G, G);
+  const StateSpace minimal = minimal_realization(stacked);
+  EXPECT_EQ(minimal.num_states(), 5);
+  for (int k = 0; k < 40; ++k) {
+    const Complex s(0.0, std::pow(10.0, -2.0 + 4.0 * k / 39.0));
+    EXPECT_LT(relative_difference(evaluate_transfer(minimal, s), evaluate_transfer(stacked, s)),
+              1e-10);
+  }
 }
 
 TEST(Analysis, RejectsBadTolerances) {

@@ -150,9 +150,13 @@ bool is_stabilizable(const StateSpace& sys, const StructureOptions& options = {}
 // Detectable: every unobservable mode is stable.
 bool is_detectable(const StateSpace& sys, const StructureOptions& options = {});
 
-// Minimal realization: the controllable part of the staircase form, then the
-// observable part of that. tolerance 0 selects 10 n^2 eps ||[A B; C 0]||_F for both
-// steps. Keeps D, the sample time and the signal names.
+// Minimal realization: the controllable part of the staircase form, then the observable part
+// of that, repeated until the order stops falling. tolerance 0 selects 10 n^2 eps
+// ||[A B; C 0]||_F for both steps, and also tries sqrt(eps) ||[A B; C 0]||_F (MATLAB minreal's
+// default), whose cut is kept only where PBH confirms every mode it removes
+// (sigma_min([A - lambda I, B]) <= sqrt(eps) ||[A B]||_F, dually for C): rounding amplified
+// through a small staircase block can otherwise keep an exactly hidden part (two copies of G
+// driven by one input). A tolerance > 0 is used alone. Keeps D, the sample time and the names.
 StateSpace minimal_realization(const StateSpace& sys, double tolerance = 0.0);
 
 }  // namespace kestrel::lti
