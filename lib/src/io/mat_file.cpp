@@ -408,6 +408,22 @@ MatReader::MatReader(const std::filesystem::path& path)
 
 MatReader::~MatReader() = default;
 
+std::vector<std::string> MatReader::variable_names() {
+  std::vector<std::string> names;
+  if (walked_) {
+    for (const auto& [name, entry] : entries_) names.push_back(name);
+    return names;
+  }
+  // v7.3: matio lists the HDF5 datasets without reading their data.
+  Mat_Rewind(handle_->file);
+  while (matvar_t* info = Mat_VarReadNextInfo(handle_->file)) {
+    const MatVariable hold(info);
+    if (info->name != nullptr) names.emplace_back(info->name);
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
 MatVariable MatReader::read(const std::string& name) {
   const std::string where = source_ + ": variable '" + name + "'";
   const Entry* entry = nullptr;

@@ -1,5 +1,6 @@
 #include "kestrel/io/model_json.hpp"
 
+#include <cctype>
 #include <cmath>
 #include <functional>
 #include <set>
@@ -8,6 +9,7 @@
 
 #include "kestrel/io/atomic_file.hpp"
 #include "kestrel/io/json_fields.hpp"
+#include "kestrel/io/model_mat.hpp"
 
 namespace kestrel::io {
 
@@ -304,6 +306,10 @@ json parse_json(std::string_view text) {
 }
 
 ModelFile read_model(const std::filesystem::path& path) {
+  // The one place that picks a model reader: by extension.
+  std::string extension = path.extension().string();
+  for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (extension == ".mat") return read_model_mat(path);
   const std::string text = read_file(path);
   try {
     return model_from_json(parse_json(text));

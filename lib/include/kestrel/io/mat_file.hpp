@@ -40,6 +40,9 @@ class MatReader {
   // array, or whose declared size the file does not hold.
   MatVariable read(const std::string& name);
 
+  // Names of the variables in the file, sorted (for messages that say what the file holds).
+  std::vector<std::string> variable_names();
+
   const std::string& source() const { return source_; }
   std::uintmax_t file_size() const { return file_size_; }
 

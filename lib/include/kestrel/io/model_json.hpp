@@ -26,7 +26,7 @@ struct PlantPartition {
 struct ModelFile {
   lti::StateSpace model;
   std::optional<PlantPartition> partition;  // set for generalized plants
-  std::string format;                       // "kestrel" or "compleib"
+  std::string format;                       // "kestrel", "compleib" or "mat"
   std::string name;                         // "name" field when present
 };
 
@@ -39,7 +39,9 @@ nlohmann::json matrix_to_json(const Matrix& M);
 
 // Parses either format (COMPleib is recognised by its "nx" and "B1" fields).
 ModelFile model_from_json(const nlohmann::json& document);
-// Reads and parses a file; every error message starts with the path.
+// Reads and parses a model file, chosen by extension: ".mat" (any case) is a MATLAB file
+// (io/model_mat.hpp), anything else JSON of either format. Every error message starts with
+// the path.
 ModelFile read_model(const std::filesystem::path& path);
 // Parses JSON text; a syntax error names the line and column.
 nlohmann::json parse_json(std::string_view text);
