@@ -159,6 +159,16 @@ void require_index_range(const std::vector<Index>& indices, Index count, std::st
 
 }  // namespace
 
+double loop_rcond(const Matrix& loop_gain) {
+  require_square(loop_gain, "loop_gain");
+  if (loop_gain.rows() == 0) return 1.0;
+  const Matrix loop = Matrix::Identity(loop_gain.rows(), loop_gain.rows()) - loop_gain;
+  const Eigen::PartialPivLU<Matrix> lu(loop);
+  // Same measure as require_invertible with term_scale 1 + ||G||_1.
+  const double rcond = lu.rcond() * norm1(loop) / (1.0 + norm1(loop_gain));
+  return std::isfinite(rcond) ? rcond : 0.0;
+}
+
 StateSpace series(const StateSpace& g1, const StateSpace& g2) {
   require_same_sample_time(g1, g2, "series");
   if (g2.num_inputs() != g1.num_outputs()) {

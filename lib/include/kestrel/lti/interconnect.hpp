@@ -31,6 +31,11 @@ namespace kestrel::lti {
 // interconnection is treated as singular rather than silently returning noise.
 inline constexpr double kWellPosedRcond = 1e-12;
 
+// Well-posedness of an algebraic loop with the square gain G: the relative change of G that
+// makes I - G singular, 1 / (||(I - G)^-1||_1 (1 + ||G||_1)) (1-norm estimate of the inverse),
+// 0 when I - G is exactly singular, 1 for an empty G. Well posed when >= kWellPosedRcond.
+double loop_rcond(const Matrix& loop_gain);
+
 // Series connection u -> g1 -> g2 -> y, i.e. the product g2 * g1 (H = H2 H1).
 // g1: m1 inputs, p1 outputs; g2 must have m2 = p1 inputs. Result: m1 inputs
 // (names of g1), p2 outputs (names of g2), state [x1; x2]:
