@@ -46,7 +46,7 @@ std::string input_files(const CLI::App& app) {
       if (option->get_expected_min() == 0) continue;  // a flag
       const std::string name = option->get_name();
       if (name == "--out" || name == "--report" || name == "--plot" || name == "--json" ||
-          name == "--write-config")
+          name == "--write-config" || name == "--controller-out")
         continue;  // outputs
       for (const std::string& value : option->results()) {
         std::error_code error;
@@ -98,7 +98,7 @@ void install_out_of_memory_handlers(const CLI::App& app) {
 }
 
 CLI::Option* add_model_option(CLI::App& command, std::string& path) {
-  return command.add_option("--model,-m", path, "model JSON (Kestrel format or a COMPleib plant)")
+  return command.add_option("--model,-m", path, "model file (Kestrel JSON, a COMPleib plant, or .mat with A, B, C, D, Ts)")
       ->required();
 }
 

@@ -35,6 +35,8 @@ void register_bench_hinfsyn(CLI::App& bench);
 void register_dualstage(CLI::App& app);
 void register_codegen(CLI::App& app);
 void register_design_pipeline(CLI::App& app);  // kestrel design (command_design.cpp)
+void register_connect(CLI::App& app);  // command_connect.cpp
+void register_augw(CLI::App& app);     // command_augw.cpp
 // The `dualstage simulate` and `dualstage montecarlo` subcommands (command_dualstage_simulate.cpp).
 void register_dualstage_simulate(CLI::App& dualstage_group);
 void register_dualstage_montecarlo(CLI::App& dualstage_group);

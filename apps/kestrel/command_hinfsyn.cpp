@@ -10,6 +10,7 @@
 #include <iostream>
 #include <limits>
 #include <map>
+#include <optional>
 #include <sstream>
 
 #include <Eigen/SVD>
@@ -26,7 +27,7 @@ namespace kestrel::cli {
 namespace {
 
 struct Args {
-  std::string in, out, regularize;
+  std::string in, out, regularize, controller_out;
   Index ncon = 0, nmeas = 0;
   bool state_feedback = false, verbose = false;
   double gamma_max = 0.0, rel_tol = 1e-6, suboptimal = 0.0;
@@ -94,6 +95,7 @@ void run(const Args& args) {
   options.regularization = parse_regularization(args.regularize);
 
   nlohmann::json document;
+  std::optional<lti::StateSpace> controller;  // set when verified
   std::string status, message;
   std::vector<lti::GammaTest> log;
   if (args.state_feedback) {
@@ -112,6 +114,7 @@ void run(const Args& args) {
     status = lti::to_string(r.status);
     message = r.message;
     log = r.log;
+    if (r.ok()) controller = K;
     document = {{"gamma_opt", number_to_json(r.gamma_opt)},
                 {"gamma", number_to_json(r.gamma)},
                 {"controller", r.ok() ? io::model_to_json(K) : nlohmann::json(nullptr)},
@@ -124,6 +127,7 @@ void run(const Args& args) {
     status = lti::to_string(r.status);
     message = r.message;
     log = r.log;
+    if (r.ok()) controller = r.controller;
     document = {{"gamma_opt", number_to_json(r.gamma_opt)},
                 {"gamma", number_to_json(r.gamma)},
                 {"controller", r.ok() ? io::model_to_json(r.controller) : nlohmann::json(nullptr)},
@@ -140,8 +144,12 @@ void run(const Args& args) {
     print_log(log);
     std::cerr << message << '\n';
   }
+  // The controller alone, as a model file that freqresp, c2d and codegen --model read.
+  if (controller && !args.controller_out.empty()) io::write_model(args.controller_out, *controller);
   emit_json(args.out, document);
-  if (status != "ok") throw NoSolution(status + ": " + message);
+  if (status != "ok")
+    throw NoSolution(status + ": " + message +
+                     (args.controller_out.empty() ? "" : " (no controller written)"));
 }
 
 // Verified full-order optima of the DGKF-regular dev plants (shared/docs/algorithms.md, sec. 5).
@@ -398,6 +406,9 @@ void register_hinfsyn(CLI::App& app) {
   command->add_option("--regularize", args->regularize,
                       "singular D12 / D21: eps > 0, or auto (gamma is then an upper bound)");
   command->add_option("--out,-o", args->out, "result JSON file (default: stdout)");
+  command->add_option("--controller-out", args->controller_out,
+                      "also write the verified controller as a model file (for codegen --model, "
+                      "freqresp, c2d)");
   command->add_flag("--verbose,-v", args->verbose, "print the per-gamma log on stderr");
   command->callback([args] { run(*args); });
 }

@@ -39,6 +39,8 @@ int main(int argc, char** argv) {
   kestrel::cli::register_dualstage(app);
   kestrel::cli::register_codegen(app);
   kestrel::cli::register_design_pipeline(app);
+  kestrel::cli::register_connect(app);
+  kestrel::cli::register_augw(app);
 
   kestrel::cli::install_out_of_memory_handlers(app);
   auto fail = [&](const std::string& message, int status) {
