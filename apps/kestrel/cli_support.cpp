@@ -47,7 +47,7 @@ std::string input_files(const CLI::App& app) {
       if (option->get_expected_min() == 0) continue;  // a flag
       const std::string name = option->get_name();
       if (name == "--out" || name == "--report" || name == "--plot" || name == "--json" ||
-          name == "--write-config")
+          name == "--write-config" || name == "--controller-out")
         continue;  // outputs
       for (const std::string& value : option->results()) {
         std::error_code error;
@@ -158,7 +158,7 @@ void add_frf_csv_options(CLI::App& command, weights::FrfCsvOptions& csv) {
 }
 
 CLI::Option* add_model_option(CLI::App& command, std::string& path) {
-  return command.add_option("--model,-m", path, "model JSON (Kestrel format or a COMPleib plant)")
+  return command.add_option("--model,-m", path, "model file (Kestrel JSON, a COMPleib plant, or .mat with A, B, C, D, Ts)")
       ->required();
 }
 
