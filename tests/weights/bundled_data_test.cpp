@@ -7,6 +7,8 @@
 #include <filesystem>
 #include <numbers>
 
+#include "kestrel/io/model_json.hpp"
+#include "kestrel/lti/frequency_response.hpp"
 #include "kestrel/lti/state_space.hpp"
 #include "kestrel/weights/frf_readers.hpp"
 #include "kestrel/weights/uncertainty.hpp"
@@ -97,6 +99,62 @@ TEST(BundledFrf, RunsMatchTheTruthModelWithinTheirRandomError) {
       EXPECT_LE(std::abs(r.radius(k) - true_deviation), noise + 1e-12 * true_deviation)
           << plant.name << " " << k;
     }
+  }
+}
+
+// data/frf/voice-coil/: five runs of the README's modal-sum table, recomputed here.
+struct VoiceCoilMode {
+  double f_hz, zeta, gain;
+};
+constexpr VoiceCoilMode kVoiceCoil[5][4] = {
+    {{25.0, 0.080, 1}, {820, 0.015, 0.0040}, {2350, 0.0050, 0.0015}, {5600, 0.030, 0.00080}},
+    {{25.3, 0.085, 1}, {836, 0.013, 0.0043}, {2310, 0.0060, 0.0014}, {5690, 0.026, 0.00090}},
+    {{24.6, 0.074, 1}, {808, 0.018, 0.0037}, {2392, 0.0045, 0.0016}, {5510, 0.030, 0.00070}},
+    {{25.5, 0.090, 1}, {829, 0.012, 0.0041}, {2371, 0.0055, 0.0013}, {5650, 0.028, 0.00085}},
+    {{24.8, 0.078, 1}, {811, 0.016, 0.0039}, {2330, 0.0050, 0.0017}, {5540, 0.025, 0.00075}},
+};
+
+Complex voice_coil_mode(const VoiceCoilMode& m, Complex s) {
+  const double w = 2 * kPi * m.f_hz;
+  return m.gain * w * w / (s * s + 2 * m.zeta * w * s + w * w);
+}
+
+TEST(BundledFrf, VoiceCoilRunsMatchTheirModalTruthWithinTheirRandomError) {
+  const auto nominal = read_frf_csv(bundled("voice-coil/run1.csv"));  // for the grid only
+  ASSERT_EQ(nominal.num_frequencies(), 600);
+  EXPECT_NEAR(nominal.frequencies()(0), 2 * kPi * 1.0, 1e-12);
+  EXPECT_NEAR(nominal.frequencies()(599), 2 * kPi * 1e4, 1e-12 * 2 * kPi * 1e4);
+  double sum_normalized = 0;
+  int count = 0;
+  std::vector<lti::FrequencyResponse> runs;
+  for (int run = 1; run <= 5; ++run) {
+    const auto data = read_frf_csv(bundled("voice-coil/run" + std::to_string(run) + ".csv"));
+    ASSERT_EQ(data.num_frequencies(), 600);
+    ASSERT_TRUE(data.has_coherence());
+    for (Index k = 0; k < 600; ++k) {
+      const Complex s(0, data.frequencies()(k));
+      Complex truth = 0;
+      for (const VoiceCoilMode& m : kVoiceCoil[run - 1]) truth += voice_coil_mode(m, s);
+      truth *= std::exp(-40e-6 * s);
+      const double eps = frf_random_error(data.coherence()[k](0, 0), kAverages);
+      const double normalized = std::abs(data.at(k)(0, 0) / truth - 1.0) / eps;
+      EXPECT_LE(normalized, 6.0) << "run " << run << " point " << k;
+      sum_normalized += normalized * normalized;
+      ++count;
+    }
+    runs.push_back(data);
+  }
+  // 3000 points: the mean of |n1 + j n2|^2 lies in 2 +- 5 * 2/sqrt(3000).
+  EXPECT_NEAR(sum_normalized / count, 2.0, 0.19);
+  // The nominal model is run 1's suspension mode: its response matches the table's mode 0.
+  const auto model = io::read_model(bundled("voice-coil/nominal.json")).model;
+  const auto r = uncertainty_radius(runs, model);
+  ASSERT_EQ(r.status, UncertaintyStatus::kOk);
+  const auto g = lti::frequency_response(model, r.frequencies);
+  for (Index k = 0; k < 600; k += 37) {
+    const Complex s(0, r.frequencies(k));
+    EXPECT_NEAR(std::abs(g.at(k)(0, 0) / voice_coil_mode(kVoiceCoil[0][0], s) - 1.0), 0.0, 1e-12)
+        << k;
   }
 }
 
