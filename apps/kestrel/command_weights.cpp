@@ -1,5 +1,7 @@
 // kestrel weights perf | fit: performance (W2) and uncertainty (W1) weights.
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 
 #include "cli_support.hpp"
@@ -175,11 +177,22 @@ void register_fit(CLI::App& weights) {
     fit_options.optimizer = args->optimizer == "ipopt"   ? weights::W1Optimizer::kIpopt
                             : args->optimizer == "nlopt" ? weights::W1Optimizer::kNlopt
                                                          : weights::W1Optimizer::kBoth;
+    // Progress on stderr once the fit has run for more than 1 s: one line per order.
+    const auto fit_start = std::chrono::steady_clock::now();
+    fit_options.on_order = [fit_start](const weights::W1OrderRow& row) {
+      const double elapsed =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - fit_start).count();
+      if (elapsed <= 1.0) return;
+      std::fprintf(stderr, "kestrel weights fit: order %d: max excess %.3f dB%s (%.1f s)\n",
+                   row.order, row.max_excess_db, row.certified ? "" : " (not certified)", elapsed);
+    };
     const weights::W1FitResult fit =
         weights::fit_uncertainty_weight(radius.frequencies, radius.radius, fit_options);
     if (!fit.certified) {
       throw std::runtime_error("the fitted weight is not certified: " + fit.message);
     }
+    if (fit.status == weights::W1FitStatus::kTargetNotReached)
+      std::fprintf(stderr, "kestrel weights fit: target_not_reached: %s\n", fit.message.c_str());
     nlohmann::json report = weights::to_json(fit);
     report["measurements"] = set.measurements.size();
     report["grid"] = set.message;

@@ -16,89 +16,152 @@ namespace {
 
 using namespace w1;
 
+// Orders whose certified max excess differ by less than this are equally good (the lower one is
+// chosen): well above the run-to-run scatter of the polish under a 1e-9 change of the data.
+constexpr double kOrderToleranceDb = 0.05;
+
 struct OrderFit {
   Layout layout;
-  std::vector<double> theta;
+  std::vector<double> theta;  // final: gain raised until certified
   WeightCertificate certificate;
   W1OrderRow row;
   double gain_raise_db = 0.0;
 };
 
+// One candidate weight of an order: theta (gain normalized to the grid envelope), certified,
+// the gain raised by the missing margin (plus a growing safety) until the certificate holds.
+struct Candidate {
+  std::vector<double> theta;
+  WeightCertificate certificate;
+  double gain_raise_db = 0.0;
+};
+
+Candidate certify_candidate(const Problem& problem, const Layout& layout, std::vector<double> theta,
+                            const Vector& w, const Vector& radius) {
+  Candidate c;
+  detail::PowerSpectrum spectrum = physical_spectrum(problem, layout, theta);
+  c.certificate = detail::certify_power_spectrum(spectrum, w, radius);
+  for (int attempt = 0; attempt < 8 && !c.certificate.certified; ++attempt) {
+    const double raise_db =
+        std::max(0.0, -c.certificate.min_margin_db) + kSafetyDb * std::pow(4.0, attempt);
+    theta[0] += raise_db / kDbPerNeper;
+    spectrum.log_gain2 += raise_db / kDbPerNeper2;
+    c.gain_raise_db += raise_db;
+    c.certificate = detail::certify_power_spectrum(spectrum, w, radius);
+  }
+  c.theta = std::move(theta);
+  return c;
+}
+
+// Certified max excess used to rank candidates (not certified: +inf).
+double rank(const Candidate& c) {
+  return c.certificate.certified && std::isfinite(c.certificate.max_excess_db)
+             ? c.certificate.max_excess_db
+             : HUGE_VAL;
+}
+
+// Index of the largest grid excess ln|W(jw_k)| - ln r_k of theta.
+Index worst_point(const Problem& problem, const Layout& layout, const std::vector<double>& theta,
+                  double& log_excess) {
+  std::vector<double> F(static_cast<std::size_t>(problem.w.size()));
+  log_magnitude(layout, theta.data(), problem.w, F.data(), nullptr, 0);
+  Index worst = 0;
+  log_excess = -HUGE_VAL;
+  for (Index k = 0; k < problem.w.size(); ++k) {
+    const double e = F[static_cast<std::size_t>(k)] - problem.log_r(k);
+    if (e > log_excess) log_excess = e, worst = k;
+  }
+  return worst;
+}
+
+// The fit of one order from every start: the convex start (Ipopt), the neutral start, the
+// resonance start, and with the fits of lower orders (automatic order) the warm start from
+// order n - 1 (a cancelling pair added) and the notch start from order n - 2; each polished
+// (NLopt) and certified, the smallest certified max excess kept. Order n - 1's certified weight
+// itself (with the cancelling pair: the same W, so the same certificate) is a candidate too, so
+// the certified max excess never grows with the order.
 OrderFit fit_order(const Problem& problem, const Vector& w, const Vector& radius, int order,
-                   const W1FitOptions& options, const OrderFit* previous) {
+                   const W1FitOptions& options, const std::vector<OrderFit>& lower) {
   const auto start_time = std::chrono::steady_clock::now();
   OrderFit fit;
   fit.layout = make_layout(order, order - options.relative_degree);
   fit.row.order = order;
   fit.row.start_status = "not run";
   fit.row.polish_status = "not run";
-  std::vector<double> theta;
+  const OrderFit* previous = nullptr;
+  const OrderFit* two_below = nullptr;
+  for (const OrderFit& f : lower) {
+    if (f.layout.poles() + 1 == order && f.layout.zeros() + 1 == fit.layout.zeros()) previous = &f;
+    if (f.layout.poles() + 2 == order && f.layout.zeros() + 2 == fit.layout.zeros() &&
+        f.layout.zero_reals == fit.layout.zero_reals && f.layout.pole_reals == fit.layout.pole_reals)
+      two_below = &f;
+  }
+  struct Start {
+    std::string name;
+    std::vector<double> theta;
+  };
+  std::vector<Start> starts;
   if (order == 0) {
-    theta = {0.0};
+    starts.push_back({"constant", {0.0}});
     fit.row.start_status = "closed form (constant weight)";
   } else {
     if (options.optimizer != W1Optimizer::kNlopt) {
       StartResult start = ipopt_start(problem, fit.layout, options.max_start_iterations,
                                       options.max_start_points, options.scaled_start);
       fit.row.start_status = start.status;
-      theta = std::move(start.theta);
+      if (!start.theta.empty()) starts.push_back({"convex start", std::move(start.theta)});
     }
-    const bool have_start = !theta.empty();
-    if (!have_start) theta = neutral_start(problem, fit.layout);
-    clamp_to_bounds(fit.layout, problem, theta);
-    double best_excess = normalize_gain(fit.layout, problem, theta);
-    if (options.optimizer != W1Optimizer::kIpopt) {
-      // Polish the start; with kBoth also the neutral start (NLopt costs milliseconds, and the
-      // two local minima differ on resonant radii). Keep the smallest max excess.
-      std::vector<std::vector<double>> starts{theta};
-      if (have_start) {
-        // Exactly the kNlopt start (clamped, gain normalized): SLSQP is sensitive enough to its
-        // starting point that an un-normalized copy polished to a different (worse) minimum.
-        std::vector<double> neutral = neutral_start(problem, fit.layout);
-        clamp_to_bounds(fit.layout, problem, neutral);
-        normalize_gain(fit.layout, problem, neutral);
-        starts.push_back(std::move(neutral));
-      }
-      if (previous != nullptr && previous->layout.poles() + 1 == order &&
-          previous->layout.zeros() + 1 == fit.layout.zeros()) {
+    if (options.optimizer != W1Optimizer::kIpopt || starts.empty()) {
+      starts.push_back({"neutral start", neutral_start(problem, fit.layout)});
+      starts.push_back({"resonance start", resonance_start(problem, fit.layout)});
+      if (previous != nullptr) {
         std::vector<double> warm = extend_by_one(previous->theta, previous->layout, fit.layout);
         warm[0] -= previous->gain_raise_db / kDbPerNeper;  // polish from the un-raised weight
-        starts.push_back(std::move(warm));
+        starts.push_back({"previous order", std::move(warm)});
       }
-      bool improved = false;
-      std::string statuses;
-      for (std::vector<double>& polished : starts) {
-        clamp_to_bounds(fit.layout, problem, polished);
-        const std::string status =
-            polish(problem, fit.layout, options.max_polish_evaluations, polished);
-        const std::size_t index = static_cast<std::size_t>(&polished - starts.data());
-        static constexpr const char* kNames[] = {"", "; neutral start: ", "; previous order: "};
-        statuses += (have_start || index == 0 ? kNames[index] : kNames[index + 1]) + status;
-        clamp_to_bounds(fit.layout, problem, polished);
-        const double excess = normalize_gain(fit.layout, problem, polished);
-        if (std::isfinite(excess) && excess <= best_excess) {
-          theta = polished;
-          best_excess = excess;
-          improved = true;
-        }
+      if (two_below != nullptr) {
+        double log_excess = 0.0;
+        const Index at = worst_point(problem, two_below->layout, two_below->theta, log_excess);
+        starts.push_back({"notch on order " + std::to_string(order - 2),
+                          notch_start(problem, two_below->theta, two_below->layout, log_excess, at)});
       }
-      fit.row.polish_status = statuses + (improved ? "" : " (start kept: no improvement)");
     }
   }
-  normalize_gain(fit.layout, problem, theta);
-
-  // Certificate; on failure raise the gain by the missing margin (plus a growing safety).
-  detail::PowerSpectrum spectrum = physical_spectrum(problem, fit.layout, theta);
-  fit.certificate = detail::certify_power_spectrum(spectrum, w, radius);
-  for (int attempt = 0; attempt < 8 && !fit.certificate.certified; ++attempt) {
-    const double raise_db =
-        std::max(0.0, -fit.certificate.min_margin_db) + kSafetyDb * std::pow(4.0, attempt);
-    theta[0] += raise_db / kDbPerNeper;
-    spectrum.log_gain2 += raise_db / kDbPerNeper2;
-    fit.gain_raise_db += raise_db;
-    fit.certificate = detail::certify_power_spectrum(spectrum, w, radius);
+  const bool run_polish = order > 0 && options.optimizer != W1Optimizer::kIpopt;
+  Candidate best;
+  bool have_best = false;
+  std::string statuses, chosen = "none";
+  for (Start& start : starts) {
+    clamp_to_bounds(fit.layout, problem, start.theta);
+    normalize_gain(fit.layout, problem, start.theta);
+    if (run_polish) {
+      const std::string status =
+          polish(problem, fit.layout, options.max_polish_evaluations, start.theta);
+      statuses += (statuses.empty() ? "" : "; ") + start.name + ": " + status;
+      clamp_to_bounds(fit.layout, problem, start.theta);
+      normalize_gain(fit.layout, problem, start.theta);
+    }
+    Candidate c = certify_candidate(problem, fit.layout, start.theta, w, radius);
+    if (!have_best || rank(c) < rank(best)) {
+      best = std::move(c);
+      have_best = true;
+      chosen = start.name;
+    }
   }
-  fit.theta = std::move(theta);
+  if (previous != nullptr) {
+    // Order n - 1's certified weight, exactly (see above).
+    Candidate kept = certify_candidate(
+        problem, fit.layout, extend_by_one(previous->theta, previous->layout, fit.layout), w, radius);
+    kept.gain_raise_db += previous->gain_raise_db;
+    if (rank(kept) < rank(best)) {
+      best = std::move(kept);
+      chosen = "order " + std::to_string(order - 1) + " kept";
+    }
+  }
+  if (run_polish) fit.row.polish_status = statuses + " (kept: " + chosen + ")";
+  fit.theta = std::move(best.theta);
+  fit.certificate = std::move(best.certificate);
+  fit.gain_raise_db = best.gain_raise_db;
   fit.row.min_margin_db = fit.certificate.min_margin_db;
   fit.row.max_excess_db = fit.certificate.max_excess_db;
   fit.row.max_envelope_excess_db = fit.certificate.max_envelope_excess_db;
@@ -187,32 +250,43 @@ W1FitResult fit_uncertainty_weight(const Vector& w, const Vector& radius,
   }
 
   std::vector<OrderFit> fits;
-  fits.reserve(static_cast<std::size_t>(options.max_order) + 1);  // fit_order keeps &fits.back()
   int chosen = -1;
+  const auto report = [&](const OrderFit& f) {
+    if (options.on_order) options.on_order(f.row);
+  };
   if (options.order >= 0) {
-    fits.push_back(fit_order(problem, w, radius, options.order, options, nullptr));
+    fits.push_back(fit_order(problem, w, radius, options.order, options, fits));
+    report(fits.back());
     chosen = 0;
   } else {
+    const double lower_bound_db = detail::excess_lower_bound_db(radius);
     for (int order = options.relative_degree; order <= options.max_order; ++order) {
-      fits.push_back(
-          fit_order(problem, w, radius, order, options, fits.empty() ? nullptr : &fits.back()));
+      fits.push_back(fit_order(problem, w, radius, order, options, fits));
+      report(fits.back());
       const OrderFit& f = fits.back();
       if (f.certificate.certified && f.certificate.max_excess_db <= options.target_excess_db) {
         chosen = static_cast<int>(fits.size()) - 1;
         break;
       }
+      // No order can go below the radius's own jumps: stop once there.
+      if (f.certificate.certified &&
+          f.certificate.max_excess_db <= lower_bound_db + kOrderToleranceDb)
+        break;
     }
   }
   W1FitResult result;
   result.optimizer = options.optimizer;
   bool target_met = chosen >= 0;
-  if (chosen < 0) {  // smallest certified max excess
-    for (std::size_t i = 0; i < fits.size(); ++i) {
-      if (!fits[i].certificate.certified) continue;
-      if (chosen < 0 || fits[i].certificate.max_excess_db <
-                            fits[static_cast<std::size_t>(chosen)].certificate.max_excess_db)
+  if (chosen < 0) {
+    // The lowest order within kOrderToleranceDb of the smallest certified max excess: a choice
+    // that a last-digit change of the data cannot flip.
+    double smallest = HUGE_VAL;
+    for (const OrderFit& f : fits)
+      if (f.certificate.certified) smallest = std::min(smallest, f.certificate.max_excess_db);
+    for (std::size_t i = 0; i < fits.size() && chosen < 0; ++i)
+      if (fits[i].certificate.certified &&
+          fits[i].certificate.max_excess_db <= smallest + kOrderToleranceDb)
         chosen = static_cast<int>(i);
-    }
   }
   for (const OrderFit& f : fits) result.orders.push_back(f.row);
   if (chosen < 0) chosen = 0;

@@ -64,6 +64,16 @@ std::vector<double> neutral_start(const Problem& problem, const Layout& layout);
 // theta of order n + 1 with the same W as theta of order n (a cancelling pole-zero pair).
 std::vector<double> extend_by_one(const std::vector<double>& theta, const Layout& from,
                                   const Layout& to);
+// theta of order n + 2 from theta of order n (layout from): one zero pair and one pole pair at
+// w_hat(at), zeta_z < zeta_p, i.e. a notch of about half log_excess_at_peak there (the greedy
+// step: order n's largest excess over r is where it needs one more section).
+std::vector<double> notch_start(const Problem& problem, const std::vector<double>& theta,
+                                const Layout& from, double log_excess_at_peak, Index at);
+// From the data: the most prominent peaks of the envelope (as bump sections: a zero pair over
+// a pole pair at the same frequency, zeta_z / zeta_p = the peak's prominence, zeta from its
+// width) and notches of the radius (as notch sections), as many as there are zero/pole pair
+// slots; the remaining sections as in neutral_start.
+std::vector<double> resonance_start(const Problem& problem, const Layout& layout);
 
 // Roots of sum_i c_i xi^i mapped to the LHP spectral factor, appended to out as theta sections.
 void spectral_factor(const Vector& coefficients, int quads, int reals, const Problem& problem,

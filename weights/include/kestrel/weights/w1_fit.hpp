@@ -25,10 +25,18 @@
 // The grid constraints use e_k = max(r_{k-1}, r_k, r_{k+1}) >= c_{k-1}, c_k, so a fit can only fail
 // the certificate inside an interval. The step envelope costs up to one grid step of r in excess
 // (an exact fit of a radius rising 40 dB/decade on 33 points/decade shows 1.2 dB).
-// Automatic order warm-starts the polish of order n + 1 from order n (a cancelling pole-zero pair
-// added), so the polished excess does not grow with the order.
+// Starts of the polish, per order: the convex start, a neutral start, a start from the data's
+// resonances (bump sections at the envelope's prominent peaks, notch sections at the radius's
+// prominent notches), and with automatic order the warm start from order n - 1 (a cancelling
+// pole-zero pair added) and a notch start from order n - 2 (one pole pair and one zero pair at
+// order n - 2's largest excess). Every polished start is certified and the smallest certified
+// max excess kept; order n - 1's certified weight itself is one more candidate, so the certified
+// max excess never grows with the order. Automatic order stops at the first order that meets
+// the target (or reaches the excess lower bound); if none does, it takes the lowest order within
+// 0.05 dB of the smallest max excess, so that a last-digit change of the data cannot flip it.
 #pragma once
 
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
@@ -46,9 +54,12 @@ namespace kestrel::weights {
 enum class W1Optimizer { kIpopt, kNlopt, kBoth };
 std::string_view to_string(W1Optimizer optimizer);
 
+struct W1OrderRow;
+
 struct W1FitOptions {
   // Number of poles n; -1 = automatic: the lowest order in [relative_degree, max_order] whose
-  // certified max excess is <= target_excess_db (else the order with the smallest max excess).
+  // certified max excess is <= target_excess_db (else the lowest order within 0.05 dB of the
+  // smallest max excess).
   int order = -1;
   int max_order = 6;  // in [0, 20]
   // n - (number of zeros) in [0, n]; 0 = biproper (D != 0).
@@ -73,6 +84,8 @@ struct W1FitOptions {
   // interval can fail the certificate. false: against r_k itself (MATLAB fitmagfrd style); the
   // fit then usually fails the step-envelope certificate where r rises and the gain is raised.
   bool envelope_constraints = true;
+  // Called after each order with its row (progress: the CLI prints it once a fit runs over 1 s).
+  std::function<void(const W1OrderRow& row)> on_order;
 };
 
 // Certificate of |W(jw)| >= c_k on [w_k, w_{k+1}], k = 1..K-1, and excess statistics.
