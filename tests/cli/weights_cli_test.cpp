@@ -62,6 +62,24 @@ class WeightsCli : public Cli {
   }
 };
 
+TEST_F(WeightsCli, MissedTargetIsOneLineAndExitZero) {
+  // No order up to 1 gets within 1 dB of the gimbal radius: exit 0, the weight written, the
+  // report's status target_not_reached and one stderr line saying so.
+  const fs::path report = dir_ / "fit.json", weight = dir_ / "w1.json";
+  const RunResult r = run("weights fit" + gimbal_runs(2) + " --nominal " +
+                          model_path("gimbal_nominal.json") +
+                          " --max-order 1 --target-db 1 --optimizer nlopt --out " +
+                          weight.string() + " --report " + report.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(weight));
+  const auto fit = io::parse_json(io::read_file(report));
+  EXPECT_EQ(fit["status"].get<std::string>(), "target_not_reached");
+  const std::string line = "kestrel weights fit: target_not_reached: no order up to 1 reaches";
+  const std::size_t at = r.err.find(line);
+  ASSERT_NE(at, std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find(line, at + 1), std::string::npos) << "printed twice: " << r.err;
+}
+
 TEST_F(WeightsCli, PlotDrawsEveryCurveWithItsPoints) {
   const fs::path plot = dir_ / "w1.svg", report = dir_ / "fit.json", weight = dir_ / "w1.json";
   const RunResult r =

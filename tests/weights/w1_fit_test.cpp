@@ -4,6 +4,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <cmath>
+#include <cstdint>
 #include <functional>
 #include <numbers>
 #include <string>
@@ -288,7 +289,8 @@ TEST(W1Fit, AutomaticOrderPicksLowestAdequate) {
   }
   // Order-0 weight is the constant max r (times the safety margin): excess = max r / min r.
   const double spread = 20.0 * std::log10(r.maxCoeff() / r.minCoeff());
-  EXPECT_NEAR(fit.orders[0].max_excess_db, spread, 1e-4);
+  // (The rows are on the radius rounded up to 1e-4 in ln r: within 0.0009 dB.)
+  EXPECT_NEAR(fit.orders[0].max_excess_db, spread, 1e-3);
 }
 
 TEST(W1Fit, TargetNotReachedReportsBestOrder) {
@@ -302,6 +304,11 @@ TEST(W1Fit, TargetNotReachedReportsBestOrder) {
   EXPECT_TRUE(fit.certified);
   EXPECT_EQ(fit.order, 1);  // order 1 beats the constant
   EXPECT_EQ(fit.orders.size(), 2u);
+  // The report says so (the CLI exits 0 and prints one line with this message).
+  const nlohmann::json j = to_json(fit);
+  EXPECT_EQ(j["status"].get<std::string>(), "target_not_reached");
+  EXPECT_NE(fit.message.find("no order up to 1 reaches max excess <= 2 dB"), std::string::npos)
+      << fit.message;
 }
 
 TEST(W1Fit, StrictlyProperWeight) {
@@ -518,6 +525,87 @@ TEST(W1Fit, JsonReportHasFormatKeys) {
   EXPECT_EQ(j["certified"].get<bool>(), true);
   EXPECT_EQ(j["orders"].size(), fit.orders.size());
   EXPECT_DOUBLE_EQ(j["orders"][0]["max_excess_db"].get<double>(), fit.orders[0].max_excess_db);
+}
+
+// Three lightly damped antiresonance/resonance pairs (zeta 0.02) on 1/(s (s + 10)), 1 Hz .. 5 kHz:
+// a radius with three peaks and three notches, which a low order cannot follow.
+Complex three_modes_delta(double w) {
+  const Complex s = kJ * w;
+  const auto pair = [&](double fz, double fp) {
+    const double wz = 2.0 * kPi * fz, wp = 2.0 * kPi * fp, zeta = 0.02;
+    return (s * s / (wz * wz) + 2.0 * zeta * s / wz + 1.0) /
+           (s * s / (wp * wp) + 2.0 * zeta * s / wp + 1.0);
+  };
+  return 1.0 / (s * (s + 10.0)) * (pair(40, 55) * pair(250, 320) * pair(1100, 1400) - 1.0);
+}
+
+W1FitOptions resonant_search_options() {
+  W1FitOptions options;
+  options.max_order = 8;
+  options.target_excess_db = 0.5;  // below what any order reaches here: every order is tried
+  options.optimizer = W1Optimizer::kNlopt;
+  return options;
+}
+
+TEST(W1Fit, MoreOrderNeverGivesMoreExcess) {
+  // Order n + 1 keeps order n's certified weight as a candidate (a cancelling pair added), so
+  // the certified max excess is non-increasing in the order; the resonance and notch starts make
+  // it fall where a section can follow one more peak or notch.
+  const Vector w = log_grid(2.0 * kPi * 1.0, 2.0 * kPi * 5000.0, 150);
+  const Vector r = magnitudes(three_modes_delta, w);
+  const W1FitResult fit = fit_uncertainty_weight(w, r, resonant_search_options());
+  ASSERT_TRUE(fit.certified) << fit.message;
+  EXPECT_EQ(fit.status, W1FitStatus::kTargetNotReached);
+  ASSERT_EQ(fit.orders.size(), 9u);
+  for (std::size_t i = 0; i + 1 < fit.orders.size(); ++i) {
+    EXPECT_TRUE(fit.orders[i].certified);
+    EXPECT_LE(fit.orders[i + 1].max_excess_db, fit.orders[i].max_excess_db + 1e-9)
+        << "order " << fit.orders[i + 1].order << " has more excess than order "
+        << fit.orders[i].order;
+  }
+  // Three peaks and notches: order 8 follows them far better than order 2 (which overbounds
+  // the peaks with a smooth curve).
+  EXPECT_LT(fit.orders[8].max_excess_db, fit.orders[2].max_excess_db - 10.0);
+  // The chosen order is within 0.5 dB of the smallest max excess.
+  double smallest = HUGE_VAL;
+  for (const W1OrderRow& row : fit.orders) smallest = std::min(smallest, row.max_excess_db);
+  EXPECT_LE(fit.max_excess_db, smallest + 0.5);
+  // Certified between the grid points, checked independently (dense LU, 50 points per interval).
+  expect_overbound(fit, w, r);
+  expect_dense_overbound(fit.weight, w, r);
+  expect_stable_minimum_phase(fit.weight);
+}
+
+TEST(W1Fit, ChosenOrderIsReproducibleUnderTinyPerturbations) {
+  // The data rounded in its last digits (1e-9 relative, fixed seed): the same order, and the same
+  // max excess within the order tolerance.
+  const Vector w = log_grid(2.0 * kPi * 1.0, 2.0 * kPi * 5000.0, 150);
+  const Vector r = magnitudes(three_modes_delta, w);
+  const W1FitResult fit = fit_uncertainty_weight(w, r, resonant_search_options());
+  Vector perturbed = r;
+  std::uint64_t state = 23;
+  for (Index k = 0; k < r.size(); ++k) {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    const double u = static_cast<double>(state >> 11) * 0x1.0p-53 * 2.0 - 1.0;
+    perturbed(k) *= 1.0 + 1e-9 * u;
+  }
+  ASSERT_NE((perturbed - r).cwiseAbs().maxCoeff(), 0.0);
+  const W1FitResult again = fit_uncertainty_weight(w, perturbed, resonant_search_options());
+  EXPECT_EQ(again.order, fit.order);
+  EXPECT_NEAR(again.max_excess_db, fit.max_excess_db, 0.5);
+  EXPECT_TRUE(again.certified);
+}
+
+TEST(W1Fit, ProgressIsReportedPerOrder) {
+  const Vector w = log_grid(0.01, 1e4, 100);
+  const Vector r = magnitudes(second_order_weight, w);
+  W1FitOptions options;
+  options.target_excess_db = 2.0;
+  std::vector<int> seen;
+  options.on_order = [&](const W1OrderRow& row) { seen.push_back(row.order); };
+  const W1FitResult fit = fit_uncertainty_weight(w, r, options);
+  ASSERT_EQ(seen.size(), fit.orders.size());
+  for (std::size_t i = 0; i < seen.size(); ++i) EXPECT_EQ(seen[i], fit.orders[i].order);
 }
 
 }  // namespace

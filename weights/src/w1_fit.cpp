@@ -16,9 +16,17 @@ namespace {
 
 using namespace w1;
 
-// Orders whose certified max excess differ by less than this are equally good (the lower one is
-// chosen): well above the run-to-run scatter of the polish under a 1e-9 change of the data.
-constexpr double kOrderToleranceDb = 0.05;
+// Orders whose certified max and mean excess are both within this of the best are equally good
+// (the lowest one is chosen). It must exceed the scatter of the polish's local minima under a
+// 1e-9 change of the data: on the bundled gimbal radius (0.1 Hz - 5 kHz) order 8 gave 12.92 dB or
+// 12.78 dB. The mean keeps a low order that only matches the max (pinned at a jump of the
+// radius) from winning over a much tighter one: the dual-stage gimbal fit, order 1 at 6.46 dB
+// max / 4.34 dB mean against order 2 at 6.17 / 1.22.
+constexpr double kOrderToleranceDb = 0.5;
+// Grid (in ln r) the radius is rounded up to before the search (fit_uncertainty_weight).
+constexpr double kRadiusQuantum = 1e-4;
+// The search stops once an order is this close to the excess lower bound.
+constexpr double kLowerBoundReachedDb = 0.05;
 
 struct OrderFit {
   Layout layout;
@@ -224,11 +232,20 @@ std::string_view to_string(W1FitStatus status) {
   return "unknown";
 }
 
-W1FitResult fit_uncertainty_weight(const Vector& w, const Vector& radius,
+W1FitResult fit_uncertainty_weight(const Vector& w, const Vector& measured_radius,
                                    const W1FitOptions& options) {
-  detail::validate_grid(w, radius);
+  detail::validate_grid(w, measured_radius);
   validate_options(options);
   const auto start_time = std::chrono::steady_clock::now();
+  // The search runs on the radius rounded up to a grid of 1e-4 in ln r (< 0.0009 dB higher): a
+  // change of the data in its last digits (1e-9 relative) then leaves the input of every
+  // optimizer, and so the chosen order, the same unless a point sits within 1e-9 of a grid line
+  // (probability 1e-5 per point), where the polish's local minima would otherwise scatter by up
+  // to 2 dB (measured on data/frf/voice-coil). The chosen weight, which overbounds the rounded
+  // radius, is certified at the end against the measured one.
+  Vector radius(measured_radius.size());
+  for (Index k = 0; k < radius.size(); ++k)
+    radius(k) = std::exp(std::ceil(std::log(measured_radius(k)) / kRadiusQuantum) * kRadiusQuantum);
 
   Problem problem;
   const Index count = w.size();
@@ -270,7 +287,7 @@ W1FitResult fit_uncertainty_weight(const Vector& w, const Vector& radius,
       }
       // No order can go below the radius's own jumps: stop once there.
       if (f.certificate.certified &&
-          f.certificate.max_excess_db <= lower_bound_db + kOrderToleranceDb)
+          f.certificate.max_excess_db <= lower_bound_db + kLowerBoundReachedDb)
         break;
     }
   }
@@ -278,11 +295,20 @@ W1FitResult fit_uncertainty_weight(const Vector& w, const Vector& radius,
   result.optimizer = options.optimizer;
   bool target_met = chosen >= 0;
   if (chosen < 0) {
-    // The lowest order within kOrderToleranceDb of the smallest certified max excess: a choice
-    // that a last-digit change of the data cannot flip.
-    double smallest = HUGE_VAL;
-    for (const OrderFit& f : fits)
-      if (f.certificate.certified) smallest = std::min(smallest, f.certificate.max_excess_db);
+    // The lowest order within kOrderToleranceDb of the smallest certified max excess and of the
+    // smallest mean excess: a choice that a last-digit change of the data cannot flip.
+    double smallest = HUGE_VAL, smallest_mean = HUGE_VAL;
+    for (const OrderFit& f : fits) {
+      if (!f.certificate.certified) continue;
+      smallest = std::min(smallest, f.certificate.max_excess_db);
+      smallest_mean = std::min(smallest_mean, f.certificate.mean_excess_db);
+    }
+    for (std::size_t i = 0; i < fits.size() && chosen < 0; ++i)
+      if (fits[i].certificate.certified &&
+          fits[i].certificate.max_excess_db <= smallest + kOrderToleranceDb &&
+          fits[i].certificate.mean_excess_db <= smallest_mean + kOrderToleranceDb)
+        chosen = static_cast<int>(i);
+    // None within both (the best max and the best mean at different orders): the max alone.
     for (std::size_t i = 0; i < fits.size() && chosen < 0; ++i)
       if (fits[i].certificate.certified &&
           fits[i].certificate.max_excess_db <= smallest + kOrderToleranceDb)
@@ -290,7 +316,14 @@ W1FitResult fit_uncertainty_weight(const Vector& w, const Vector& radius,
   }
   for (const OrderFit& f : fits) result.orders.push_back(f.row);
   if (chosen < 0) chosen = 0;
-  const OrderFit& best = fits[static_cast<std::size_t>(chosen)];
+  OrderFit best = fits[static_cast<std::size_t>(chosen)];
+  // The certificate against the measured radius (<= the rounded one: it holds whenever the
+  // search's did; the gain raise is there for the rounding of the test itself).
+  Candidate measured =
+      certify_candidate(problem, best.layout, best.theta, w, measured_radius);
+  best.theta = std::move(measured.theta);
+  best.certificate = std::move(measured.certificate);
+  best.gain_raise_db += measured.gain_raise_db;
   result.weight = realize(problem, best.layout, best.theta, result.poles, result.zeros);
   result.order = best.row.order;
   result.min_margin_db = best.certificate.min_margin_db;

@@ -32,8 +32,9 @@
 // order n - 2's largest excess). Every polished start is certified and the smallest certified
 // max excess kept; order n - 1's certified weight itself is one more candidate, so the certified
 // max excess never grows with the order. Automatic order stops at the first order that meets
-// the target (or reaches the excess lower bound); if none does, it takes the lowest order within
-// 0.05 dB of the smallest max excess, so that a last-digit change of the data cannot flip it.
+// the target (or comes within 0.05 dB of the excess lower bound); if none does, it takes the
+// lowest order within 0.5 dB of both the smallest max excess and the smallest mean excess (else
+// of the max alone), so that a last-digit change of the data cannot flip it.
 #pragma once
 
 #include <functional>
@@ -58,8 +59,8 @@ struct W1OrderRow;
 
 struct W1FitOptions {
   // Number of poles n; -1 = automatic: the lowest order in [relative_degree, max_order] whose
-  // certified max excess is <= target_excess_db (else the lowest order within 0.05 dB of the
-  // smallest max excess).
+  // certified max excess is <= target_excess_db (else the lowest order within 0.5 dB of the
+  // smallest max and mean excess, see above).
   int order = -1;
   int max_order = 6;  // in [0, 20]
   // n - (number of zeros) in [0, n]; 0 = biproper (D != 0).
@@ -112,7 +113,9 @@ struct WeightCertificate {
   std::string message;
 };
 
-// One row of the per-order table.
+// One row of the per-order table. The search runs on the radius rounded up to a grid of 1e-4 in
+// ln r (see fit_uncertainty_weight), so a row's figures may differ from the measured radius's by
+// up to 0.0009 dB; the result's own figures are the certificate against the measured radius.
 struct W1OrderRow {
   int order = 0;
   double min_margin_db = 0.0;
