@@ -195,7 +195,7 @@ TEST(DualStageDesign, SlowSampleTimeIsNamed) {
 }
 
 // The bundled default: W1 fitted to the bundled FRFs (fit target = running maximum of the
-// radius), rho = (4, 37). One shared run.
+// radius), rho = (7.7, 34.6). One shared run.
 const DesignReport& bundled_report() {
   static const DesignReport report = design_dualstage(
       read_config(std::string(KESTREL_SOURCE_DIR) + "/data/dualstage/default.json"));
@@ -290,15 +290,15 @@ TEST(DualStageDesign, FittingTheRadiusItselfLeavesTheCoarseLoopUnpenalized) {
 
 TEST(DualStageConfig, BundledConfigurations) {
   // reconstruction.json is exactly the section 7 design (the code defaults with the biquads);
-  // default.json the code defaults with fixed rho = (4, 37) and the measured-FRF fit.
+  // default.json the code defaults with fixed rho = (7.7, 34.6) and the measured-FRF fit.
   const std::string dir = std::string(KESTREL_SOURCE_DIR) + "/data/dualstage/";
   EXPECT_EQ(config_to_json(read_config(dir + "reconstruction.json")),
             config_to_json(biquad_config()));
   const DesignConfig bundled = read_config(dir + "default.json");
   DesignConfig expected = default_config(KESTREL_SOURCE_DIR);
   expected.weights.auto_rho = false;
-  expected.weights.rho_gimbal = 4.0;
-  expected.weights.rho_lens = 37.0;
+  expected.weights.rho_gimbal = 7.7;
+  expected.weights.rho_lens = 34.6;
   // The lens parameters adapt at theta_y2's normalized rate Gamma / theta0^2 = 1e7 / 16.
   expected.adaptation.gains[kThetaF1] = 4.9e17;
   expected.adaptation.gains[kThetaF2] = 1.1e12;
@@ -331,6 +331,45 @@ TEST(DualStageConfig, JsonRoundTripKeepsEveryField) {
   ASSERT_EQ(back.weights.gimbal_frf.size(), 4u);
 }
 
+TEST(DualStageConfig, PerStageFitSettingsOverrideTheSharedOnes) {
+  // weights.lens_fit replaces only the keys it gives, for the lens only; the shared keys stay
+  // the default of both stages (and of the keys a stage section leaves out).
+  nlohmann::json document = config_to_json(default_config(KESTREL_SOURCE_DIR));
+  document.merge_patch(nlohmann::json::parse(
+      R"({"weights": {"max_order": 5, "lens_fit": {"max_order": 2, "fit_max_hz": 3000,
+          "target_excess_db": 4}, "gimbal_fit": {"max_zero_hz": 900}}})"));
+  const DesignConfig config = config_from_json(document, "/");
+  const StageFitSettings gimbal = stage_fit_settings(config.weights, config.weights.gimbal_fit);
+  const StageFitSettings lens = stage_fit_settings(config.weights, config.weights.lens_fit);
+  EXPECT_EQ(gimbal.max_order, 5);
+  EXPECT_DOUBLE_EQ(gimbal.fit_max_hz, 5000.0);
+  EXPECT_DOUBLE_EQ(gimbal.max_zero_hz, 900.0);
+  EXPECT_DOUBLE_EQ(gimbal.target_excess_db, 6.0);
+  EXPECT_EQ(lens.max_order, 2);
+  EXPECT_DOUBLE_EQ(lens.fit_max_hz, 3000.0);
+  EXPECT_DOUBLE_EQ(lens.fit_min_hz, 3.0);
+  EXPECT_DOUBLE_EQ(lens.max_zero_hz, 1350.0);
+  EXPECT_DOUBLE_EQ(lens.target_excess_db, 4.0);
+  // Written back only where given, and read back the same.
+  const nlohmann::json written = config_to_json(config);
+  EXPECT_EQ(written["weights"]["lens_fit"].size(), 3u);
+  EXPECT_EQ(config_to_json(config_from_json(written, "/")), written);
+  EXPECT_FALSE(config_to_json(default_config(KESTREL_SOURCE_DIR))["weights"].contains("lens_fit"));
+
+  // The design uses them: a lens weight of order 0 (a constant) with the gimbal's left alone.
+  DesignConfig constant_lens = default_config(KESTREL_SOURCE_DIR);
+  constant_lens.weights.auto_rho = false;
+  constant_lens.weights.rho_gimbal = 7.7;
+  constant_lens.weights.rho_lens = 34.6;
+  constant_lens.weights.lens_fit.max_order = 0;
+  const DesignReport report = design_dualstage(constant_lens);
+  ASSERT_TRUE(report.lens_weight.fit.has_value());
+  EXPECT_EQ(report.lens_weight.fit->order, 0);
+  EXPECT_EQ(report.lens_weight.weight.num_states(), 0);
+  ASSERT_TRUE(report.gimbal_weight.fit.has_value());
+  EXPECT_EQ(report.gimbal_weight.fit->order, bundled_report().gimbal_weight.fit->order);
+}
+
 void expect_config_error(const std::string& patch, const std::string& expected) {
   nlohmann::json document = config_to_json(default_config(KESTREL_SOURCE_DIR));
   document.merge_patch(nlohmann::json::parse(patch));
@@ -349,6 +388,14 @@ TEST(DualStageConfig, BadFieldsAreNamed) {
                       "plant.lens.damping: expected a number");
   expect_config_error(R"({"weights": {"source": "guess"}})", "weights.source");
   expect_config_error(R"({"weights": {"fit_max_hz": 1.0}})", "weights.fit_max_hz");
+  expect_config_error(R"({"weights": {"lens_fit": {"max_order": 30}}})",
+                      "weights.lens_fit.max_order: expected 0..20, got 30");
+  expect_config_error(R"({"weights": {"gimbal_fit": {"fit_max_hz": 2.0}}})",
+                      "weights.gimbal_fit.fit_max_hz: expected above fit_min_hz");
+  expect_config_error(R"({"weights": {"gimbal_fit": {"max_ordr": 3}}})",
+                      "weights.gimbal_fit.max_ordr");
+  expect_config_error(R"({"weights": {"lens_fit": {"target_excess_db": "tight"}}})",
+                      "weights.lens_fit.target_excess_db: expected a number");
   expect_config_error(R"({"weights": {"rho_lens": "big"}})", "weights.rho_lens");
   expect_config_error(R"({"weights": {"fit_target": "envelope"}})", "weights.fit_target");
   expect_config_error(R"({"performance": {"peak_sensitivity": 0.5}})",
@@ -387,7 +434,7 @@ TEST(DualStageConfig, YamlAndTomlReadLikeJson) {
   const std::string yaml = "weights:\n  source: measured_frf\n  gimbal_frf: [" + gimbal +
                            "]\n  lens_frf: [" + lens +
                            "]\n  fit_min_hz: 3\n  fit_max_hz: 5000\n  fit_target: running_max\n"
-                           "  rho_gimbal: 4.0\n  rho_lens: 37\nperformance:\n"
+                           "  rho_gimbal: 7.7\n  rho_lens: 34.6\nperformance:\n"
                            "  peak_sensitivity: 1.5\n  bandwidth: 50.24\n  dc_sensitivity: 0.01\n"
                            "synthesis: {suboptimality: 1.0, relative_tolerance: 1e-6}\n"
                            "controller:\n  sample_time: 0.0001\nadaptation:\n  gains:\n"
@@ -396,7 +443,7 @@ TEST(DualStageConfig, YamlAndTomlReadLikeJson) {
   const std::string toml =
       "[weights]\nsource = \"measured_frf\"\ngimbal_frf = [" + gimbal + "]\nlens_frf = [" + lens +
       "]\nfit_min_hz = 3.0\nfit_max_hz = 5000.0\nfit_target = \"running_max\"\n"
-      "rho_gimbal = 4.0\nrho_lens = 37.0\n[performance]\n"
+      "rho_gimbal = 7.7\nrho_lens = 34.6\n[performance]\n"
       "peak_sensitivity = 1.5\nbandwidth = 50.24\ndc_sensitivity = 0.01\n"
       "[synthesis]\nsuboptimality = 1.0\nrelative_tolerance = 1e-6\n"
       "[controller]\nsample_time = 1e-4\n[adaptation.gains]\n"

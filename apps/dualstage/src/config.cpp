@@ -245,20 +245,40 @@ void validate(const AdaptationSettings& a) {
   require_positive(a.sign_regularization, "adaptation.sign_regularization", "rad/s");
 }
 
+namespace {
+
+// One stage's resolved fit settings; a message names the key that set the value (the stage's
+// override, or the shared weights.<key>).
+void validate_stage_fit(const WeightConfig& w, const StageFitOverrides& stage, const char* name) {
+  const StageFitSettings s = stage_fit_settings(w, stage);
+  const auto key = [&](bool overridden, const char* field) {
+    return (overridden ? std::string("weights.") + name + "_fit." : std::string("weights.")) +
+           field;
+  };
+  if (s.max_order < 0 || s.max_order > 20)
+    throw InvalidInput(key(stage.max_order.has_value(), "max_order") + ": expected 0..20, got " +
+                       std::to_string(s.max_order));
+  require_positive(s.target_excess_db, key(stage.target_excess_db.has_value(), "target_excess_db"),
+                   "dB");
+  require_positive(s.fit_min_hz, key(stage.fit_min_hz.has_value(), "fit_min_hz"), "Hz");
+  require_positive(s.max_zero_hz, key(stage.max_zero_hz.has_value(), "max_zero_hz"), "Hz");
+  if (!(s.fit_max_hz > s.fit_min_hz))
+    throw InvalidInput(key(stage.fit_max_hz.has_value() || stage.fit_min_hz.has_value(),
+                           "fit_max_hz") +
+                       ": expected above fit_min_hz = " + std::to_string(s.fit_min_hz) +
+                       " Hz, got " + std::to_string(s.fit_max_hz));
+}
+
+}  // namespace
+
 void validate(const DesignConfig& config) {
   validate(config.nominal);
   const WeightConfig& w = config.weights;
   if (w.source == WeightSource::measured_frf) {
     if (w.gimbal_frf.empty() || w.lens_frf.empty())
       throw InvalidInput("weights: measured_frf needs gimbal_frf and lens_frf file lists");
-    if (w.max_order < 0 || w.max_order > 20)
-      throw InvalidInput("weights.max_order: expected 0..20, got " + std::to_string(w.max_order));
-    require_positive(w.target_excess_db, "weights.target_excess_db", "dB");
-    require_positive(w.fit_min_hz, "weights.fit_min_hz", "Hz");
-    require_positive(w.max_zero_hz, "weights.max_zero_hz", "Hz");
-    if (!(w.fit_max_hz > w.fit_min_hz))
-      throw InvalidInput("weights.fit_max_hz: expected above fit_min_hz = " +
-                         std::to_string(w.fit_min_hz) + " Hz, got " + std::to_string(w.fit_max_hz));
+    validate_stage_fit(w, w.gimbal_fit, "gimbal");
+    validate_stage_fit(w, w.lens_fit, "lens");
   } else {
     for (const auto& [name, b] : {std::pair{"weights.gimbal_biquad", w.gimbal_biquad},
                                   std::pair{"weights.lens_biquad", w.lens_biquad}}) {
@@ -327,8 +347,9 @@ DesignConfig config_from_json(const json& document, const std::filesystem::path&
   const json& weights = section(document, "weights", "");
   reject_unknown(weights,
                  {"source", "gimbal_frf", "lens_frf", "fit_min_hz", "fit_max_hz", "max_order",
-                  "max_zero_hz", "target_excess_db", "fit_target", "gimbal_biquad", "lens_biquad",
-                  "rho_gimbal", "rho_lens", "coarse_bandwidth_hz", "overall_bandwidth_hz"},
+                  "max_zero_hz", "target_excess_db", "fit_target", "gimbal_fit", "lens_fit",
+                  "gimbal_biquad", "lens_biquad", "rho_gimbal", "rho_lens", "coarse_bandwidth_hz",
+                  "overall_bandwidth_hz"},
                  "weights.");
   WeightConfig& w = config.weights;
   if (weights.contains("source")) {
@@ -360,6 +381,24 @@ DesignConfig config_from_json(const json& document, const std::filesystem::path&
       throw InvalidInput("weights.fit_target: expected \"running_max\" or \"radius\", got " +
                          describe(target));
     }
+  }
+  for (const auto& [key, stage] :
+       {std::pair{"gimbal_fit", &w.gimbal_fit}, std::pair{"lens_fit", &w.lens_fit}}) {
+    const json& f = section(weights, key, "weights.");
+    const std::string fp = std::string("weights.") + key + ".";
+    reject_unknown(f, {"fit_min_hz", "fit_max_hz", "max_order", "max_zero_hz", "target_excess_db"},
+                   fp);
+    const auto read_optional = [&](const char* field, auto& target) {
+      if (!f.contains(field)) return;
+      typename std::remove_reference_t<decltype(target)>::value_type value{};
+      read(f, field, value, fp);
+      target = value;
+    };
+    read_optional("fit_min_hz", stage->fit_min_hz);
+    read_optional("fit_max_hz", stage->fit_max_hz);
+    read_optional("max_order", stage->max_order);
+    read_optional("max_zero_hz", stage->max_zero_hz);
+    read_optional("target_excess_db", stage->target_excess_db);
   }
   for (const auto& [key, biquad] :
        {std::pair{"gimbal_biquad", &w.gimbal_biquad}, std::pair{"lens_biquad", &w.lens_biquad}}) {
@@ -420,6 +459,16 @@ DesignConfig read_config(const std::filesystem::path& path) {
   }
 }
 
+StageFitSettings stage_fit_settings(const WeightConfig& weights, const StageFitOverrides& stage) {
+  StageFitSettings s;
+  s.fit_min_hz = stage.fit_min_hz.value_or(weights.fit_min_hz);
+  s.fit_max_hz = stage.fit_max_hz.value_or(weights.fit_max_hz);
+  s.max_order = stage.max_order.value_or(weights.max_order);
+  s.max_zero_hz = stage.max_zero_hz.value_or(weights.max_zero_hz);
+  s.target_excess_db = stage.target_excess_db.value_or(weights.target_excess_db);
+  return s;
+}
+
 json config_to_json(const DesignConfig& config) {
   const WeightConfig& w = config.weights;
   auto paths = [](const std::vector<std::filesystem::path>& list) {
@@ -460,6 +509,18 @@ json config_to_json(const DesignConfig& config) {
       {"rho_lens", w.auto_rho ? json("auto") : json(w.rho_lens)},
       {"coarse_bandwidth_hz", w.coarse_bandwidth_hz},
       {"overall_bandwidth_hz", w.overall_bandwidth_hz}};
+  // Per-stage fit settings only where given (a configuration without them prints as before).
+  auto overrides = [](const StageFitOverrides& o) {
+    json out = json::object();
+    if (o.fit_min_hz) out["fit_min_hz"] = *o.fit_min_hz;
+    if (o.fit_max_hz) out["fit_max_hz"] = *o.fit_max_hz;
+    if (o.max_order) out["max_order"] = *o.max_order;
+    if (o.max_zero_hz) out["max_zero_hz"] = *o.max_zero_hz;
+    if (o.target_excess_db) out["target_excess_db"] = *o.target_excess_db;
+    return out;
+  };
+  if (!w.gimbal_fit.empty()) out["weights"]["gimbal_fit"] = overrides(w.gimbal_fit);
+  if (!w.lens_fit.empty()) out["weights"]["lens_fit"] = overrides(w.lens_fit);
   out["performance"] = {{"peak_sensitivity", config.performance.peak_sensitivity},
                         {"bandwidth", config.performance.bandwidth},
                         {"dc_sensitivity", config.performance.dc_sensitivity}};

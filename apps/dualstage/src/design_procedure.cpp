@@ -160,7 +160,8 @@ lti::StateSpace cap_zero_frequencies(const weights::W1FitResult& fit, double max
 // its certified fit.
 StageWeight fit_stage_weight(const std::vector<lti::FrequencyResponse>& runs,
                              const lti::StateSpace& nominal_channel, double input_gain,
-                             const WeightConfig& config, const char* stage) {
+                             const StageFitSettings& config, FitTarget fit_target,
+                             const char* stage) {
   const weights::UncertaintyRadius radius = weights::uncertainty_radius(runs, nominal_channel);
   if (radius.status != weights::UncertaintyStatus::kOk)
     throw InvalidInput(std::string(stage) + " FRF: " + radius.message);
@@ -187,7 +188,7 @@ StageWeight fit_stage_weight(const std::vector<lti::FrequencyResponse>& runs,
   for (Index k = 0; k < radius.frequencies.size(); ++k)
     result.radius(k) = radius.radius(std::clamp(k, first, last)) / input_gain;
   result.fit_target = result.radius;
-  if (config.fit_target == FitTarget::running_max)
+  if (fit_target == FitTarget::running_max)
     for (Index k = 1; k < result.fit_target.size(); ++k)
       result.fit_target(k) = std::max(result.fit_target(k), result.fit_target(k - 1));
   weights::W1FitOptions options;
@@ -491,10 +492,12 @@ DesignReport design_dualstage(const DesignConfig& config) {
   if (config.weights.source == WeightSource::measured_frf) {
     report.gimbal_weight =
         fit_stage_weight(gimbal_runs, angle_channel(gimbal_nominal_model(config.nominal.gimbal)),
-                         gimbal_gain, config.weights, "gimbal");
+                         gimbal_gain, stage_fit_settings(config.weights, config.weights.gimbal_fit),
+                         config.weights.fit_target, "gimbal");
     report.lens_weight =
         fit_stage_weight(lens_runs, angle_channel(lens_nominal_model(config.nominal.lens)),
-                         lens_gain, config.weights, "lens");
+                         lens_gain, stage_fit_settings(config.weights, config.weights.lens_fit),
+                         config.weights.fit_target, "lens");
   } else {
     report.gimbal_weight.weight = biquad_weight(config.weights.gimbal_biquad);
     report.lens_weight.weight = biquad_weight(config.weights.lens_biquad);

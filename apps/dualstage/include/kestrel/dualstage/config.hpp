@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -37,6 +38,23 @@ struct BiquadWeight {
   double f1_hz = 0.0, zeta1 = 0.0, f2_hz = 0.0, zeta2 = 0.0;
 };
 
+// Per-stage W1 fit settings (weights.gimbal_fit / weights.lens_fit): each key given replaces the
+// shared weights.<key> for that stage only; a key not given keeps the shared value.
+struct StageFitOverrides {
+  std::optional<double> fit_min_hz, fit_max_hz, max_zero_hz, target_excess_db;
+  std::optional<int> max_order;
+  bool empty() const {
+    return !fit_min_hz && !fit_max_hz && !max_zero_hz && !target_excess_db && !max_order;
+  }
+};
+
+// The W1 fit settings one stage uses (stage_fit_settings).
+struct StageFitSettings {
+  double fit_min_hz = 0.0, fit_max_hz = 0.0;
+  int max_order = 0;
+  double max_zero_hz = 0.0, target_excess_db = 0.0;
+};
+
 struct WeightConfig {
   WeightSource source = WeightSource::measured_frf;
   std::vector<std::filesystem::path> gimbal_frf;  // theta/umy [rad/V] runs
@@ -53,6 +71,7 @@ struct WeightConfig {
   double max_zero_hz = 1350.0;
   double target_excess_db = 6.0;
   FitTarget fit_target = FitTarget::running_max;
+  StageFitOverrides gimbal_fit, lens_fit;  // per-stage fit settings over the shared ones above
   BiquadWeight gimbal_biquad{5.12e-5, 270.0, 0.2, 108.0, 0.3};
   BiquadWeight lens_biquad{2.66e-7, 1350.0, 1.0, 540.0, 0.3};
   // rho >= 1 scales each weight (section 4 "design knobs"); auto_rho picks them so that the
@@ -63,6 +82,9 @@ struct WeightConfig {
   double coarse_bandwidth_hz = 25.0;    // target of |theta/yd| (feedback only)
   double overall_bandwidth_hz = 103.0;  // target of |yT/yd|
 };
+
+// The fit settings of one stage: the shared weights.<key> values with the stage's overrides.
+StageFitSettings stage_fit_settings(const WeightConfig& weights, const StageFitOverrides& stage);
 
 // W2 of equation (23), used on both e and ec.
 struct PerformanceConfig {
