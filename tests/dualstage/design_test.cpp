@@ -280,6 +280,10 @@ TEST(DualStageDesign, FittingTheRadiusItselfLeavesTheCoarseLoopUnpenalized) {
       read_config(std::string(KESTREL_SOURCE_DIR) + "/data/dualstage/default.json");
   config.weights.fit_target = FitTarget::radius;
   config.relative_tolerance = 1e-3;
+  // Fitted to the radius, the lens weight puts a loop pole at the zero cap (8.5e3 rad/s), too
+  // fast for 10 kHz (decision 2 of docs/dualstage.md); the point here is the coarse loop, so the
+  // controller runs at 50 kHz.
+  config.control_period = 2e-5;
   const DesignReport tight = design_dualstage(config);
   EXPECT_GT(tight.closed_loop.coarse_bandwidth_hz,
             1.5 * bundled_report().closed_loop.coarse_bandwidth_hz);

@@ -289,8 +289,7 @@ TEST(W1Fit, AutomaticOrderPicksLowestAdequate) {
   }
   // Order-0 weight is the constant max r (times the safety margin): excess = max r / min r.
   const double spread = 20.0 * std::log10(r.maxCoeff() / r.minCoeff());
-  // (The rows are on the radius rounded up to 1e-4 in ln r: within 0.0009 dB.)
-  EXPECT_NEAR(fit.orders[0].max_excess_db, spread, 1e-3);
+  EXPECT_NEAR(fit.orders[0].max_excess_db, spread, 1e-3);  // within the 1e-4 ln-r rounding
 }
 
 TEST(W1Fit, TargetNotReachedReportsBestOrder) {
@@ -559,7 +558,9 @@ TEST(W1Fit, MoreOrderNeverGivesMoreExcess) {
   ASSERT_EQ(fit.orders.size(), 9u);
   for (std::size_t i = 0; i + 1 < fit.orders.size(); ++i) {
     EXPECT_TRUE(fit.orders[i].certified);
-    EXPECT_LE(fit.orders[i + 1].max_excess_db, fit.orders[i].max_excess_db + 1e-9)
+    // (1e-3 dB: the search ranks on the radius rounded up by < 0.0009 dB, the rows are on the
+    // measured one.)
+    EXPECT_LE(fit.orders[i + 1].max_excess_db, fit.orders[i].max_excess_db + 1e-3)
         << "order " << fit.orders[i + 1].order << " has more excess than order "
         << fit.orders[i].order;
   }

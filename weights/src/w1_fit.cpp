@@ -268,7 +268,15 @@ W1FitResult fit_uncertainty_weight(const Vector& w, const Vector& measured_radiu
 
   std::vector<OrderFit> fits;
   int chosen = -1;
-  const auto report = [&](const OrderFit& f) {
+  // Each row's figures against the measured radius (the search ranks on the rounded one).
+  const auto report = [&](OrderFit& f) {
+    const WeightCertificate c = detail::certify_power_spectrum(
+        physical_spectrum(problem, f.layout, f.theta), w, measured_radius);
+    f.row.min_margin_db = c.min_margin_db;
+    f.row.max_excess_db = c.max_excess_db;
+    f.row.max_envelope_excess_db = c.max_envelope_excess_db;
+    f.row.area_db_decade = c.area_db_decade;
+    f.row.certified = c.certified;
     if (options.on_order) options.on_order(f.row);
   };
   if (options.order >= 0) {

@@ -34,7 +34,9 @@
 // max excess never grows with the order. Automatic order stops at the first order that meets
 // the target (or comes within 0.05 dB of the excess lower bound); if none does, it takes the
 // lowest order within 0.5 dB of both the smallest max excess and the smallest mean excess (else
-// of the max alone), so that a last-digit change of the data cannot flip it.
+// of the max alone), so that a last-digit change of the data cannot flip it. The search runs on
+// the radius rounded up to a grid of 1e-4 in ln r (< 0.0009 dB), so that such a change leaves
+// every optimizer's input the same; the result is certified against the measured radius.
 #pragma once
 
 #include <functional>
@@ -113,9 +115,8 @@ struct WeightCertificate {
   std::string message;
 };
 
-// One row of the per-order table. The search runs on the radius rounded up to a grid of 1e-4 in
-// ln r (see fit_uncertainty_weight), so a row's figures may differ from the measured radius's by
-// up to 0.0009 dB; the result's own figures are the certificate against the measured radius.
+// One row of the per-order table: the order's weight certified against the measured radius (the
+// search itself ranks on the radius rounded up to a grid of 1e-4 in ln r, see above).
 struct W1OrderRow {
   int order = 0;
   double min_margin_db = 0.0;
