@@ -61,10 +61,12 @@ void register_identify(CLI::App& app) {
     std::string order = "auto", delay, centre = "mean", direct = "free", out, report;
     int max_order = 20, max_iterations = 100;
     bool no_coherence = false;
+    weights::FrfCsvOptions csv;  // --freq-col ... (add_frf_csv_options)
   };
   auto args = std::make_shared<Args>();
   command->add_option("--frf", args->frf, "measured FRF files (CSV/TSV, UFF 58, .mat); repeat")
       ->required();
+  add_frf_csv_options(*command, args->csv);
   command->add_option("--order", args->order,
                       "number of poles (states), or auto: the smallest order that no order up to "
                       "--max-order improves on by more than 10 % (default auto)");
@@ -97,7 +99,7 @@ void register_identify(CLI::App& app) {
     options.max_iterations = args->max_iterations;
     std::vector<lti::FrequencyResponse> runs;
     for (const auto& path : args->frf) {
-      for (auto& m : weights::read_frf_file(path)) runs.push_back(std::move(m));
+      for (auto& m : weights::read_frf_file(path, args->csv)) runs.push_back(std::move(m));
     }
     if (options.centre_run >= static_cast<int>(runs.size()))
       throw_invalid("--centre", "expected a run index in [0, " + std::to_string(runs.size() - 1) +

@@ -71,6 +71,7 @@ nlohmann::json multiloop_json(const lti::MultiLoopDiskMargin& m, bool grid) {
 struct Args {
   std::string plant, controller, out;
   std::vector<std::string> frf;
+  weights::FrfCsvOptions csv;  // --freq-col ... (add_frf_csv_options)
   double ts = 0.0;
   long delay = 0;
 };
@@ -165,6 +166,7 @@ void register_margins(CLI::App& app) {
       ->required();
   command->add_option("--frf", args->frf,
                       "measured plant FRF (CSV/TSV, UFF 58, .mat); repeat for several runs");
+  add_frf_csv_options(*command, args->csv);
   auto* ts = command->add_option("--ts", args->ts,
                                  "sample time of the discrete controller (must match its Ts)");
   auto* delay = command
@@ -180,7 +182,7 @@ void register_margins(CLI::App& app) {
     check_arguments(G, K, *args, ts->count() > 0, delay->count() > 0);
     // Read every run before any computation: a bad file fails fast and writes nothing.
     std::vector<std::pair<std::string, std::vector<lti::FrequencyResponse>>> runs;
-    for (const std::string& path : args->frf) runs.emplace_back(path, weights::read_frf_file(path));
+    for (const std::string& path : args->frf) runs.emplace_back(path, weights::read_frf_file(path, args->csv));
 
     const lti::LoopMargins m = lti::loop_margins(model_loop(G, K, *args));
     nlohmann::json out = {

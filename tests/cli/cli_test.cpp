@@ -290,7 +290,10 @@ TEST_F(Cli, WeightsFitCertifiesW1OnTheBundledGimbalData) {
 TEST_F(Cli, DualstageDesignWritesADesignThatReadsBack) {
   const RunResult r = run("dualstage design --out " + (dir_ / "design").string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.out.find("gamma_opt 0.000379477"), std::string::npos) << r.out;
+  // The bundled design's optimum (a regression pin). 0.000379477 with the W1 fit before issue
+  // 23 and rho (4, 37); the tighter certified W1 (gimbal order 2, mean excess 1.93 dB) with rho
+  // (7.7, 34.6), re-chosen by rho: auto for the same bandwidths, gives 0.000580995.
+  EXPECT_NE(r.out.find("gamma_opt 0.000580995"), std::string::npos) << r.out;
   for (const char* name :
        {"design.json", "W1.json", "W2.json", "augmented.json", "summary.json", "closed_loop.csv"})
     EXPECT_TRUE(fs::exists(dir_ / "design" / name)) << name;

@@ -60,9 +60,7 @@ json stage_frequency_data(const std::vector<fs::path>& files, const weights::Frf
                           double input_gain, const lti::StateSpace& W1, double rho,
                           const ds::StageWeight& stage) {
   if (files.empty()) return nullptr;
-  std::vector<lti::FrequencyResponse> runs;
-  for (const auto& path : files) runs.push_back(weights::read_frf_csv(path, csv));
-  runs = weights::combine_measurements(runs).measurements;
+  const std::vector<lti::FrequencyResponse> runs = ds::read_measured_runs(files, csv);
   const Vector w = runs.front().frequencies();
   const weights::UncertaintyRadius radius = weights::uncertainty_radius(runs, nominal);
   json out = {{"freq_hz", vector_json(w / kTwoPi)},

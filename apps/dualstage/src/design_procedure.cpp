@@ -92,12 +92,6 @@ lti::StateSpace scaled_output(const lti::StateSpace& sys, double factor) {
   return lti::StateSpace(sys.A(), sys.B(), factor * sys.C(), factor * sys.D());
 }
 
-std::vector<lti::FrequencyResponse> read_runs(const std::vector<std::filesystem::path>& paths,
-                                              const weights::FrfCsvOptions& csv) {
-  std::vector<lti::FrequencyResponse> runs;
-  for (const auto& path : paths) runs.push_back(weights::read_frf_csv(path, csv));
-  return weights::combine_measurements(runs).measurements;
-}
 
 // W(s) = W(0) prod (zero factors) / prod (pole factors), every factor with unit DC gain:
 // (s/a + 1) for a real root -a, (s^2 + 2 zeta wn s + wn^2)/wn^2 for a pair.
@@ -489,9 +483,9 @@ DesignReport design_dualstage(const DesignConfig& config) {
   const double lens_gain = config.nominal.lens.los_gain * config.nominal.lens.theta_fu();
   std::vector<lti::FrequencyResponse> gimbal_runs, lens_runs;
   if (!config.weights.gimbal_frf.empty())
-    gimbal_runs = read_runs(config.weights.gimbal_frf, config.weights.frf_csv);
+    gimbal_runs = read_measured_runs(config.weights.gimbal_frf, config.weights.frf_csv);
   if (!config.weights.lens_frf.empty())
-    lens_runs = read_runs(config.weights.lens_frf, config.weights.frf_csv);
+    lens_runs = read_measured_runs(config.weights.lens_frf, config.weights.frf_csv);
   if (config.weights.source == WeightSource::measured_frf) {
     report.gimbal_weight =
         fit_stage_weight(gimbal_runs, angle_channel(gimbal_nominal_model(config.nominal.gimbal)),
@@ -590,6 +584,14 @@ DesignReport design_dualstage(const DesignConfig& config) {
         " rad/s (Ts |lambda| = " + format_number(ts_lambda) + ", discrete loop radius " +
         format_number(report.robustness.nominal_discrete_radius, 6) + ")");
   return report;
+}
+
+std::vector<lti::FrequencyResponse> read_measured_runs(
+    const std::vector<std::filesystem::path>& paths, const weights::FrfCsvOptions& csv) {
+  std::vector<lti::FrequencyResponse> runs;
+  for (const auto& path : paths)
+    for (auto& run : weights::read_frf_file(path, csv)) runs.push_back(std::move(run));
+  return weights::combine_measurements(runs).measurements;
 }
 
 }  // namespace kestrel::dualstage

@@ -9,6 +9,7 @@
 // left out (it is a disturbance of order 1e-8 m here, section 3).
 #pragma once
 
+#include <filesystem>
 #include <optional>
 #include <string>
 #include <vector>
@@ -17,6 +18,7 @@
 #include "kestrel/dualstage/design.hpp"
 #include "kestrel/lti/frequency_response_data.hpp"
 #include "kestrel/lti/state_space.hpp"
+#include "kestrel/weights/frf_readers.hpp"
 #include "kestrel/weights/w1_fit.hpp"
 
 namespace kestrel::dualstage {
@@ -101,6 +103,11 @@ struct DesignReport {
 // The whole design. Throws InvalidInput (bad configuration or data) or std::runtime_error
 // naming the step that failed (no achievable gamma, loop unstable at the control rate ...).
 DesignReport design_dualstage(const DesignConfig& config);
+
+// The measured runs of one stage, each file read by its format (weights::read_frf_file: CSV
+// with the configuration's column mapping, UFF, .mat), brought to one grid.
+std::vector<lti::FrequencyResponse> read_measured_runs(
+    const std::vector<std::filesystem::path>& paths, const weights::FrfCsvOptions& csv);
 
 // The gain and gamma for given weights (one gamma-iteration); throws std::runtime_error when
 // the synthesis fails.
