@@ -573,10 +573,7 @@ TEST(MinimalRealization, RandomMimoSystemWithHiddenPartsKeepsItsTransferMatrix) 
 }
 
 // A random stable model of order n with seeds from `seed` (D nonzero).
-StateSpace random_stable(Index n, Index p, Index m, std::uint64_t seed) {
-  return StateSpace(random_stable_matrix(n, seed), random_matrix(n, m, seed + 1),
-                    random_matrix(p, n, seed + 2), random_matrix(p, m, seed + 3));
-}
+using testing::random_stable;
 
 // Issue 20: vertcat(W1 G, G) stacks two copies of G driven by the same u; their difference is
 // uncontrollable, so of the 3 + 2 + 3 states 5 are minimal. With the strict staircase

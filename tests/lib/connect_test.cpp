@@ -22,10 +22,7 @@ using testing::random_matrix;
 using testing::random_stable_matrix;
 using testing::relative_difference;
 
-StateSpace random_stable(Index n, Index p, Index m, std::uint64_t seed) {
-  return StateSpace(random_stable_matrix(n, seed), random_matrix(n, m, seed + 1),
-                    random_matrix(p, n, seed + 2), random_matrix(p, m, seed + 3));
-}
+using testing::random_stable;
 
 // Frequency responses agree to `tolerance` relative on 30 points of 1e-2 .. 1e2 rad/s.
 void expect_same_response(const StateSpace& a, const StateSpace& b, double tolerance = 1e-10) {

@@ -20,10 +20,7 @@ using testing::random_matrix;
 using testing::random_stable_matrix;
 using testing::relative_difference;
 
-StateSpace random_stable(Index n, Index p, Index m, std::uint64_t seed) {
-  return StateSpace(random_stable_matrix(n, seed), random_matrix(n, m, seed + 1),
-                    random_matrix(p, n, seed + 2), random_matrix(p, m, seed + 3));
-}
+using testing::random_stable;
 
 Complex frequency(int k) { return {0.0, std::pow(10.0, -2.0 + 4.0 * k / 19.0)}; }
 
