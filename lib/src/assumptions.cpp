@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "kestrel/lti/interconnect.hpp"
+#include "message_numbers.hpp"
 
 namespace kestrel::lti {
 
@@ -18,19 +19,7 @@ namespace {
 constexpr double kEps = std::numeric_limits<double>::epsilon();
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-std::string fmt(double value) {
-  std::ostringstream out;
-  out.precision(7);
-  out << value;
-  return out.str();
-}
-
-std::string default_point(Complex value) {
-  std::ostringstream out;
-  out.precision(7);
-  out << value.real() << (value.imag() < 0 ? " - " : " + ") << std::abs(value.imag()) << "j";
-  return out.str();
-}
+using detail::fmt;
 
 // The balanced matrix in real Schur form, T = Q' Mb Q with Mb = D^-1 M D, and the
 // first-order error bound of each eigenvalue (in T's diagonal order).
@@ -155,7 +144,7 @@ AssumptionCheck hidden_modes_check(const std::string& name, const Matrix& A, con
                                    const StabilizabilityOptions& options, const char* what) {
   AssumptionCheck check{name, true, "", {}};
   const std::vector<Complex> modes = hidden_unstable_modes(A, B, options);
-  const PointFormatter format = options.format ? options.format : default_point;
+  const PointFormatter format = options.format ? options.format : PointFormatter([](Complex v) { return fmt(v); });
   if (modes.empty()) {
     check.detail = std::string("every ") + what + " mode is stable";
     return check;

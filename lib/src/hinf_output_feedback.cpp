@@ -29,6 +29,7 @@
 #include "kestrel/lti/hinf_synthesis.hpp"
 #include "kestrel/lti/interconnect.hpp"
 #include "hinf_psd.hpp"
+#include "message_numbers.hpp"
 
 namespace kestrel::lti {
 
@@ -48,19 +49,7 @@ constexpr int kMaxBackoffs = 20;
 // unless the data's scale needs more (auto_regularization).
 constexpr double kAutoRegularization = 1e-4;
 
-std::string fmt(double value) {
-  std::ostringstream out;
-  out.precision(7);
-  out << value;
-  return out.str();
-}
-
-std::string fmt(Complex value) {
-  std::ostringstream out;
-  out.precision(7);
-  out << value.real() << (value.imag() < 0 ? " - " : " + ") << std::abs(value.imag()) << "j";
-  return out.str();
-}
+using detail::fmt;
 
 double norm2(const Matrix& M) {
   if (M.size() == 0) return 0.0;
