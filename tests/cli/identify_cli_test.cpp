@@ -11,23 +11,12 @@
 #include "kestrel/io/model_json.hpp"
 #include "kestrel/lti/analysis.hpp"
 #include "kestrel/lti/frequency_response.hpp"
+#include "three_mode_plant.hpp"
 
 namespace kestrel {
 namespace {
 
-// Three modes at 10, 100, 1000 rad/s (tests/weights/identification_test.cpp has the same plant).
-lti::StateSpace three_modes() {
-  const double wn[] = {10.0, 100.0, 1000.0}, zeta[] = {0.02, 0.01, 0.05}, k[] = {1.0, -0.5, 0.3};
-  Matrix A = Matrix::Zero(6, 6), B = Matrix::Zero(6, 1), C = Matrix::Zero(1, 6);
-  for (int i = 0; i < 3; ++i) {
-    A(2 * i, 2 * i + 1) = 1.0;
-    A(2 * i + 1, 2 * i) = -wn[i] * wn[i];
-    A(2 * i + 1, 2 * i + 1) = -2.0 * zeta[i] * wn[i];
-    B(2 * i + 1, 0) = k[i] * wn[i] * wn[i];
-    C(0, 2 * i) = 1.0;
-  }
-  return lti::StateSpace(A, B, C, Matrix::Zero(1, 1));
-}
+using testing::three_modes;  // tests/support/three_mode_plant.hpp
 
 // "freq_hz,re,im" of sys e^{-s tau} on count log-spaced points in [1, 1e4] rad/s, each point
 // times (1 + scale) (a run-to-run gain difference).
