@@ -19,7 +19,8 @@ include(GNUInstallDirs)
 include(KestrelWarnings)
 include(KestrelDependencies)
 
-# The four floors; each uses only those listed before it.
+# The shared vocabulary, then the four floors; each uses only those listed before it.
+add_subdirectory(base)
 add_subdirectory(solvers)
 add_subdirectory(lib)
 add_subdirectory(weights)

@@ -1,6 +1,6 @@
 # `cmake --install`: the kestrel executable, the static libraries of the floors and of the
 # applications, their public headers, the docs, the bundled data, a CMake package
-# (find_package(Kestrel): Kestrel::solvers, Kestrel::lti, Kestrel::weights, Kestrel::dualstage,
+# (find_package(Kestrel): Kestrel::base, Kestrel::solvers, Kestrel::lti, Kestrel::weights, Kestrel::dualstage,
 # Kestrel::campaign, Kestrel::design) and a pkg-config file (kestrel.pc). KestrelConfig.cmake
 # finds the dependencies again the way cmake/KestrelDependencies.cmake finds them here.
 include(CMakePackageConfigHelpers)
@@ -10,7 +10,7 @@ set(KESTREL_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/Kestrel)
 set(KESTREL_INSTALL_DATADIR ${CMAKE_INSTALL_DATADIR}/kestrel/data)
 
 # The exported names, and the same names inside this build (for add_subdirectory users).
-foreach(name solvers lti weights dualstage campaign design)
+foreach(name base solvers lti weights dualstage campaign design)
   set_target_properties(kestrel_${name} PROPERTIES EXPORT_NAME ${name})
   add_library(Kestrel::${name} ALIAS kestrel_${name})
 endforeach()
@@ -20,13 +20,13 @@ set_target_properties(kestrel_suitesparse PROPERTIES EXPORT_NAME detail_suitespa
 
 install(TARGETS kestrel
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(TARGETS kestrel_solvers kestrel_lti kestrel_weights kestrel_dualstage kestrel_campaign
+install(TARGETS kestrel_base kestrel_solvers kestrel_lti kestrel_weights kestrel_dualstage kestrel_campaign
                 kestrel_design
                 kestrel_lapack kestrel_suitesparse
         EXPORT KestrelTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-foreach(floor solvers lib weights apps/dualstage apps/campaign apps/design)
+foreach(floor base solvers lib weights apps/dualstage apps/campaign apps/design)
   install(DIRECTORY ${PROJECT_SOURCE_DIR}/${floor}/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 endforeach()
 install(EXPORT KestrelTargets NAMESPACE Kestrel:: DESTINATION ${KESTREL_INSTALL_CMAKEDIR})

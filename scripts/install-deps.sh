@@ -22,6 +22,8 @@ packages=(
   libbenchmark-dev                   # benchmarks
   libslicot-dev                      # reference only: tests and benchmarks (GPL-2+ in Debian)
   clang libclang-rt-14-dev           # libFuzzer targets (optional)
+  clang-tidy                         # the static checks of .clang-tidy (scripts/clang-tidy.sh)
+  chromium libpng-dev                # the report as a reader sees it: headless screenshot, decoded
 )
 
 if [ "$(id -u)" -ne 0 ]; then

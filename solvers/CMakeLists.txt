@@ -5,6 +5,6 @@ add_library(kestrel::solvers ALIAS kestrel_solvers)
 target_include_directories(kestrel_solvers PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                            $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(kestrel_solvers
-  PUBLIC Eigen3::Eigen
+  PUBLIC kestrel_base
   PRIVATE $<BUILD_INTERFACE:kestrel_options> kestrel_lapack kestrel_suitesparse PkgConfig::ARPACK)
 add_subdirectory(benchmark)

@@ -24,6 +24,7 @@ function(kestrel_test_suite name dir)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endfunction()
 
+kestrel_test_suite(kestrel_base_tests base kestrel_base)
 kestrel_test_suite(kestrel_solvers_tests solvers kestrel_solvers kestrel_riccati_benchmarks kestrel_lapack)
 # White-box tests of private kernels (tests/solvers/low_rank_range_test.cpp).
 if(TARGET kestrel_solvers_tests)
@@ -42,6 +43,12 @@ kestrel_test_suite(kestrel_campaign_tests campaign kestrel_campaign)
 kestrel_test_suite(kestrel_cli_tests cli kestrel_lti PkgConfig::MATIO)
 if(TARGET kestrel_cli_tests)
   add_dependencies(kestrel_cli_tests kestrel)
+  # The report screenshot test decodes Chromium's PNG (libpng's simplified API).
+  find_package(PNG)
+  if(PNG_FOUND)
+    target_link_libraries(kestrel_cli_tests PRIVATE PNG::PNG)
+    target_compile_definitions(kestrel_cli_tests PRIVATE KESTREL_HAVE_PNG=1)
+  endif()
   # The MPI campaign tests run `mpirun --oversubscribe` on this machine; they skip without it.
   if(KESTREL_WITH_MPI)
     target_compile_definitions(kestrel_cli_tests PRIVATE KESTREL_MPIRUN="${MPIEXEC_EXECUTABLE}")

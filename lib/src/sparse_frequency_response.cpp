@@ -1,10 +1,8 @@
 #include "kestrel/lti/sparse_frequency_response.hpp"
 
 #include <algorithm>
-#include <atomic>
-#include <exception>
-#include <mutex>
-#include <thread>
+
+#include "kestrel/base/parallel.hpp"
 
 namespace kestrel::lti {
 
@@ -21,41 +19,22 @@ FrequencyResponse frequency_response(const SparseStateSpace& sys, const Vector& 
       adjoint ? ComplexMatrix(sys.C().transpose().cast<Complex>()) : sys.B().cast<Complex>();
   std::vector<ComplexMatrix> response(static_cast<std::size_t>(nw));
   Vector rcond(nw);
-  std::atomic<Index> next{0};
-  std::exception_ptr failure;
-  std::mutex failure_mutex;
-  auto work = [&] {
-    ComplexMatrix X;
-    for (Index k = next++; k < nw; k = next++) {
-      try {
-        const Complex s(0.0, -w(k));
-        const solvers::PencilFactorization f = pencil.factor(s);
-        if (!f.ok())
-          throw_invalid("frequencies", "jwE - A at w = " + format_double(w(k)) + " rad/s is " +
-                                           f.message() + " (a pole on the imaginary axis)");
-        X = rhs;
-        if (adjoint) {
-          f.solve_adjoint(X);  // (A + sE)^-H C'
-          response[static_cast<std::size_t>(k)] = -(X.adjoint() * sys.B()) + sys.D();
-        } else {
-          f.solve(X);
-          response[static_cast<std::size_t>(k)] = -(sys.C() * X) + sys.D();
-        }
-        rcond(k) = options.estimate_condition ? f.rcond() : f.pivot_ratio();
-      } catch (...) {
-        const std::lock_guard<std::mutex> lock(failure_mutex);
-        if (!failure) failure = std::current_exception();
-        next = nw;
-      }
+  parallel_for(nw, static_cast<int>(std::min(options.threads, 4096u)), [&](std::int64_t k) {
+    const Complex s(0.0, -w(k));
+    const solvers::PencilFactorization f = pencil.factor(s);
+    if (!f.ok())
+      throw_invalid("frequencies", "jwE - A at w = " + format_double(w(k)) + " rad/s is " +
+                                       f.message() + " (a pole on the imaginary axis)");
+    ComplexMatrix X = rhs;
+    if (adjoint) {
+      f.solve_adjoint(X);  // (A + sE)^-H C'
+      response[static_cast<std::size_t>(k)] = -(X.adjoint() * sys.B()) + sys.D();
+    } else {
+      f.solve(X);
+      response[static_cast<std::size_t>(k)] = -(sys.C() * X) + sys.D();
     }
-  };
-  unsigned threads = options.threads ? options.threads : std::thread::hardware_concurrency();
-  threads = static_cast<unsigned>(std::clamp<Index>(threads, 1, std::max<Index>(nw, 1)));
-  std::vector<std::thread> pool;
-  for (unsigned t = 1; t < threads; ++t) pool.emplace_back(work);
-  work();
-  for (std::thread& t : pool) t.join();
-  if (failure) std::rethrow_exception(failure);
+    rcond(k) = options.estimate_condition ? f.rcond() : f.pivot_ratio();
+  });
   std::vector<bool> near_pole(static_cast<std::size_t>(nw));
   for (Index k = 0; k < nw; ++k) {
     rcond(k) = std::clamp(rcond(k), 0.0, 1.0);

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "blas_threads.hpp"
+#include "kestrel/base/random.hpp"
 
 #define lapack_complex_float std::complex<float>
 #define lapack_complex_double std::complex<double>
@@ -266,17 +267,11 @@ std::optional<LowRankRange> low_rank_range(const Matrix& M, Index max_rank, doub
   if (p <= 0 || !M.allFinite()) return std::nullopt;
   const double m_norm = M.norm();
   if (!(m_norm > 0.0)) return LowRankRange{Matrix::Zero(m, 0), Matrix::Zero(0, n)};
-  // Uniform entries in [-1, 1) from splitmix64 serve a range finder as well as Gaussian
+  // Uniform entries in [-1, 1) from the seeded SplitMix64 stream serve a range finder as well as Gaussian
   // ones and cost a nanosecond each (std::mt19937_64 with a distribution: ten).
   Matrix omega(n, p);
-  std::uint64_t state = 0x6b657374726c;
-  for (Index i = 0; i < omega.size(); ++i) {
-    std::uint64_t z = (state += 0x9e3779b97f4a7c15u);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9u;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebu;
-    z ^= z >> 31;
-    omega.data()[i] = double(z >> 11) * 0x1.0p-52 - 1.0;
-  }
+  SplitMix64 stream(0x6b657374726c);
+  for (Index i = 0; i < omega.size(); ++i) omega.data()[i] = uniform(stream, -1.0, 1.0);
   Matrix Y = product(M, false, omega, false);
   Vector tau(p);
   const lapack_int lm = static_cast<lapack_int>(m);

@@ -341,24 +341,5 @@ TEST_F(DesignCli, BadArgumentsAreOneLine) {
   EXPECT_FALSE(fs::exists(dir_ / "out"));
 }
 
-// How a person sees the report: headless Chromium renders it to a screenshot (when installed).
-TEST_F(DesignCli, ChromiumRendersTheReport) {
-  const char* chromium = "/usr/bin/chromium";
-  if (!fs::exists(chromium)) GTEST_SKIP() << "no " << chromium;
-  const fs::path out = dir_ / "out";
-  ASSERT_EQ(run("design --out " + out.string() + kQuick).exit_code, 0);
-  const fs::path png = dir_ / "report.png";
-  const std::string command = std::string(chromium) +
-                              " --headless --no-sandbox --disable-gpu --window-size=1100,6000 "
-                              "--screenshot=" +
-                              png.string() + " file://" + (out / "report.html").string() +
-                              " > /dev/null 2>&1";
-  ASSERT_EQ(std::system(command.c_str()), 0);
-  ASSERT_TRUE(fs::is_regular_file(png));
-  const std::string image = io::read_file(png);
-  EXPECT_EQ(image.substr(1, 3), "PNG");
-  EXPECT_GT(image.size(), 50000u);  // a blank page compresses to a few kB
-}
-
 }  // namespace
 }  // namespace kestrel

@@ -18,10 +18,10 @@ set(prefix ${WORK_DIR}/prefix)
 file(REMOVE_RECURSE ${WORK_DIR})
 run(${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${prefix})
 
-foreach(path bin/kestrel ${LIBDIR}/libkestrel_solvers.a ${LIBDIR}/libkestrel_lti.a
+foreach(path bin/kestrel ${LIBDIR}/libkestrel_base.a ${LIBDIR}/libkestrel_solvers.a ${LIBDIR}/libkestrel_lti.a
              ${LIBDIR}/libkestrel_weights.a ${LIBDIR}/libkestrel_dualstage.a
              ${LIBDIR}/libkestrel_campaign.a ${LIBDIR}/libkestrel_design.a
-             include/kestrel/design/dualstage_recipe.hpp include/kestrel/solvers/riccati.hpp
+             include/kestrel/design/dualstage_recipe.hpp include/kestrel/base/invalid_input.hpp include/kestrel/solvers/riccati.hpp
              include/kestrel/lti/state_space.hpp include/kestrel/weights/frf_readers.hpp
              include/kestrel/dualstage/plant.hpp ${LIBDIR}/cmake/Kestrel/KestrelConfig.cmake
              ${LIBDIR}/cmake/Kestrel/KestrelConfigVersion.cmake ${LIBDIR}/pkgconfig/kestrel.pc

@@ -8,7 +8,7 @@
 #include <filesystem>
 #include <string>
 
-#include "kestrel/solvers/common.hpp"
+#include "kestrel/base/types.hpp"
 
 namespace kestrel::testing {
 

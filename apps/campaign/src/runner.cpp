@@ -1,8 +1,7 @@
-#include <exception>
 #include <iostream>
-#include <thread>
 
 #include "dispatcher.hpp"
+#include "kestrel/base/parallel.hpp"
 #include "kestrel/solvers/common.hpp"
 #include "mpi_runner.hpp"  // NOLINT: empty without MPI
 
@@ -11,9 +10,7 @@ namespace kestrel::campaign {
 namespace detail {
 
 void run_threads(const Task& task, Dispatcher& dispatcher, int threads) {
-  std::exception_ptr error;
-  std::mutex error_mutex;
-  auto worker = [&] {
+  run_workers(threads, [&] {
     try {
       for (;;) {
         const std::vector<std::int64_t> chunk = dispatcher.take(1);
@@ -22,15 +19,9 @@ void run_threads(const Task& task, Dispatcher& dispatcher, int threads) {
       }
     } catch (...) {  // the journal could not be written: stop everyone, report once
       dispatcher.cancel();
-      const std::lock_guard<std::mutex> lock(error_mutex);
-      if (!error) error = std::current_exception();
+      throw;
     }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
-  worker();  // the calling thread is one of the pool
-  for (std::thread& thread : pool) thread.join();
-  if (error) std::rethrow_exception(error);
+  });
 }
 
 }  // namespace detail
@@ -55,10 +46,7 @@ Outcome run_campaign(Session& session, const Task& task, const RunnerOptions& op
   if (options.resume && std::filesystem::exists(options.journal))
     rows = read_journal(options.journal, task);
   detail::Dispatcher dispatcher(task, options, std::move(rows));
-  const int hardware = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  const int threads =
-      static_cast<int>(std::min<std::int64_t>(std::max<std::int64_t>(1, dispatcher.pending()),
-                                              options.threads > 0 ? options.threads : hardware));
+  const int threads = worker_count(options.threads, dispatcher.pending());
   detail::run_threads(task, dispatcher, threads);
   return dispatcher.finish(1, threads);
 }

@@ -1,43 +1,18 @@
 #include "kestrel/dualstage/monte_carlo.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
-#include <exception>
 #include <mutex>
-#include <thread>
 #include <tuple>
 #include <utility>
 
+#include "kestrel/base/parallel.hpp"
+#include "kestrel/base/random.hpp"
 #include "kestrel/solvers/common.hpp"
 
 namespace kestrel::dualstage {
 
 namespace {
-
-constexpr std::uint64_t kGolden = 0x9E3779B97F4A7C15ull;
-
-// The SplitMix64 finalizer (Steele, Lea & Flood 2014).
-std::uint64_t mix(std::uint64_t z) {
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
-
-// A SplitMix64 stream: tiny, and its output does not depend on the standard library, unlike
-// std::uniform_real_distribution.
-class Generator {
- public:
-  explicit Generator(std::uint64_t seed) : state_(seed) {}
-  double uniform(const FactorRange& range) {
-    state_ += kGolden;
-    const double u = static_cast<double>(mix(state_) >> 11) * 0x1.0p-53;  // [0, 1)
-    return range.lower + (range.upper - range.lower) * u;
-  }
-
- private:
-  std::uint64_t state_;
-};
 
 void validate_range(const FactorRange& r, const char* name) {
   if (!(r.lower > 0.0) || !std::isfinite(r.upper))
@@ -120,25 +95,29 @@ void set_bound(MonteCarloBounds& bounds, const std::string& spec) {
 }
 
 std::uint64_t draw_seed(std::uint64_t seed, int index) {
-  return mix(seed + static_cast<std::uint64_t>(index) * kGolden + kGolden);
+  return substream_seed(seed, static_cast<std::uint64_t>(index));
+}
+
+double draw_factor(SplitMix64& stream, const FactorRange& range) {
+  return uniform(stream, range.lower, range.upper);
 }
 
 MonteCarloFactors draw_factors(const MonteCarloBounds& bounds, std::uint64_t seed) {
-  Generator g(seed);
+  SplitMix64 g(seed);
   MonteCarloFactors f;
   // Always draw every factor, in a fixed order, so a draw does not depend on the scenario.
-  f.inertia = g.uniform(bounds.inertia);
-  f.torque_constant = g.uniform(bounds.torque_constant);
-  f.back_emf_constant = g.uniform(bounds.back_emf_constant);
-  f.viscous = g.uniform(bounds.viscous);
-  f.coulomb = g.uniform(bounds.coulomb);
-  f.lens_frequency = g.uniform(bounds.lens_frequency);
-  f.lens_damping = g.uniform(bounds.lens_damping);
-  f.lens_input_gain = g.uniform(bounds.lens_input_gain);
-  f.gimbal_resonance_frequency = g.uniform(bounds.resonance_frequency);
-  f.gimbal_resonance_damping = g.uniform(bounds.resonance_damping);
-  f.lens_resonance_frequency = g.uniform(bounds.resonance_frequency);
-  f.lens_resonance_damping = g.uniform(bounds.resonance_damping);
+  f.inertia = draw_factor(g, bounds.inertia);
+  f.torque_constant = draw_factor(g, bounds.torque_constant);
+  f.back_emf_constant = draw_factor(g, bounds.back_emf_constant);
+  f.viscous = draw_factor(g, bounds.viscous);
+  f.coulomb = draw_factor(g, bounds.coulomb);
+  f.lens_frequency = draw_factor(g, bounds.lens_frequency);
+  f.lens_damping = draw_factor(g, bounds.lens_damping);
+  f.lens_input_gain = draw_factor(g, bounds.lens_input_gain);
+  f.gimbal_resonance_frequency = draw_factor(g, bounds.resonance_frequency);
+  f.gimbal_resonance_damping = draw_factor(g, bounds.resonance_damping);
+  f.lens_resonance_frequency = draw_factor(g, bounds.resonance_frequency);
+  f.lens_resonance_damping = draw_factor(g, bounds.resonance_damping);
   return f;
 }
 
@@ -267,24 +246,15 @@ MonteCarloSummary run_monte_carlo(const ControllerModel& controller, const Plant
   const Scenario scenario_template = make_scenario(options.case_id, nominal, options.duration);
 
   std::vector<MonteCarloDraw> draws(static_cast<std::size_t>(options.runs));
-  std::atomic<int> next{0};
   std::mutex progress_mutex;
   int finished = 0;
-  auto worker = [&] {
-    for (int i = next++; i < options.runs; i = next++) {
-      draws[static_cast<std::size_t>(i)] = run_draw(controller, scenario_template, options, i);
-      if (options.progress) {
-        const std::lock_guard<std::mutex> lock(progress_mutex);
-        options.progress(++finished, options.runs);
-      }
+  parallel_for(options.runs, options.threads, [&](std::int64_t i) {
+    draws[static_cast<std::size_t>(i)] = run_draw(controller, scenario_template, options, static_cast<int>(i));
+    if (options.progress) {
+      const std::lock_guard<std::mutex> lock(progress_mutex);
+      options.progress(++finished, options.runs);
     }
-  };
-  const int hardware = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  const int threads = std::min(options.runs, options.threads > 0 ? options.threads : hardware);
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
-  worker();  // the calling thread is one of the pool
-  for (std::thread& thread : pool) thread.join();
+  });
   return summarize(std::move(draws));
 }
 

@@ -13,6 +13,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "kestrel/base/random.hpp"
 #include "kestrel/benchmarks/data_dir.hpp"
 
 namespace kestrel::benchmarks {
@@ -694,16 +695,13 @@ RiccatiExample darex_other(int group, int number, const ExampleOptions& options)
   throw InvalidInput("darex example: expected 2.1..2.5 or 4.1, got " + name.substr(6));
 }
 
-// Random Gaussian matrix from a seeded engine (mt19937_64 is specified exactly by the standard;
-// the normal distribution is not, so draw by Box-Muller from uniform doubles ourselves).
+// Random Gaussian matrix from a seeded engine: std::mt19937_64 (specified exactly by the
+// standard; the published random-suite tables pin it) through the normal transform of the
+// random-number policy (kestrel/base/random.hpp).
 Matrix gaussian(Index r, Index c, std::mt19937_64& rng) {
   Matrix M(r, c);
   for (Index j = 0; j < c; ++j)
-    for (Index i = 0; i < r; ++i) {
-      const double u1 = (static_cast<double>(rng() >> 11) + 0.5) * 0x1.0p-53;
-      const double u2 = static_cast<double>(rng() >> 11) * 0x1.0p-53;
-      M(i, j) = std::sqrt(-2 * std::log(u1)) * std::cos(2 * std::numbers::pi * u2);
-    }
+    for (Index i = 0; i < r; ++i) M(i, j) = standard_normal(rng);
   return M;
 }
 

@@ -6,6 +6,7 @@
 #include <complex>
 #include <iostream>
 
+#include "kestrel/base/format.hpp"
 #include "kestrel/lti/analysis.hpp"
 #include "kestrel/lti/state_space.hpp"
 #include "kestrel/solvers/riccati.hpp"

@@ -1,6 +1,6 @@
-#include "kestrel/solvers/common.hpp"
+#include "kestrel/base/invalid_input.hpp"
 
-#include <charconv>
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -54,12 +54,6 @@ void require_symmetric(const Matrix& M, std::string_view name, double relative_t
   os << "expected a symmetric matrix, ||M - M'||_F / ||M||_F = " << defect << " > "
      << relative_tolerance;
   throw_invalid(name, os.str());
-}
-
-std::string format_double(double value) {
-  char buffer[64];
-  auto result = std::to_chars(buffer, buffer + sizeof(buffer), value);
-  return std::string(buffer, result.ptr);
 }
 
 }  // namespace kestrel
