@@ -56,6 +56,9 @@ void register_design_pipeline(CLI::App& app) {
                       "seconds per simulation and draw (default: each scenario's)");
   command->add_flag("--skip-compile", args->run.skip_compile,
                     "generate the controller source but do not compile and replay it");
+  command->add_flag("--allow-unverified", args->run.allow_unverified,
+                    "keep the outputs and exit 0 when a verification check fails (summary.json "
+                    "\"checks\": sampled loop with the delay, divergence, Monte-Carlo saturation)");
   command->callback([args] { run_design(*args); });
 }
 

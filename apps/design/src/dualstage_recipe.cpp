@@ -10,6 +10,8 @@
 #include "kestrel/design/report.hpp"
 #include "kestrel/design/stages.hpp"
 #include "kestrel/dualstage/config.hpp"
+#include "kestrel/dualstage/conventional_design.hpp"
+#include "kestrel/dualstage/design_margins.hpp"
 #include "kestrel/dualstage/controller_codegen.hpp"
 #include "kestrel/dualstage/controller_verification.hpp"
 #include "kestrel/dualstage/design_io.hpp"
@@ -132,10 +134,58 @@ json paper_comparison(const json& summary) {
        row("overall bandwidth", "Hz", 104.0, design["overall_bandwidth_hz"]),
        row("case 1 max |e|, AH", "deg", 0.011, cases["case1"]["adaptive"]["max_error_deg"]),
        row("case 1 max |e|, conventional", "deg", 0.041,
-           cases["case1"]["nominal_linear"]["max_error_deg"]),
+           cases["case1"]["conventional"]["max_error_deg"]),
        row("case 2 max |e|, AH", "deg", 0.012, cases["case2"]["adaptive"]["max_error_deg"]),
        row("case 2 max |e|, conventional", "deg", 0.042,
-           cases["case2"]["nominal_linear"]["max_error_deg"])});
+           cases["case2"]["conventional"]["max_error_deg"]),
+       row("experiment max |e|, AH", "deg", 0.012,
+           cases["experiment"]["adaptive"]["max_error_deg"]),
+       row("experiment max |e|, conventional", "deg", 0.041,
+           cases["experiment"]["conventional"]["max_error_deg"]),
+       row("conventional overall bandwidth", "Hz", 104.0,
+           summary["conventional"]["overall_bandwidth_hz"])});
+}
+
+// One verification check in summary["checks"] (a failed one is an error unless
+// --allow-unverified); a divergence check is recorded once, at its first failure.
+void add_check(json& summary, const std::string& name, bool passed, const std::string& message) {
+  if (!summary.contains("checks")) summary["checks"] = json::array();
+  for (const json& check : summary["checks"])
+    if (check["name"] == name) return;
+  summary["checks"].push_back({{"name", name}, {"passed", passed}, {"message", message}});
+}
+
+json conventional_summary(const ds::ConventionalDesign& c) {
+  return {{"rho_gimbal", c.rho_gimbal},
+          {"rho_lens", c.rho_lens},
+          {"gamma_opt", c.design.gamma_opt},
+          {"coarse_bandwidth_hz", c.closed_loop.coarse_bandwidth_hz},
+          {"overall_bandwidth_hz", c.closed_loop.overall_bandwidth_hz},
+          {"target_bandwidth_hz", c.target_bandwidth_hz},
+          {"target_reached", c.target_reached},
+          {"bandwidth_jump_hz", json::array({c.upper_branch_hz, c.lower_branch_hz})},
+          {"peak_sensitivity", c.closed_loop.peak_sensitivity},
+          {"peak_complementary", c.closed_loop.peak_complementary},
+          {"max_real_pole", c.closed_loop.max_real_pole}};
+}
+
+// Loop-at-a-time and multi-loop margins at the plant inputs of the AH design's linear loop
+// (H-lin, which equals the AH loop at nominal estimates): the top-level gimbal / lens /
+// multiloop entries are those of the measured model; "nominal", "measured" and "sampled" (the
+// measured model seen by the implemented controller: ZOH at Ts and its one-period computation
+// delay) in full.
+json design_margins(const ds::DesignConfig& config, const ds::DesignReport& report) {
+  const ds::Design& d = report.design;
+  const ds::Compensation c = ds::Compensation::nominal_linear;
+  const lti::StateSpace measured = ds::measured_stages(d.nominal, config.measured);
+  const int delay = config.sensors.ideal ? 0 : config.sensors.computation_delay;
+  json out = ds::margins_to_json(ds::input_loop_margins(d, c, measured));
+  out["model"] = "measured";
+  out["nominal"] = ds::margins_to_json(ds::input_loop_margins(d, c, ds::nominal_stages(d.nominal)));
+  out["measured"] = ds::margins_to_json(ds::input_loop_margins(d, c, measured));
+  out["sampled"] =
+      ds::margins_to_json(ds::input_loop_margins(d, c, measured, d.control_period, delay));
+  return out;
 }
 
 }  // namespace
@@ -152,14 +202,27 @@ json run_dualstage_recipe(const DualStageRunOptions& options, const fs::path& ou
                           std::ostream* progress) {
   validate(options);
   const StageRunner stages(kStages, progress);
-  json summary = {
-      {"format", kSummaryFormat}, {"version", 1}, {"config", options.config.filename().string()}};
+  json summary = {{"format", kSummaryFormat},
+                  {"version", 1},
+                  {"config", options.config.filename().string()},
+                  {"checks", json::array()}};
 
   ds::DesignConfig config;
   ds::DesignReport report;
+  ds::ConventionalDesign conventional;
   stages.run(1, "design", [&] {
     config = ds::read_config(options.config);
     report = ds::design_dualstage(config);
+    conventional = ds::design_conventional(config, report);
+    summary["conventional"] = conventional_summary(conventional);
+    summary["margins"] = design_margins(config, report);
+    const json& sampled = summary["margins"]["sampled"];
+    add_check(summary, "sampled_loop", sampled["stable"].get<bool>(),
+              "the measured model under the implemented controller (ZOH at Ts = " +
+                  format_double(report.design.control_period) + " s, " +
+                  std::to_string(sampled["delay_samples"].get<int>()) +
+                  " period(s) of computation delay) has closed-loop spectral radius " +
+                  format_double(sampled["spectral_radius"].get<double>()));
     const json design_summary = ds::design_summary(report);
     ds::write_design_directory(out / "design", report, design_summary);
     io::write_file_atomically(out / "design" / "config.json",
@@ -170,35 +233,59 @@ json run_dualstage_recipe(const DualStageRunOptions& options, const fs::path& ou
 
   const std::vector<ds::CaseId> cases = {ds::CaseId::case1, ds::CaseId::case2, ds::CaseId::case3,
                                          ds::CaseId::experiment};
-  const std::vector<ds::Compensation> compensations = {ds::Compensation::adaptive,
-                                                       ds::Compensation::nominal_linear};
-  auto controller_for = [&](ds::Compensation compensation) {
+  // The four controllers of the comparison: AH, H-lin and H-raw share K; the conventional one
+  // has its own (designed on the uncompensated plant) and runs uncompensated.
+  const std::vector<std::string> controllers = {"adaptive", "nominal_linear", "none",
+                                                "conventional"};
+  auto controller_for = [&](const std::string& name) {
     ds::ControllerOptions controller_options;
-    controller_options.compensation = compensation;
+    if (name == "conventional") {
+      controller_options.compensation = ds::Compensation::none;
+      return ds::make_controller(conventional.design, controller_options);
+    }
+    controller_options.compensation = ds::compensation_from_string(name);
     return ds::make_controller(report.design, controller_options);
   };
   json metrics = {{"format", ds::kMetricsFormat},
                   {"version", ds::kSimulationFormatVersion},
                   {"design", "../design/design.json"},
                   {"control_period", report.design.control_period},
-                  {"cases", json::object()}};
-  for (ds::CaseId id : cases)
-    for (ds::Compensation compensation : compensations) {
-      const std::string name = std::string(ds::to_string(id)) + "_" + ds::to_string(compensation);
-      stages.run(2, "simulate " + name, [&] {
-        const ds::Scenario scenario = ds::make_scenario(id, report.design.nominal, options.duration);
-        const ds::SimulationResult result = ds::simulate(controller_for(compensation), scenario);
-        json entry = ds::metrics_to_json(result.metrics);
-        entry["duration"] = scenario.duration;
-        entry["series"] = name + ".csv";
-        metrics["cases"][ds::to_string(id)][ds::to_string(compensation)] = entry;
-        entry["coulomb_truth"] = scenario.truth.plant.gimbal.theta_y2();
-        entry["time_series"] = decimated_series(result);
-        summary["simulation"][ds::to_string(id)][ds::to_string(compensation)] = entry;
-        fs::create_directories(out / "simulation");
-        io::write_file_atomically(out / "simulation" / (name + ".csv"), ds::series_csv(result));
-      });
-    }
+                  {"sensors", ds::sensor_settings_to_json(config.sensors)},
+                  {"cases", json::object()},
+                  {"ideal", json::object()}};
+  // "cases": the configuration's measurement channel (the headline); "ideal": the exact state,
+  // no delay, no quantization (the bound), each with the four controllers.
+  for (const bool ideal : {false, true})
+    for (ds::CaseId id : cases)
+      for (const std::string& controller : controllers) {
+        const std::string name = std::string(ds::to_string(id)) + "_" + controller;
+        const std::string label = ideal ? "ideal " + name : name;
+        stages.run(2, "simulate " + label, [&] {
+          ds::Scenario scenario = ds::make_scenario(id, report.design.nominal, options.duration);
+          scenario.sensors = ideal ? ds::ideal_sensors() : config.sensors;
+          if (ideal) scenario.log_interval = 0.0;
+          const ds::SimulationResult result = ds::simulate(controller_for(controller), scenario);
+          if (!ideal && controller == "adaptive" && result.metrics.diverged)
+            add_check(summary, "divergence", false,
+                      "AH diverged in " + name + " at t = " +
+                          format_double(result.metrics.diverged_at) + " s");
+          json entry = ds::metrics_to_json(result.metrics);
+          entry["duration"] = scenario.duration;
+          if (ideal) {
+            metrics["ideal"][ds::to_string(id)][controller] = entry;
+            summary["simulation_ideal"][ds::to_string(id)][controller] = entry;
+            return;
+          }
+          entry["series"] = name + ".csv";
+          metrics["cases"][ds::to_string(id)][controller] = entry;
+          entry["coulomb_truth"] = scenario.truth.plant.gimbal.theta_y2();
+          entry["time_series"] = decimated_series(result);
+          summary["simulation"][ds::to_string(id)][controller] = entry;
+          fs::create_directories(out / "simulation");
+          io::write_file_atomically(out / "simulation" / (name + ".csv"), ds::series_csv(result));
+        });
+      }
+  add_check(summary, "divergence", true, "no AH case diverged with the measurement channel");
   stages.run(2, "simulation/metrics.json", [&] {
     io::write_file_atomically(out / "simulation" / "metrics.json", metrics.dump(2) + "\n");
   });
@@ -208,7 +295,8 @@ json run_dualstage_recipe(const DualStageRunOptions& options, const fs::path& ou
     mc_options.runs = options.runs;
     for (const std::string& spec : options.bounds) ds::set_bound(mc_options.bounds, spec);
     mc_options.duration = options.duration;
-    const ds::MonteCarloSummary mc = ds::run_monte_carlo(controller_for(ds::Compensation::adaptive),
+    mc_options.sensors = config.sensors;
+    const ds::MonteCarloSummary mc = ds::run_monte_carlo(controller_for("adaptive"),
                                                          report.design.nominal, mc_options);
     json document = ds::monte_carlo_to_json(mc, mc_options);
     std::string rows;  // runs.jsonl, which montecarlo.json refers to (as dualstage montecarlo)
@@ -218,6 +306,18 @@ json run_dualstage_recipe(const DualStageRunOptions& options, const fs::path& ou
     io::write_file_atomically(out / "montecarlo" / "montecarlo.json", document.dump(2) + "\n");
     json max_errors = json::array();
     for (const auto& draw : mc.draws) max_errors.push_back(draw.metrics.max_error_deg);
+    int diverged = 0, saturated = 0;
+    for (const auto& draw : mc.draws) {
+      diverged += draw.metrics.diverged || draw.failure.rfind("simulation failed", 0) == 0;
+      saturated += draw.failure.rfind("saturated", 0) == 0;
+    }
+    add_check(summary, "montecarlo_divergence", diverged == 0,
+              std::to_string(diverged) + " of " + std::to_string(mc.runs) +
+                  " Monte-Carlo draws diverged or failed to run");
+    add_check(summary, "montecarlo_saturation", saturated == 0,
+              std::to_string(saturated) + " of " + std::to_string(mc.runs) +
+                  " Monte-Carlo draws at an amplifier limit in more than " +
+                  format_double(mc_options.max_saturated_fraction) + " of the steps");
     const ds::CornerCheck corners =
         ds::check_parameter_corners(report.design, config.measured, mc_options.bounds);
     json worst = json::object();
@@ -230,6 +330,7 @@ json run_dualstage_recipe(const DualStageRunOptions& options, const fs::path& ou
                                 {"worst_max_real_pole", corners.worst.max_real_pole},
                                 {"worst_factors", std::move(worst)}}},
                               {"failures", mc.failures},
+                              {"sensors", config.sensors.ideal ? "ideal" : "measured"},
                               {"seed", mc_options.seed},
                               {"case", ds::to_string(mc_options.case_id)},
                               {"limit_deg", mc_options.max_error_limit_deg},
@@ -238,7 +339,7 @@ json run_dualstage_recipe(const DualStageRunOptions& options, const fs::path& ou
   });
 
   stages.run(4, "controller (generate, compile, replay)", [&] {
-    const ds::ControllerModel model = controller_for(ds::Compensation::adaptive);
+    const ds::ControllerModel model = controller_for("adaptive");
     codegen::ModuleOptions module_options;
     module_options.name = "kestrel_controller";
     module_options.name_space = "kestrel_generated";
@@ -286,6 +387,12 @@ json run_dualstage_recipe(const DualStageRunOptions& options, const fs::path& ou
     // The report sees only what summary.json holds.
     write_design_report(io::parse_json(io::read_file(out / "summary.json")), out, gnuplot);
   });
+  if (!options.allow_unverified)
+    for (const json& check : summary["checks"])
+      if (!check["passed"].get<bool>())
+        throw std::runtime_error("check " + check["name"].get<std::string>() + " failed: " +
+                                 check["message"].get<std::string>() +
+                                 " (--allow-unverified keeps the outputs)");
   return summary;
 }
 

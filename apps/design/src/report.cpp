@@ -189,14 +189,14 @@ void loop_plots(Page& page, const json& loop, const json& closed) {
 void time_plots(Page& page, const json& simulation) {
   for (const char* id : {"case1", "case2", "case3", "experiment"}) {
     const json& ah = simulation[id]["adaptive"]["time_series"];
-    const json& lin = simulation[id]["nominal_linear"]["time_series"];
+    const json& lin = simulation[id]["conventional"]["time_series"];
     const std::string c = id;
     write_columns(page.scratch / ("track_" + c + "_ah.dat"), {&ah["t"], &ah["e_deg"]});
     write_columns(page.scratch / ("track_" + c + "_lin.dat"), {&lin["t"], &lin["e_deg"]});
     page.figure("tracking_" + c,
-                "Tracking error e = yd - yT, " + c + ": AH vs conventional (H-lin)",
+                "Tracking error e = yd - yT, " + c + ": AH vs conventional (measured sensors)",
                 "set xlabel 't [s]'\nset ylabel 'e [deg]'\nplot " + dat("track_" + c + "_lin") +
-                    " using 1:2 with lines lw 1 title 'H-lin', " + dat("track_" + c + "_ah") +
+                    " using 1:2 with lines lw 1 title 'conventional', " + dat("track_" + c + "_ah") +
                     " using 1:2 with lines lw 2 title 'AH'");
   }
   const json& case3 = simulation["case3"]["adaptive"];
@@ -245,8 +245,10 @@ void tables(std::ostringstream& html, const json& summary) {
     html << "<tr><td>" << escape(row["quantity"].get<std::string>()) << "</td><td>"
          << format(row["paper"]) << "</td><td>" << format(row["kestrel"]) << "</td><td>"
          << escape(row["unit"].get<std::string>()) << "</td></tr>\n";
-  html << "</table>\n<p>Conventional: the same H-inf gain with the nominal linear compensation "
-          "(H-lin); the paper's conventional controller is its plain H-inf design.</p>\n";
+  html << "</table>\n<p>Conventional: an H-inf state feedback designed separately on the "
+          "uncompensated plant and run without compensation (docs/dualstage.md); H-lin is the AH "
+          "gain with the nominal linear inversion, H-raw the AH gain alone. Errors with the "
+          "configured measurement channel (sensors).</p>\n";
   const json& design = summary["design"];
   const json& verification = summary["controller"]["verification"];
   const json& mc = summary["monte_carlo"];
@@ -276,14 +278,22 @@ void tables(std::ostringstream& html, const json& summary) {
          << " differ in any bit";
   if (verification.contains("reason"))
     html << " (" << escape(format(verification["reason"])) << ")";
-  html << "</td></tr>\n</table>\n<h2>Time-domain cases (max / RMS |e| in deg)</h2>\n<table>"
-          "<tr><th>case</th><th>AH</th><th>H-lin</th></tr>\n";
+  html << "</td></tr>\n</table>\n<h2>Time-domain cases (max / RMS |e| in deg; measured "
+          "sensors, ideal sensing in brackets)</h2>\n<table><tr><th>case</th><th>AH</th>"
+          "<th>H-lin</th><th>H-raw</th><th>conventional</th></tr>\n";
   for (const char* id : {"case1", "case2", "case3", "experiment"}) {
     const json& c = summary["simulation"][id];
-    html << "<tr><td>" << id << "</td><td>" << format(c["adaptive"]["max_error_deg"]) << " / "
-         << format(c["adaptive"]["rms_error_deg"]) << "</td><td>"
-         << format(c["nominal_linear"]["max_error_deg"]) << " / "
-         << format(c["nominal_linear"]["rms_error_deg"]) << "</td></tr>\n";
+    const json& ideal = summary.contains("simulation_ideal") ? summary["simulation_ideal"][id]
+                                                             : json::object();
+    html << "<tr><td>" << id << "</td>";
+    for (const char* controller : {"adaptive", "nominal_linear", "none", "conventional"}) {
+      html << "<td>" << format(c[controller]["max_error_deg"]) << " / "
+           << format(c[controller]["rms_error_deg"]);
+      if (ideal.contains(controller))
+        html << " (" << format(ideal[controller]["max_error_deg"]) << ")";
+      html << "</td>";
+    }
+    html << "</tr>\n";
   }
   html << "</table>\n";
 }

@@ -379,6 +379,50 @@ void validate(const DesignConfig& config) {
                        std::to_string(config.relative_tolerance));
   require_positive(config.control_period, "controller.sample_time", "s");
   validate(config.adaptation);
+  config.sensors.validate(config.control_period);
+}
+
+void read_sensor_settings(const json& sensors, SensorSettings& target, const std::string& prefix) {
+  reject_unknown(sensors,
+                 {"ideal", "seed", "encoder_bits", "gyro_noise_density", "gyro_bandwidth_hz",
+                  "relative_rate_cutoff_hz", "lens_noise_rms", "lens_resolution",
+                  "lens_rate_cutoff_hz", "computation_delay", "dac_bits"},
+                 prefix);
+  if (sensors.contains("ideal")) {
+    const json& value = sensors.at("ideal");
+    if (!value.is_boolean())
+      throw InvalidInput(prefix + "ideal: expected true or false, got " + describe(value));
+    target.ideal = value.get<bool>();
+  }
+  if (sensors.contains("seed")) {
+    const json& value = sensors.at("seed");
+    if (!value.is_number_unsigned())
+      throw InvalidInput(prefix + "seed: expected an integer >= 0, got " + describe(value));
+    target.seed = value.get<std::uint64_t>();
+  }
+  read(sensors, "encoder_bits", target.encoder_bits, prefix);
+  read(sensors, "gyro_noise_density", target.gyro_noise_density, prefix);
+  read(sensors, "gyro_bandwidth_hz", target.gyro_bandwidth_hz, prefix);
+  read(sensors, "relative_rate_cutoff_hz", target.relative_rate_cutoff_hz, prefix);
+  read(sensors, "lens_noise_rms", target.lens_noise_rms, prefix);
+  read(sensors, "lens_resolution", target.lens_resolution, prefix);
+  read(sensors, "lens_rate_cutoff_hz", target.lens_rate_cutoff_hz, prefix);
+  read(sensors, "computation_delay", target.computation_delay, prefix);
+  read(sensors, "dac_bits", target.dac_bits, prefix);
+}
+
+json sensor_settings_to_json(const SensorSettings& s) {
+  return {{"ideal", s.ideal},
+          {"seed", s.seed},
+          {"encoder_bits", s.encoder_bits},
+          {"gyro_noise_density", s.gyro_noise_density},
+          {"gyro_bandwidth_hz", s.gyro_bandwidth_hz},
+          {"relative_rate_cutoff_hz", s.relative_rate_cutoff_hz},
+          {"lens_noise_rms", s.lens_noise_rms},
+          {"lens_resolution", s.lens_resolution},
+          {"lens_rate_cutoff_hz", s.lens_rate_cutoff_hz},
+          {"computation_delay", s.computation_delay},
+          {"dac_bits", s.dac_bits}};
 }
 
 DesignConfig config_from_json(const json& document, const std::filesystem::path& base) {
@@ -386,7 +430,7 @@ DesignConfig config_from_json(const json& document, const std::filesystem::path&
   DesignConfig config;  // FRF file lists stay empty unless given
   reject_unknown(document,
                  {"description", "plant", "measured", "weights", "performance", "synthesis",
-                  "controller", "adaptation"},
+                  "controller", "adaptation", "sensors"},
                  "");
 
   read_plant_parameters(section(document, "plant", ""), config.nominal, "plant.");
@@ -511,6 +555,7 @@ DesignConfig config_from_json(const json& document, const std::filesystem::path&
 
   config.adaptation = default_adaptation(config.nominal);
   read_adaptation_settings(section(document, "adaptation", ""), config.adaptation, "adaptation.");
+  read_sensor_settings(section(document, "sensors", ""), config.sensors, "sensors.");
   validate(config);
   return config;
 }
@@ -598,6 +643,7 @@ json config_to_json(const DesignConfig& config) {
                       {"relative_tolerance", config.relative_tolerance}};
   out["controller"] = {{"sample_time", config.control_period}};
   out["adaptation"] = adaptation_settings_to_json(config.adaptation);
+  out["sensors"] = sensor_settings_to_json(config.sensors);
   return out;
 }
 

@@ -5,20 +5,13 @@
 #include <string>
 
 #include "kestrel/dualstage/config.hpp"
+#include "kestrel/dualstage/design_procedure.hpp"
 #include "kestrel/lti/analysis.hpp"
 #include "kestrel/lti/discretization.hpp"
 
 namespace kestrel::dualstage {
 
 namespace {
-
-// Error dynamics of (13) under full cancellation: two double integrators, x' = A x - D v.
-Matrix error_A() {
-  Matrix A = Matrix::Zero(4, 4);
-  A(0, 1) = 1.0;
-  A(2, 3) = 1.0;
-  return A;
-}
 
 Matrix error_D() {
   Matrix D = Matrix::Zero(4, 2);
@@ -105,8 +98,9 @@ ControllerModel make_controller(const Design& design, const ControllerOptions& o
   m.umy_limit = design.nominal.gimbal.voltage_limit;
   m.uf_limit = design.nominal.lens.voltage_limit;
 
-  // Continuous nominal loop Ae + B2e K (the fastest pole) and its sampled counterpart.
-  const Matrix A = error_A(), B = -error_D(), Ce = error_Ce();
+  // Continuous nominal loop Ae + B2e K (the fastest pole) and its sampled counterpart, on the
+  // error dynamics the compensation leaves (double integrators, or the uncompensated plant).
+  const Matrix A = error_dynamics(design.nominal, m.compensation), B = -error_D(), Ce = error_Ce();
   Matrix Ae = Matrix::Zero(m.n_e, m.n_e), B2e = Matrix::Zero(m.n_e, 2);
   Ae.topLeftCorner(4, 4) = A;
   Ae.block(4, 4, m.n_w1, m.n_w1) = design.W1.A();

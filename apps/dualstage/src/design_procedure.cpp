@@ -251,11 +251,31 @@ lti::StateSpace lens_measured_model(const LensParameters& lens, const UnmodeledD
   return with_derivative_output(channel);
 }
 
-lti::StateSpace augmented_plant(const lti::StateSpace& W1, const lti::StateSpace& W2) {
+Matrix error_dynamics(const PlantParameters& nominal, Compensation compensation) {
+  Matrix A = Matrix::Zero(4, 4);
+  A(0, 1) = 1.0;
+  A(2, 3) = 1.0;
+  if (compensation != Compensation::none) return A;
+  const double y1 = nominal.gimbal.theta_y1();
+  const double f1 = nominal.lens.theta_f1(), f2 = nominal.lens.theta_f2();
+  A(1, 1) = -y1;
+  A(3, 0) = f1;
+  A(3, 1) = f2 - y1;
+  A(3, 2) = -f1;
+  A(3, 3) = -f2;
+  return A;
+}
+
+lti::StateSpace augmented_plant(const lti::StateSpace& W1, const lti::StateSpace& W2,
+                                const Matrix& error_A) {
   const Index n1 = W1.num_states(), n2 = W2.num_states(), ne = 4 + n1 + n2;
   Matrix A = Matrix::Zero(4, 4), D = Matrix::Zero(4, 2), Ce = Matrix::Zero(2, 4);
   A(0, 1) = 1.0;
   A(2, 3) = 1.0;
+  if (error_A.size() > 0) {
+    require_shape(error_A, 4, 4, "error dynamics");
+    A = error_A;
+  }
   D << 0, 0, 1, 0, 0, 0, 1, 1;
   Ce << 0, 0, 1, 0, 1, 0, 0, 0;
   Matrix Ae = Matrix::Zero(ne, ne), B1e = Matrix::Zero(ne, 2), B2e = Matrix::Zero(ne, 2);
@@ -279,12 +299,13 @@ lti::StateSpace augmented_plant(const lti::StateSpace& W1, const lti::StateSpace
 }
 
 Design design_with_weights(const DesignConfig& config, const lti::StateSpace& W1,
-                           const lti::StateSpace& W2, lti::StateFeedbackResult* synthesis) {
+                           const lti::StateSpace& W2, lti::StateFeedbackResult* synthesis,
+                           const Matrix& error_A) {
   Design design;
   design.nominal = config.nominal;
   design.W1 = W1;
   design.W2 = W2;
-  design.augmented = augmented_plant(W1, W2);
+  design.augmented = augmented_plant(W1, W2, error_A);
   design.control_period = config.control_period;
   design.adaptation = config.adaptation;
   const lti::StateSpace& P = design.augmented;
@@ -311,7 +332,7 @@ Design design_with_weights(const DesignConfig& config, const lti::StateSpace& W1
   return design;
 }
 
-lti::StateSpace feedback_controller(const Design& design) {
+lti::StateSpace feedback_controller(const Design& design, Compensation compensation) {
   const Index n1 = design.W1.num_states(), n2 = design.W2.num_states(), nw = n1 + n2;
   const Matrix Kx = design.K.leftCols(4), Kw = design.K.rightCols(nw);
   Matrix Mq(4, 4), Ce(2, 4);
@@ -327,9 +348,11 @@ lti::StateSpace feedback_controller(const Design& design) {
   // Nominal linear compensation: umy = (theta_y1 omega + vy) / theta_yu,
   // uf = (theta_f1 phi + theta_f2 phi' + vf) / (Ag theta_fu), phi = Ag eta.
   Matrix Lm = Matrix::Zero(2, 4), Nv = Matrix::Zero(2, 2);
-  Lm(0, 1) = g.theta_y1() / g.theta_yu();
-  Lm(1, 2) = l.theta_f1() / (l.los_gain * l.theta_fu());
-  Lm(1, 3) = l.theta_f2() / (l.los_gain * l.theta_fu());
+  if (compensation != Compensation::none) {
+    Lm(0, 1) = g.theta_y1() / g.theta_yu();
+    Lm(1, 2) = l.theta_f1() / (l.los_gain * l.theta_fu());
+    Lm(1, 3) = l.theta_f2() / (l.los_gain * l.theta_fu());
+  }
   Nv(0, 0) = 1.0 / g.theta_yu();
   Nv(1, 1) = 1.0 / (l.los_gain * l.theta_fu());
   const Matrix Ac = Aw + Bwv * Kw;
@@ -340,7 +363,7 @@ lti::StateSpace feedback_controller(const Design& design) {
                          {"umy", "uf"});
 }
 
-lti::StateSpace reference_loop(const Design& design) {
+lti::StateSpace reference_loop(const Design& design, Compensation compensation) {
   const Index n1 = design.W1.num_states(), n2 = design.W2.num_states(), nw = n1 + n2;
   const Matrix Kx = design.K.leftCols(4), Kw = design.K.rightCols(nw);
   Matrix Mq(4, 4), Mr(4, 2), Ce(2, 4), Aq = Matrix::Zero(4, 4), Bq = Matrix::Zero(4, 2);
@@ -351,6 +374,11 @@ lti::StateSpace reference_loop(const Design& design) {
   Aq(2, 3) = 1.0;
   Bq(1, 0) = 1.0;  // theta'' = vy
   Bq(3, 1) = 1.0;  // phi'' = vf
+  if (compensation == Compensation::none) {  // the nominal linear terms are not cancelled
+    Aq(1, 1) = -design.nominal.gimbal.theta_y1();
+    Aq(3, 2) = -design.nominal.lens.theta_f1();
+    Aq(3, 3) = -design.nominal.lens.theta_f2();
+  }
   Matrix Aw = Matrix::Zero(nw, nw), Bwv = Matrix::Zero(nw, 2), Bwx = Matrix::Zero(nw, 4);
   Aw.topLeftCorner(n1, n1) = design.W1.A();
   Aw.bottomRightCorner(n2, n2) = design.W2.A();
@@ -369,8 +397,9 @@ lti::StateSpace reference_loop(const Design& design) {
   return lti::StateSpace(A, B, C, D, 0.0, {"yd", "yd_rate"}, {"theta", "yT", "e"});
 }
 
-ClosedLoopAnalysis analyze_closed_loop(const Design& design, const Vector& frequencies_hz) {
-  const lti::StateSpace loop = reference_loop(design);
+ClosedLoopAnalysis analyze_closed_loop(const Design& design, const Vector& frequencies_hz,
+                                       Compensation compensation) {
+  const lti::StateSpace loop = reference_loop(design, compensation);
   const Vector w = kTwoPi * frequencies_hz;
   const lti::FrequencyResponse response = lti::frequency_response(loop, w);
   ClosedLoopAnalysis analysis;

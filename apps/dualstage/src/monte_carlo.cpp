@@ -57,8 +57,14 @@ double percentile(const std::vector<double>& sorted, double p) {
 }
 
 // The acceptance check of one finished simulation; empty when it passed.
-std::string failure_of(const SimulationMetrics& m, double limit_deg) {
+std::string failure_of(const SimulationMetrics& m, double limit_deg, double saturated_limit) {
   if (m.diverged) return "diverged at t = " + format_double(m.diverged_at) + " s";
+  const double saturated = std::max(m.umy_saturated_fraction, m.uf_saturated_fraction);
+  if (saturated > saturated_limit)
+    return "saturated in " + format_double(saturated) + " of the steps (umy " +
+           format_double(m.umy_saturated_fraction) + ", uf " +
+           format_double(m.uf_saturated_fraction) + "), above the limit " +
+           format_double(saturated_limit);
   if (!(m.max_error_deg <= limit_deg))
     return "max |e| " + format_double(m.max_error_deg) + " deg above the limit " +
            format_double(limit_deg) + " deg";
@@ -195,6 +201,9 @@ void validate(const MonteCarloOptions& options) {
   if (!(options.max_error_limit_deg > 0.0))
     throw_invalid("max_error_limit_deg",
                   "expected > 0, got " + format_double(options.max_error_limit_deg));
+  if (!(options.max_saturated_fraction >= 0.0 && options.max_saturated_fraction <= 1.0))
+    throw_invalid("max_saturated_fraction",
+                  "expected in [0, 1], got " + format_double(options.max_saturated_fraction));
   options.bounds.validate();
 }
 
@@ -217,8 +226,11 @@ MonteCarloDraw run_draw(const ControllerModel& controller, const Scenario& scena
     Scenario scenario = scenario_template;
     scenario.log_interval = 0.0;
     scenario.truth = draw.truth;
+    scenario.sensors = options.sensors;
+    scenario.sensors.seed = draw_seed(options.sensors.seed, index);
     draw.metrics = simulate(controller, scenario).metrics;
-    draw.failure = failure_of(draw.metrics, options.max_error_limit_deg);
+    draw.failure =
+        failure_of(draw.metrics, options.max_error_limit_deg, options.max_saturated_fraction);
   } catch (const std::exception& error) {
     draw.metrics = SimulationMetrics{};
     draw.failure = std::string("simulation failed: ") + error.what();
@@ -264,6 +276,7 @@ MonteCarloSummary summarize(std::vector<MonteCarloDraw> draws) {
 MonteCarloSummary run_monte_carlo(const ControllerModel& controller, const PlantParameters& nominal,
                                   const MonteCarloOptions& options) {
   validate(options);
+  options.sensors.validate(controller.Ts);
   const Scenario scenario_template = make_scenario(options.case_id, nominal, options.duration);
 
   std::vector<MonteCarloDraw> draws(static_cast<std::size_t>(options.runs));

@@ -103,6 +103,10 @@ SimulationResult simulate(const ControllerModel& controller, const Scenario& sce
   const long steps = static_cast<long>(std::llround(scenario.duration / Ts));
   const std::optional<UnmodeledDynamics>& um = scenario.truth.unmodeled;
   const long delay_steps = um ? std::lround(um->delay / h) : 0L;
+  MeasurementChannel channel(scenario.sensors, Ts);
+  // The voltages commanded at step k reach the amplifiers at step k + delay (held, DAC-quantized).
+  const long delay = scenario.sensors.ideal ? 0L : scenario.sensors.computation_delay;
+  std::vector<double> umy_history(static_cast<std::size_t>(steps), 0.0);
   std::vector<double> uf_history(static_cast<std::size_t>(steps), 0.0);
 
   SimulationResult result;
@@ -127,8 +131,8 @@ SimulationResult simulate(const ControllerModel& controller, const Scenario& sce
   for (long k = 0; k < steps; ++k) {
     const double t = static_cast<double>(k) * Ts;
     const Reference r = scenario.reference.at(t);
-    const Measurements y{x[kTheta], x[kOmega], x[kOmega] - scenario.base.rate(t), x[kEta],
-                         x[kEtaRate]};
+    const Measurements y = channel.measure(x[kTheta], x[kOmega], scenario.base.angle(t),
+                                           scenario.base.rate(t), x[kEta], x[kEtaRate]);
     const double e = r.yd - plant.line_of_sight(x);
     const double ec = r.yd - x[kTheta];
     if (!std::isfinite(e) || std::abs(e) > scenario.divergence_limit) {
@@ -139,7 +143,8 @@ SimulationResult simulate(const ControllerModel& controller, const Scenario& sce
     if (k == check_step)
       m.coulomb_error_at_check = coulomb_estimate_error(data.theta_hat, scenario.truth);
     const ControlOutput u = controller_step(controller, data, y, r);
-    uf_history[static_cast<std::size_t>(k)] = u.uf;
+    umy_history[static_cast<std::size_t>(k)] = channel.dac(u.umy, controller.umy_limit);
+    uf_history[static_cast<std::size_t>(k)] = channel.dac(u.uf, controller.uf_limit);
 
     const double abs_e = std::abs(e) * kDeg;
     if (t >= scenario.metric_start) {
@@ -176,10 +181,11 @@ SimulationResult simulate(const ControllerModel& controller, const Scenario& sce
         row(10 + static_cast<Index>(i)) = data.theta_hat[i];
     }
 
-    // Plant over [t, t + Ts): umy held, uf held and delayed by delay_steps RK4 steps.
-    PlantInput input{u.umy, 0.0};
+    // Plant over [t, t + Ts): umy held, uf held and delayed by delay_steps RK4 steps, both
+    // commanded `delay` periods earlier.
+    PlantInput input{k >= delay ? umy_history[static_cast<std::size_t>(k - delay)] : 0.0, 0.0};
     for (long s = 0; s < substeps; ++s) {
-      const long j = k * substeps + s - delay_steps;
+      const long j = (k - delay) * substeps + s - delay_steps;
       input.uf = j >= 0 ? uf_history[static_cast<std::size_t>(j / substeps)] : 0.0;
       plant.rk4_step(t + static_cast<double>(s) * h, h, x, input, scenario.base);
     }

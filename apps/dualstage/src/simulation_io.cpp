@@ -167,6 +167,8 @@ json monte_carlo_options_to_json(const MonteCarloOptions& options) {
           {"seed", options.seed},
           {"duration", options.duration},
           {"max_error_limit_deg", options.max_error_limit_deg},
+          {"max_saturated_fraction", options.max_saturated_fraction},
+          {"sensors", sensor_settings_to_json(options.sensors)},
           {"bounds",
            {{"inertia", range(b.inertia)},
             {"torque_constant", range(b.torque_constant)},

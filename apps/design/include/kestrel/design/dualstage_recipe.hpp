@@ -20,6 +20,10 @@ struct DualStageRunOptions {
   double duration = 0.0;            // seconds per simulation and draw; 0: each scenario's
   bool skip_compile = false;        // generate the controller source, do not compile/replay it
   std::vector<std::string> bounds;  // Monte-Carlo factor ranges, "name=lower:upper"
+  // A failed verification check (summary.json "checks": the sampled loop of the implemented
+  // structure, divergence, saturation in the Monte-Carlo) is an error unless this is set; with
+  // it the outputs are kept and the failures are only recorded.
+  bool allow_unverified = false;
 };
 
 // Throws InvalidInput naming the option (runs < 1, a bad bound, duration < 0).
@@ -28,7 +32,8 @@ void validate(const DualStageRunOptions& options);
 // Runs the six stages ("[i/6] name ..." on `progress`, nullptr: silent), writing every file
 // under `dir` (a fresh, empty directory: the caller makes it appear whole, see
 // io::StagedDirectory), and returns the contents of summary.json. Throws InvalidInput (bad
-// options) or std::runtime_error naming the stage that failed.
+// options) or std::runtime_error naming the stage that failed, or, after every file is written
+// and unless options.allow_unverified, "check <name> failed: ..." for the first failed check.
 nlohmann::json run_dualstage_recipe(const DualStageRunOptions& options,
                                     const std::filesystem::path& dir, std::ostream* progress);
 

@@ -10,6 +10,7 @@
 
 #include "kestrel/dualstage/design.hpp"
 #include "kestrel/dualstage/parameters.hpp"
+#include "kestrel/dualstage/sensing.hpp"
 #include "kestrel/dualstage/unmodeled_dynamics.hpp"
 #include "kestrel/weights/frf_readers.hpp"
 
@@ -107,6 +108,9 @@ struct DesignConfig {
   double relative_tolerance = 1e-6;  // bisection on gamma
   double control_period = 1e-4;      // [s]
   AdaptationSettings adaptation;     // default_adaptation(nominal) unless configured
+  // The measurement channel the time-domain runs of `kestrel design` simulate (section
+  // "sensors"; realistic by default, docs/user-guide.md); the ideal channel is run beside it.
+  SensorSettings sensors;
 };
 
 // The bundled default: section 3 parameters, weights fitted from data/frf/ of source_dir.
@@ -133,5 +137,9 @@ nlohmann::json plant_parameters_to_json(const PlantParameters& plant);
 void read_adaptation_settings(const nlohmann::json& adaptation, AdaptationSettings& target,
                               const std::string& prefix);
 nlohmann::json adaptation_settings_to_json(const AdaptationSettings& adaptation);
+// The "sensors" section (sensing.hpp), read the same way.
+void read_sensor_settings(const nlohmann::json& sensors, SensorSettings& target,
+                          const std::string& prefix);
+nlohmann::json sensor_settings_to_json(const SensorSettings& sensors);
 
 }  // namespace kestrel::dualstage

@@ -30,17 +30,29 @@ lti::StateSpace lens_nominal_model(const LensParameters& lens);
 lti::StateSpace gimbal_measured_model(const GimbalParameters& gimbal, const UnmodeledDynamics& u);
 lti::StateSpace lens_measured_model(const LensParameters& lens, const UnmodeledDynamics& u);
 
+// The error dynamics x' = A x - D v + D w of equation (13) around a compensation, in the error
+// coordinates x = [ec, ec', e, e'] with the virtual inputs vy = theta_yu umy, vf = Ag theta_fu uf:
+// adaptive and nominal_linear cancel the nominal linear terms (two double integrators); none
+// keeps them (ec'' = -vy - theta_y1 ec', phi'' = vf - theta_f1 phi - theta_f2 phi', phi = ec - e).
+Matrix error_dynamics(const PlantParameters& nominal, Compensation compensation);
+
 // Equation (21) with W1 (2 x 2 on v) and W2 (2 x 2 on [e; ec]): inputs [w (2); v (2)], outputs
-// [z1 (2); z2 (2)], states [x (4); xW1; xW2].
-lti::StateSpace augmented_plant(const lti::StateSpace& W1, const lti::StateSpace& W2);
+// [z1 (2); z2 (2)], states [x (4); xW1; xW2]. A: the 4 x 4 error dynamics (error_dynamics);
+// empty: the double integrators.
+lti::StateSpace augmented_plant(const lti::StateSpace& W1, const lti::StateSpace& W2,
+                                const Matrix& A = Matrix());
 
-// The linear part of the runtime controller (nominal_linear compensation, yd = 0) as a model
-// from the measurements m = [theta, omega, Ag eta, Ag eta'] to [umy, uf]; states [xW1; xW2].
-lti::StateSpace feedback_controller(const Design& design);
+// The linear part of the runtime controller (nominal_linear compensation by default, or none;
+// yd = 0) as a model from the measurements m = [theta, omega, Ag eta, Ag eta'] to [umy, uf];
+// states [xW1; xW2].
+lti::StateSpace feedback_controller(const Design& design,
+                                    Compensation compensation = Compensation::nominal_linear);
 
-// The loop of the nominal double-integrator stages with inputs [yd, yd'] and outputs
-// [theta, yT, e]; its responses to yd alone are T(jw) [1; jw].
-lti::StateSpace reference_loop(const Design& design);
+// The loop of the nominal stages with inputs [yd, yd'] and outputs [theta, yT, e]; its responses
+// to yd alone are T(jw) [1; jw]. nominal_linear: the stages are double integrators in v; none:
+// the nominal linear plant terms stay (the loop H-raw and the conventional controller run).
+lti::StateSpace reference_loop(const Design& design,
+                               Compensation compensation = Compensation::nominal_linear);
 
 struct ClosedLoopAnalysis {
   Vector frequencies_hz;
@@ -54,7 +66,8 @@ struct ClosedLoopAnalysis {
   double max_real_pole = 0.0;       // nominal continuous closed loop
   double fastest_pole = 0.0;        // max |lambda|
 };
-ClosedLoopAnalysis analyze_closed_loop(const Design& design, const Vector& frequencies_hz);
+ClosedLoopAnalysis analyze_closed_loop(const Design& design, const Vector& frequencies_hz,
+                                       Compensation compensation = Compensation::nominal_linear);
 
 struct RobustnessCheck {
   double nominal_max_real_pole = 0.0;   // continuous, nominal plant + controller
@@ -111,8 +124,10 @@ std::vector<lti::FrequencyResponse> read_measured_runs(
 
 // The gain and gamma for given weights (one gamma-iteration); throws std::runtime_error when
 // the synthesis fails.
+// A: the error dynamics of the synthesis (error_dynamics; empty: the double integrators).
 Design design_with_weights(const DesignConfig& config, const lti::StateSpace& W1,
                            const lti::StateSpace& W2,
-                           lti::StateFeedbackResult* synthesis = nullptr);
+                           lti::StateFeedbackResult* synthesis = nullptr,
+                           const Matrix& A = Matrix());
 
 }  // namespace kestrel::dualstage

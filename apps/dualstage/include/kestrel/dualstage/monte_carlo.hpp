@@ -56,6 +56,12 @@ struct MonteCarloOptions {
   double duration = 0.0;  // <= 0: the scenario's default
   MonteCarloBounds bounds;
   double max_error_limit_deg = 0.011;  // a draw fails above this max |e| (the paper's AH)
+  // A draw fails when either amplifier is at its limit in more than this fraction of the
+  // control steps (a loop that lives in saturation is not the loop that was designed).
+  double max_saturated_fraction = 0.01;
+  // The measurement channel of every draw; draw i's noise streams are seeded with output i of
+  // the SplitMix64 stream from sensors.seed (draw_seed), so each draw sees its own noise.
+  SensorSettings sensors = ideal_sensors();
   // Called after each finished draw with (finished, runs), from the worker threads but never
   // concurrently.
   std::function<void(int, int)> progress;

@@ -13,6 +13,7 @@
 
 #include "kestrel/dualstage/controller.hpp"
 #include "kestrel/dualstage/plant.hpp"
+#include "kestrel/dualstage/sensing.hpp"
 
 namespace kestrel::dualstage {
 
@@ -36,6 +37,10 @@ struct Scenario {
   double log_interval = 1e-3;  // time-series row every (rounded to control periods) [s]; 0 = no log
   double divergence_limit = 0.1;     // |e| beyond this [rad] ends the run as diverged
   double estimate_check_time = 0.0;  // > 0: record the Coulomb estimate error at this time [s]
+  // What the controller reads and how its output reaches the amplifiers (sensing.hpp). The
+  // library default is ideal (the exact state, no delay); `kestrel design` simulates the
+  // configuration's sensors (realistic by default) and the ideal channel beside them.
+  SensorSettings sensors = ideal_sensors();
 };
 
 enum class CaseId { case1, case2, case3, experiment };
@@ -76,7 +81,7 @@ struct SimulationResult {
   Matrix series;                    // rows x header.size()
 };
 
-// Validates the scenario (duration, steps, truth settings); throws InvalidInput.
+// Validates the scenario (duration, steps, truth settings, sensors); throws InvalidInput.
 SimulationResult simulate(const ControllerModel& controller, const Scenario& scenario);
 
 // |theta_hat_y2 - theta_y2,true| / theta_y2,true: the relative Coulomb estimate error.
