@@ -213,6 +213,7 @@ json run_dualstage_recipe(const DualStageRunOptions& options, const fs::path& ou
   stages.run(1, "design", [&] {
     config = ds::read_config(options.config);
     report = ds::design_dualstage(config);
+    config.sensors.validate(report.design.control_period);  // bandwidths below Nyquist
     conventional = ds::design_conventional(config, report);
     summary["conventional"] = conventional_summary(conventional);
     summary["margins"] = design_margins(config, report);

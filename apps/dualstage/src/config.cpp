@@ -379,7 +379,9 @@ void validate(const DesignConfig& config) {
                        std::to_string(config.relative_tolerance));
   require_positive(config.control_period, "controller.sample_time", "s");
   validate(config.adaptation);
-  config.sensors.validate(config.control_period);
+  // Without the Nyquist bounds: a sample time too slow for the loop is named by the design
+  // (controller.sample_time) before the sensors' bandwidths are checked against it.
+  config.sensors.validate(0.0);
 }
 
 void read_sensor_settings(const json& sensors, SensorSettings& target, const std::string& prefix) {
@@ -396,7 +398,7 @@ void read_sensor_settings(const json& sensors, SensorSettings& target, const std
   }
   if (sensors.contains("seed")) {
     const json& value = sensors.at("seed");
-    if (!value.is_number_unsigned())
+    if (!value.is_number_integer() || (!value.is_number_unsigned() && value.get<long long>() < 0))
       throw InvalidInput(prefix + "seed: expected an integer >= 0, got " + describe(value));
     target.seed = value.get<std::uint64_t>();
   }

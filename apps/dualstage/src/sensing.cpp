@@ -38,6 +38,11 @@ void require_bits(int bits, const std::string& name) {
 }
 
 void require_below_nyquist(double f, double control_period, const std::string& name) {
+  if (control_period == 0.0) {
+    if (!(f > 0.0) || !std::isfinite(f))
+      throw_invalid(name, "expected a finite value > 0, got " + format_double(f));
+    return;
+  }
   const double nyquist = 0.5 / control_period;
   if (!(f > 0.0) || !(f <= nyquist))
     throw_invalid(name, "expected in (0, " + format_double(nyquist) +
@@ -49,7 +54,7 @@ void require_below_nyquist(double f, double control_period, const std::string& n
 
 void SensorSettings::validate(double control_period) const {
   if (ideal) return;
-  if (!(control_period > 0.0) || !std::isfinite(control_period))
+  if (!(control_period >= 0.0) || !std::isfinite(control_period))
     throw_invalid("control_period", "expected a finite value > 0, got " + format_double(control_period));
   require_bits(encoder_bits, "sensors.encoder_bits");
   require_nonnegative(gyro_noise_density, "sensors.gyro_noise_density");

@@ -42,8 +42,9 @@ struct SensorSettings {
   int computation_delay = 1;             // control periods between sampling and output
   int dac_bits = 16;                     // over [-limit, limit] of each amplifier; 0 = exact
 
-  // Throws InvalidInput "sensors.<field>: expected ..., got ..." (the bandwidths must lie below
-  // the Nyquist frequency 1 / (2 Ts)).
+  // Throws InvalidInput "sensors.<field>: expected ..., got ..."; with control_period > 0 the
+  // bandwidths must also lie below the Nyquist frequency 1 / (2 Ts) (0: not checked, as in the
+  // configuration, whose sample time the design checks first).
   void validate(double control_period) const;
 };
 
