@@ -11,6 +11,7 @@
 #include <set>
 #include <sstream>
 #include <thread>
+#include <tuple>
 
 #include "cli_fixture.hpp"
 #include "kestrel/io/model_json.hpp"
@@ -130,6 +131,7 @@ TEST_F(DesignCli, RunsThePipelineOnTheBundledDefault) {
         "design/closed_loop.csv", "design/summary.json", "design/config.json",
         "simulation/metrics.json", "simulation/case1_adaptive.csv",
         "simulation/case3_nominal_linear.csv", "simulation/experiment_adaptive.csv",
+        "simulation/case2_none.csv", "simulation/case2_conventional.csv",
         "montecarlo/montecarlo.json", "controller/kestrel_controller.hpp",
         "controller/kestrel_controller.cpp", "summary.json", "report.html"})
     EXPECT_TRUE(fs::is_regular_file(out / file)) << file;
@@ -155,20 +157,36 @@ TEST_F(DesignCli, RunsThePipelineOnTheBundledDefault) {
   EXPECT_EQ(std::count(rows.begin(), rows.end(), '\n'), 3) << rows;
   // The paper table is filled from the computed figures, beside the paper's.
   const auto& paper = summary["paper"];
-  ASSERT_EQ(paper.size(), 6u);
+  ASSERT_EQ(paper.size(), 9u);
   EXPECT_EQ(paper[0]["paper"], 27.0);
   EXPECT_EQ(paper[1]["paper"], 104.0);
   EXPECT_EQ(paper[0]["kestrel"], summary["design"]["closed_loop"]["coarse_bandwidth_hz"]);
   EXPECT_EQ(paper[4]["kestrel"], summary["simulation"]["case2"]["adaptive"]["max_error_deg"]);
-  // The simulated metrics are those of metrics.json, and AH beats H-lin in every case.
+  EXPECT_EQ(paper[5]["kestrel"], summary["simulation"]["case2"]["conventional"]["max_error_deg"]);
+  // The simulated metrics are those of metrics.json (configured sensors under "cases", ideal
+  // sensing under "ideal"); with the sensors AH beats the conventional controller in every case,
+  // and ideal sensing is a bound on AH.
   const auto metrics = io::parse_json(io::read_file(out / "simulation" / "metrics.json"));
+  EXPECT_EQ(metrics["sensors"]["encoder_bits"], 20);
   for (const char* id : {"case1", "case2", "case3", "experiment"}) {
     const auto& ah = summary["simulation"][id]["adaptive"];
+    const auto& ideal = summary["simulation_ideal"][id]["adaptive"];
     EXPECT_EQ(ah["max_error_deg"], metrics["cases"][id]["adaptive"]["max_error_deg"]) << id;
+    EXPECT_EQ(ideal["max_error_deg"], metrics["ideal"][id]["adaptive"]["max_error_deg"]) << id;
+    EXPECT_LT(ideal["max_error_deg"].get<double>(), ah["max_error_deg"].get<double>()) << id;
     EXPECT_LT(ah["max_error_deg"].get<double>(),
-              summary["simulation"][id]["nominal_linear"]["max_error_deg"].get<double>())
+              summary["simulation"][id]["conventional"]["max_error_deg"].get<double>())
         << id;
+    for (const char* controller : {"nominal_linear", "none", "conventional"})
+      EXPECT_TRUE(metrics["ideal"][id].contains(controller)) << id << " " << controller;
   }
+  // Margins and checks are results: the lens loop's thin disk margin, every check passed.
+  EXPECT_GT(summary["margins"]["lens"]["disk_gain_db"].get<double>(), 0.0);
+  EXPECT_LT(summary["margins"]["lens"]["disk_gain_db"].get<double>(),
+            summary["margins"]["gimbal"]["disk_gain_db"].get<double>());
+  EXPECT_TRUE(summary["margins"]["multiloop"]["disk_gain_db"].is_number());
+  ASSERT_EQ(summary["checks"].size(), 4u);
+  for (const auto& check : summary["checks"]) EXPECT_TRUE(check["passed"].get<bool>()) << check;
   // The bandwidths in the report text come from summary.json.
   const std::string html = io::read_file(out / "report.html");
   EXPECT_EQ(html.find("http://www.w3.org/1999/xlink\" href"), std::string::npos);
@@ -247,6 +265,42 @@ TEST_F(DesignCli, ImpossibleSampleTimeStopsTheDesignStage) {
   // A failed first run leaves no directory at all, and nothing beside it.
   EXPECT_FALSE(fs::exists(dir_ / "out"));
   EXPECT_EQ(leftovers_beside(dir_ / "out"), std::vector<std::string>{});
+}
+
+// Verification checks are errors: a 1 V gimbal amplifier keeps the Monte-Carlo draws in
+// saturation; a 4 ms sample time passes the design's checks (Ts |lambda| = 1.3) but its sampled
+// loop with the one-period computation delay is unstable (radius 1.11). Without
+// --allow-unverified: exit 1, one line naming the check, nothing written; with it: the outputs,
+// the failure recorded, exit 0.
+TEST_F(DesignCli, FailedChecksAreErrorsUnlessAllowed) {
+  nlohmann::json weak = default_config();
+  weak["plant"]["gimbal"]["voltage_limit"] = 1.0;
+  nlohmann::json slow = default_config();
+  slow["controller"]["sample_time"] = 4e-3;
+  slow["sensors"] = {{"gyro_bandwidth_hz", 110.0},
+                     {"relative_rate_cutoff_hz", 50.0},
+                     {"lens_rate_cutoff_hz", 110.0}};
+  for (const auto& [name, config, check] :
+       {std::tuple{"weak.json", weak, "montecarlo_saturation"},
+        std::tuple{"slow.json", slow, "sampled_loop"}}) {
+    const fs::path path = write(name, config.dump(2));
+    const std::string args = "design --skip-compile --runs 2 --duration 0.8 --config " +
+                             path.string() + " --out " + (dir_ / "out").string();
+    const RunResult refused = run(args);
+    EXPECT_EQ(refused.exit_code, 1) << name;
+    EXPECT_EQ(last_line(refused.err).rfind(std::string("kestrel design: check ") + check + " failed: ", 0),
+              0u)
+        << refused.err;
+    EXPECT_FALSE(fs::exists(dir_ / "out")) << name;
+    const RunResult allowed = run(args + " --allow-unverified");
+    ASSERT_EQ(allowed.exit_code, 0) << allowed.err;
+    const auto summary = io::parse_json(io::read_file(dir_ / "out" / "summary.json"));
+    bool recorded = false;
+    for (const auto& c : summary["checks"])
+      if (c["name"] == check) recorded = !c["passed"].get<bool>();
+    EXPECT_TRUE(recorded) << summary["checks"];
+    fs::remove_all(dir_ / "out");
+  }
 }
 
 TEST_F(DesignCli, AFailedRunLeavesThePreviousDirectoryAsItWas) {
