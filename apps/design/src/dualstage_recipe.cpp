@@ -404,7 +404,8 @@ std::string summary_line(const json& summary) {
   os << "bandwidths " << loop["coarse_bandwidth_hz"].get<double>() << " Hz coarse, "
      << loop["overall_bandwidth_hz"].get<double>() << " Hz overall; case 2 max |e| "
      << case2["adaptive"]["max_error_deg"].get<double>() << " deg AH, "
-     << case2["nominal_linear"]["max_error_deg"].get<double>() << " deg H-lin; "
+     << case2["conventional"]["max_error_deg"].get<double>() << " deg conventional ("
+     << (summary["monte_carlo"]["sensors"] == "ideal" ? "ideal sensing" : "sensors") << "); "
      << "Monte-Carlo " << summary["monte_carlo"]["failures"].get<int>() << "/"
      << summary["monte_carlo"]["runs"].get<int>() << " failed; controller "
      << summary["controller"]["verification"]["status"].get<std::string>();
