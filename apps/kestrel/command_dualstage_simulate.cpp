@@ -11,11 +11,13 @@
 #include "cli_support.hpp"
 #include "kestrel/campaign/campaign.hpp"
 #include "kestrel/codegen/state_space_module.hpp"
+#include "kestrel/dualstage/config.hpp"
 #include "kestrel/dualstage/design_io.hpp"
 #include "kestrel/dualstage/monte_carlo.hpp"
 #include "kestrel/dualstage/simulation_io.hpp"
 #include "kestrel/io/atomic_file.hpp"
 #include "kestrel/io/model_json.hpp"
+#include "kestrel/io/structured_document.hpp"
 
 namespace kestrel::cli {
 
@@ -53,6 +55,32 @@ std::string fnv1a_hex(const std::string& text) {
   return buffer;
 }
 
+// --sensors: empty = ideal sensing (the exact state); "default" = the realistic defaults; else a
+// JSON, YAML or TOML file with the "sensors" keys of the design configuration (a whole design
+// configuration works: its "sensors" section is read), missing keys at their defaults.
+ds::SensorSettings sensors_from_option(const std::string& spec, double control_period) {
+  if (spec.empty()) return ds::ideal_sensors();
+  ds::SensorSettings sensors;
+  if (spec != "default") {
+    const nlohmann::json document = io::read_document(spec);
+    if (!document.is_object())
+      throw InvalidInput(spec + ": expected an object with the sensors keys");
+    try {
+      ds::read_sensor_settings(document.contains("sensors") ? document.at("sensors") : document,
+                               sensors, "sensors.");
+    } catch (const InvalidInput& error) {
+      throw InvalidInput(spec + ": " + error.what());
+    }
+  }
+  sensors.validate(control_period);
+  return sensors;
+}
+
+const char* kSensorsHelp =
+    "measurement channel: a JSON/YAML/TOML file with the `sensors` keys of the design "
+    "configuration (docs/user-guide.md), or `default` for the realistic defaults (default: "
+    "ideal sensing, the exact state)";
+
 ds::ControllerModel controller_for(const ds::Design& design, ds::Compensation compensation) {
   ds::ControllerOptions options;
   options.compensation = compensation;
@@ -67,7 +95,7 @@ void register_dualstage_simulate(CLI::App& group) {
       "time-domain scenarios (case 1: 5 deg at 0.3 Hz; 2: base 2 deg at 2 Hz; 3: case 2 with "
       "+10% Coulomb friction; experiment: case 2 on the measured truth) on the truth plant");
   struct Args {
-    std::string case_name = "all", compensation = "all", design, out;
+    std::string case_name = "all", compensation = "all", design, out, sensors;
     double duration = 0.0, log_interval = 1e-3;
   };
   auto args = std::make_shared<Args>();
@@ -80,6 +108,7 @@ void register_dualstage_simulate(CLI::App& group) {
   command->add_option("--duration", args->duration, "seconds (default: the scenario's)");
   command->add_option("--log-interval", args->log_interval,
                       "time-series row every this many seconds (default 1e-3)");
+  command->add_option("--sensors", args->sensors, kSensorsHelp);
   command->callback([args] {
     const std::vector<ds::CaseId> cases = parse_cases(args->case_name);
     const std::vector<ds::Compensation> compensations = parse_compensations(args->compensation);
@@ -88,12 +117,14 @@ void register_dualstage_simulate(CLI::App& group) {
     if (args->duration < 0.0)
       throw InvalidInput("--duration: expected > 0, got " + format_double(args->duration));
     const ds::Design design = ds::read_design(args->design);
+    const ds::SensorSettings sensors = sensors_from_option(args->sensors, design.control_period);
 
     // Everything is computed before the first file is written; each file is atomic.
     nlohmann::json metrics = {{"format", ds::kMetricsFormat},
                               {"version", ds::kSimulationFormatVersion},
                               {"design", args->design},
                               {"control_period", design.control_period},
+                              {"sensors", ds::sensor_settings_to_json(sensors)},
                               {"cases", nlohmann::json::object()}};
     std::vector<std::pair<std::string, std::string>> files;
     for (ds::Compensation compensation : compensations) {
@@ -101,6 +132,7 @@ void register_dualstage_simulate(CLI::App& group) {
       for (ds::CaseId id : cases) {
         ds::Scenario scenario = ds::make_scenario(id, design.nominal, args->duration);
         scenario.log_interval = args->log_interval;
+        scenario.sensors = sensors;
         const ds::SimulationResult result = ds::simulate(controller, scenario);
         const std::string name = std::string(ds::to_string(id)) + "_" + ds::to_string(compensation);
         std::cerr << "kestrel dualstage simulate: " << name << ": max |e| "
@@ -129,7 +161,8 @@ void register_dualstage_montecarlo(CLI::App& group) {
       "factor bounds, each simulated in one scenario: on all cores, or across MPI ranks under "
       "mpirun (docs/scale-out.md)");
   struct Args {
-    std::string design, out, case_name = "experiment", compensation = "adaptive", fail_runs;
+    std::string design, out, case_name = "experiment", compensation = "adaptive", fail_runs,
+        sensors;
     std::vector<std::string> bounds;
     int runs = 100, threads = 0;
     std::int64_t stop_after = 0;
@@ -154,6 +187,7 @@ void register_dualstage_montecarlo(CLI::App& group) {
   command->add_option("--bound", args->bounds,
                       "name=lower:upper factor range of one parameter, repeatable (e.g. "
                       "lens_frequency=0.9:1.1; defaults: docs/dualstage-simulation.md)");
+  command->add_option("--sensors", args->sensors, kSensorsHelp);
   command->add_flag("--resume", args->resume,
                     "continue an interrupted campaign from OUT/runs.journal");
   // Test hooks (docs/scale-out.md): make runs throw, or stop a campaign part way.
@@ -184,6 +218,7 @@ void register_dualstage_montecarlo(CLI::App& group) {
     campaign::Session session;  // MPI (under mpirun) and single-threaded BLAS from here on
     const std::string design_text = io::read_file(args->design);
     const ds::Design design = ds::read_design(args->design);
+    options.sensors = sensors_from_option(args->sensors, design.control_period);
     const ds::ControllerModel controller = controller_for(design, compensations.front());
     const ds::Scenario scenario =
         ds::make_scenario(options.case_id, design.nominal, options.duration);

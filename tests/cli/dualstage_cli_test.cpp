@@ -94,6 +94,38 @@ TEST_F(DualstageCli, MonteCarloWritesTheSummary) {
   EXPECT_FALSE(fs::exists(dir_ / "never_mc"));
 }
 
+// --sensors: the measurement channel from a file of `sensors` keys (or a whole design
+// configuration), `default` for the realistic defaults; without it the exact state.
+TEST_F(DualstageCli, SensorsOptionSimulatesTheMeasurementChannel) {
+  const std::string design_path = design();
+  auto case2_ah = [&](const std::string& sensors, const std::string& name) {
+    const fs::path out = dir_ / name;
+    const CliRun r = run("dualstage simulate --case 2 --compensation adaptive --duration 0.8 "
+                         "--design " + design_path + " --out " + out.string() + sensors);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    const auto metrics = io::parse_json(io::read_file(out / "metrics.json"));
+    return std::pair{metrics["cases"]["case2"]["adaptive"]["max_error_deg"].get<double>(),
+                     metrics["sensors"]};
+  };
+  const auto [ideal, ideal_settings] = case2_ah("", "ideal");
+  const auto [sensed, sensed_settings] = case2_ah(" --sensors default", "sensed");
+  const fs::path coarse = dir_ / "coarse.json";
+  std::ofstream(coarse) << R"({"sensors": {"encoder_bits": 14}})";
+  const auto [coarse_error, coarse_settings] = case2_ah(" --sensors " + coarse.string(), "coarse");
+  EXPECT_TRUE(ideal_settings["ideal"].get<bool>());
+  EXPECT_FALSE(sensed_settings["ideal"].get<bool>());
+  EXPECT_EQ(coarse_settings["encoder_bits"], 14);
+  EXPECT_GT(sensed, ideal);
+  EXPECT_GT(coarse_error, sensed);  // 64 times the encoder step
+
+  const fs::path bad = dir_ / "bad_sensors.json";
+  std::ofstream(bad) << R"({"gyro_bandwidth_hz": 9000})";
+  expect_one_line_error(run("dualstage simulate --case 2 --design " + design_path + " --out " +
+                            (dir_ / "never").string() + " --sensors " + bad.string()),
+                        "sensors.gyro_bandwidth_hz: expected in (0, 5000]");
+  EXPECT_FALSE(fs::exists(dir_ / "never"));
+}
+
 TEST_F(DualstageCli, BadArgumentsGiveOneLineAndNoOutput) {
   const fs::path out = dir_ / "never";
   const std::string missing = (dir_ / "missing.json").string();

@@ -22,7 +22,6 @@ constexpr double kTwoPi = 2.0 * std::numbers::pi;
 struct Bundled {
   DesignConfig config;
   DesignReport report;
-  ConventionalDesign conventional;
 };
 
 const Bundled& bundled() {
@@ -31,10 +30,14 @@ const Bundled& bundled() {
     out.config =
         read_config(std::filesystem::path(KESTREL_SOURCE_DIR) / "data/dualstage/default.json");
     out.report = design_dualstage(out.config);
-    out.conventional = design_conventional(out.config, out.report);
     return out;
   }();
   return b;
+}
+
+const ConventionalDesign& conventional() {
+  static const ConventionalDesign c = design_conventional(bundled().config, bundled().report);
+  return c;
 }
 
 double max_real(const Matrix& A) { return lti::sorted_eigenvalues(A).real().maxCoeff(); }
@@ -49,7 +52,7 @@ double uncompensated_loop_max_real(const Design& design) {
 }
 
 TEST(ConventionalDesign, StabilizesTheUncompensatedPlantWithTheAhCoarseLoop) {
-  const ConventionalDesign& c = bundled().conventional;
+  const ConventionalDesign& c = conventional();
   EXPECT_LT(c.closed_loop.max_real_pole, 0.0);
   EXPECT_NEAR(uncompensated_loop_max_real(c.design), c.closed_loop.max_real_pole,
               1e-6 * std::abs(c.closed_loop.max_real_pole));
@@ -70,10 +73,10 @@ TEST(ConventionalDesign, StabilizesTheUncompensatedPlantWithTheAhCoarseLoop) {
 }
 
 // The overall bandwidth of this family is not continuous in rho_M: it jumps over the 90-120 Hz
-// band (docs/dualstage.md). The bisection brackets the jump to 1e-6 in rho_M; the design kept is
+// band (docs/dualstage.md). The bisection brackets the jump to 1e-4 in rho_M; the design kept is
 // on the upper branch, above the band.
 TEST(ConventionalDesign, OverallBandwidthJumpsOverThePapersBand) {
-  const ConventionalDesign& c = bundled().conventional;
+  const ConventionalDesign& c = conventional();
   EXPECT_FALSE(c.target_reached);
   EXPECT_GT(c.upper_branch_hz, 120.0);
   EXPECT_LT(c.lower_branch_hz, 90.0);

@@ -56,7 +56,7 @@ ConventionalDesign design_conventional(const DesignConfig& config, const DesignR
     throw std::runtime_error("conventional: rho_M in [0.3, 1e3] does not bracket the overall "
                              "bandwidth target " + format_double(target) + " Hz (" +
                              format_double(bw_lo) + " .. " + format_double(bw_hi) + " Hz)");
-  for (int iteration = 0; iteration < 40 && hi / lo > 1.0 + 1e-6; ++iteration) {
+  for (int iteration = 0; iteration < 40 && hi / lo > 1.0 + 1e-4; ++iteration) {
     const double mid = std::sqrt(lo * hi);
     const double bw = bandwidth_at(mid);
     if (bw >= target) {
@@ -77,7 +77,7 @@ ConventionalDesign design_conventional(const DesignConfig& config, const DesignR
   // At a jump the bandwidth right at rho_M* flips with the gamma tolerance: the design kept is
   // 5 percent of rho_M inside the upper branch (the lens engaged, the dip above -3 dB), so that
   // its bandwidth is a property of the design and not of the bisection.
-  out.rho_lens = hi / lo < 1.0 + 1e-6 && std::abs(bw_lo - bw_hi) > 0.02 * target ? lo / 1.05 : lo;
+  out.rho_lens = hi / lo <= 1.0 + 1e-4 && std::abs(bw_lo - bw_hi) > 0.02 * target ? lo / 1.05 : lo;
   out.design = design_at(out.rho_lens, config.relative_tolerance, &out.closed_loop);
   out.target_reached = std::abs(out.closed_loop.overall_bandwidth_hz - target) <= 0.02 * target;
   return out;
