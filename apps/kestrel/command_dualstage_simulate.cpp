@@ -162,7 +162,7 @@ void register_dualstage_montecarlo(CLI::App& group) {
       "mpirun (docs/scale-out.md)");
   struct Args {
     std::string design, out, case_name = "experiment", compensation = "adaptive", fail_runs,
-        sensors;
+                             sensors;
     std::vector<std::string> bounds;
     int runs = 100, threads = 0;
     std::int64_t stop_after = 0;

@@ -280,15 +280,15 @@ TEST_F(DesignCli, FailedChecksAreErrorsUnlessAllowed) {
   slow["sensors"] = {{"gyro_bandwidth_hz", 110.0},
                      {"relative_rate_cutoff_hz", 50.0},
                      {"lens_rate_cutoff_hz", 110.0}};
-  for (const auto& [name, config, check] :
-       {std::tuple{"weak.json", weak, "montecarlo_saturation"},
-        std::tuple{"slow.json", slow, "sampled_loop"}}) {
+  for (const auto& [name, config, check] : {std::tuple{"weak.json", weak, "montecarlo_saturation"},
+                                            std::tuple{"slow.json", slow, "sampled_loop"}}) {
     const fs::path path = write(name, config.dump(2));
     const std::string args = "design --skip-compile --runs 1 --duration 0.6 --config " +
                              path.string() + " --out " + (dir_ / "out").string();
     const RunResult refused = run(args);
     EXPECT_EQ(refused.exit_code, 1) << name;
-    EXPECT_EQ(last_line(refused.err).rfind(std::string("kestrel design: check ") + check + " failed: ", 0),
+    EXPECT_EQ(last_line(refused.err)
+                  .rfind(std::string("kestrel design: check ") + check + " failed: ", 0),
               0u)
         << refused.err;
     EXPECT_FALSE(fs::exists(dir_ / "out")) << name;

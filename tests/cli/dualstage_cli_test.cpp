@@ -100,8 +100,10 @@ TEST_F(DualstageCli, SensorsOptionSimulatesTheMeasurementChannel) {
   const std::string design_path = design();
   auto case2_ah = [&](const std::string& sensors, const std::string& name) {
     const fs::path out = dir_ / name;
-    const CliRun r = run("dualstage simulate --case 2 --compensation adaptive --duration 0.8 "
-                         "--design " + design_path + " --out " + out.string() + sensors);
+    const CliRun r =
+        run("dualstage simulate --case 2 --compensation adaptive --duration 0.8 "
+            "--design " +
+            design_path + " --out " + out.string() + sensors);
     EXPECT_EQ(r.exit_code, 0) << r.err;
     const auto metrics = io::parse_json(io::read_file(out / "metrics.json"));
     return std::pair{metrics["cases"]["case2"]["adaptive"]["max_error_deg"].get<double>(),

@@ -148,7 +148,8 @@ TEST(MeasurementChannel, DacStepIsTwiceTheLimitOverTwoToTheBits) {
 TEST(MeasurementChannel, BadSettingsNameTheirField) {
   SensorSettings s;
   s.gyro_bandwidth_hz = 6000.0;
-  expect_invalid([&] { MeasurementChannel(s, kTs); }, "sensors.gyro_bandwidth_hz: expected in (0, 5000]");
+  expect_invalid([&] { MeasurementChannel(s, kTs); },
+                 "sensors.gyro_bandwidth_hz: expected in (0, 5000]");
   s = SensorSettings{};
   s.encoder_bits = -1;
   expect_invalid([&] { s.validate(kTs); }, "sensors.encoder_bits");
@@ -207,10 +208,12 @@ TEST(MeasurementChannel, RealisticDefaultsDegradeButKeepTheLoop) {
 }
 
 TEST(SensorConfig, KeysAreReadAndUnknownOnesRejected) {
-  const nlohmann::json document = {
-      {"weights", {{"source", "biquad"}}},
-      {"sensors",
-       {{"encoder_bits", 18}, {"gyro_noise_density", 1e-5}, {"seed", 9}, {"computation_delay", 2}}}};
+  const nlohmann::json document = {{"weights", {{"source", "biquad"}}},
+                                   {"sensors",
+                                    {{"encoder_bits", 18},
+                                     {"gyro_noise_density", 1e-5},
+                                     {"seed", 9},
+                                     {"computation_delay", 2}}}};
   const DesignConfig config = config_from_json(document, KESTREL_SOURCE_DIR);
   EXPECT_EQ(config.sensors.encoder_bits, 18);
   EXPECT_EQ(config.sensors.gyro_noise_density, 1e-5);

@@ -10,11 +10,11 @@
 #include "kestrel/design/report.hpp"
 #include "kestrel/design/stages.hpp"
 #include "kestrel/dualstage/config.hpp"
-#include "kestrel/dualstage/conventional_design.hpp"
-#include "kestrel/dualstage/design_margins.hpp"
 #include "kestrel/dualstage/controller_codegen.hpp"
 #include "kestrel/dualstage/controller_verification.hpp"
+#include "kestrel/dualstage/conventional_design.hpp"
 #include "kestrel/dualstage/design_io.hpp"
+#include "kestrel/dualstage/design_margins.hpp"
 #include "kestrel/dualstage/design_procedure.hpp"
 #include "kestrel/dualstage/monte_carlo.hpp"
 #include "kestrel/dualstage/parameter_corners.hpp"
@@ -179,10 +179,11 @@ json design_margins(const ds::DesignConfig& config, const ds::DesignReport& repo
   const ds::Compensation c = ds::Compensation::nominal_linear;
   const lti::StateSpace measured = ds::measured_stages(d.nominal, config.measured);
   const int delay = config.sensors.ideal ? 0 : config.sensors.computation_delay;
-  json out = ds::margins_to_json(ds::input_loop_margins(d, c, measured));
+  const json on_measured = ds::margins_to_json(ds::input_loop_margins(d, c, measured));
+  json out = on_measured;
   out["model"] = "measured";
   out["nominal"] = ds::margins_to_json(ds::input_loop_margins(d, c, ds::nominal_stages(d.nominal)));
-  out["measured"] = ds::margins_to_json(ds::input_loop_margins(d, c, measured));
+  out["measured"] = on_measured;
   out["sampled"] =
       ds::margins_to_json(ds::input_loop_margins(d, c, measured, d.control_period, delay));
   return out;
@@ -268,8 +269,8 @@ json run_dualstage_recipe(const DualStageRunOptions& options, const fs::path& ou
           const ds::SimulationResult result = ds::simulate(controller_for(controller), scenario);
           if (!ideal && controller == "adaptive" && result.metrics.diverged)
             add_check(summary, "divergence", false,
-                      "AH diverged in " + name + " at t = " +
-                          format_double(result.metrics.diverged_at) + " s");
+                      "AH diverged in " + name +
+                          " at t = " + format_double(result.metrics.diverged_at) + " s");
           json entry = ds::metrics_to_json(result.metrics);
           entry["duration"] = scenario.duration;
           if (ideal) {
@@ -297,8 +298,8 @@ json run_dualstage_recipe(const DualStageRunOptions& options, const fs::path& ou
     for (const std::string& spec : options.bounds) ds::set_bound(mc_options.bounds, spec);
     mc_options.duration = options.duration;
     mc_options.sensors = config.sensors;
-    const ds::MonteCarloSummary mc = ds::run_monte_carlo(controller_for("adaptive"),
-                                                         report.design.nominal, mc_options);
+    const ds::MonteCarloSummary mc =
+        ds::run_monte_carlo(controller_for("adaptive"), report.design.nominal, mc_options);
     json document = ds::monte_carlo_to_json(mc, mc_options);
     std::string rows;  // runs.jsonl, which montecarlo.json refers to (as dualstage montecarlo)
     for (const ds::MonteCarloDraw& draw : mc.draws) rows += ds::draw_to_json(draw).dump() + "\n";
@@ -391,8 +392,8 @@ json run_dualstage_recipe(const DualStageRunOptions& options, const fs::path& ou
   if (!options.allow_unverified)
     for (const json& check : summary["checks"])
       if (!check["passed"].get<bool>())
-        throw std::runtime_error("check " + check["name"].get<std::string>() + " failed: " +
-                                 check["message"].get<std::string>() +
+        throw std::runtime_error("check " + check["name"].get<std::string>() +
+                                 " failed: " + check["message"].get<std::string>() +
                                  " (--allow-unverified keeps the outputs)");
   return summary;
 }

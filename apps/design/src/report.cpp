@@ -196,8 +196,8 @@ void time_plots(Page& page, const json& simulation) {
     page.figure("tracking_" + c,
                 "Tracking error e = yd - yT, " + c + ": AH vs conventional (measured sensors)",
                 "set xlabel 't [s]'\nset ylabel 'e [deg]'\nplot " + dat("track_" + c + "_lin") +
-                    " using 1:2 with lines lw 1 title 'conventional', " + dat("track_" + c + "_ah") +
-                    " using 1:2 with lines lw 2 title 'AH'");
+                    " using 1:2 with lines lw 1 title 'conventional', " +
+                    dat("track_" + c + "_ah") + " using 1:2 with lines lw 2 title 'AH'");
   }
   const json& case3 = simulation["case3"]["adaptive"];
   write_columns(page.scratch / "coulomb.dat",
@@ -283,8 +283,8 @@ void tables(std::ostringstream& html, const json& summary) {
           "<th>H-lin</th><th>H-raw</th><th>conventional</th></tr>\n";
   for (const char* id : {"case1", "case2", "case3", "experiment"}) {
     const json& c = summary["simulation"][id];
-    const json& ideal = summary.contains("simulation_ideal") ? summary["simulation_ideal"][id]
-                                                             : json::object();
+    const json& ideal =
+        summary.contains("simulation_ideal") ? summary["simulation_ideal"][id] : json::object();
     html << "<tr><td>" << id << "</td>";
     for (const char* controller : {"adaptive", "nominal_linear", "none", "conventional"}) {
       html << "<td>" << format(c[controller]["max_error_deg"]) << " / "

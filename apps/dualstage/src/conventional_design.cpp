@@ -53,9 +53,11 @@ ConventionalDesign design_conventional(const DesignConfig& config, const DesignR
   double lo = 0.3, hi = 1e3;  // rho_M with bandwidth above / below the target
   double bw_lo = bandwidth_at(lo), bw_hi = bandwidth_at(hi);
   if (!(bw_lo >= target && bw_hi <= target))
-    throw std::runtime_error("conventional: rho_M in [0.3, 1e3] does not bracket the overall "
-                             "bandwidth target " + format_double(target) + " Hz (" +
-                             format_double(bw_lo) + " .. " + format_double(bw_hi) + " Hz)");
+    throw std::runtime_error(
+        "conventional: rho_M in [0.3, 1e3] does not bracket the overall "
+        "bandwidth target " +
+        format_double(target) + " Hz (" + format_double(bw_lo) + " .. " + format_double(bw_hi) +
+        " Hz)");
   for (int iteration = 0; iteration < 40 && hi / lo > 1.0 + 1e-4; ++iteration) {
     const double mid = std::sqrt(lo * hi);
     const double bw = bandwidth_at(mid);

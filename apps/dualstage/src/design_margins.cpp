@@ -41,8 +41,10 @@ InputLoopMargins input_loop_margins(const Design& design, Compensation compensat
                                     const lti::StateSpace& stages, double sample_time,
                                     int delay_samples) {
   if (delay_samples < 0 || (sample_time == 0.0 && delay_samples != 0))
-    throw_invalid("delay_samples", "expected 0 for a continuous loop and >= 0 for a sampled one, "
-                                   "got " + std::to_string(delay_samples));
+    throw_invalid("delay_samples",
+                  "expected 0 for a continuous loop and >= 0 for a sampled one, "
+                  "got " +
+                      std::to_string(delay_samples));
   const lti::StateSpace negative_controller = -feedback_controller(design, compensation);
   InputLoopMargins out;
   out.sample_time = sample_time;
@@ -61,13 +63,13 @@ InputLoopMargins input_loop_margins(const Design& design, Compensation compensat
 nlohmann::json margins_to_json(const InputLoopMargins& m) {
   const lti::DiskMargin& multi = m.loop.multiloop.bound;
   nlohmann::json out = {{"stable", m.loop.closed_loop_stable},
-          {"gimbal", channel_json(m.loop.channels.at(0))},
-          {"lens", channel_json(m.loop.channels.at(1))},
-          {"multiloop",
-           {{"disk_gain_db", finite_or_null(multi.gain_db)},
-            {"disk_phase_deg", finite_or_null(multi.phase_deg)}}},
-          {"sample_time", m.sample_time},
-          {"delay_samples", m.delay_samples}};
+                        {"gimbal", channel_json(m.loop.channels.at(0))},
+                        {"lens", channel_json(m.loop.channels.at(1))},
+                        {"multiloop",
+                         {{"disk_gain_db", finite_or_null(multi.gain_db)},
+                          {"disk_phase_deg", finite_or_null(multi.phase_deg)}}},
+                        {"sample_time", m.sample_time},
+                        {"delay_samples", m.delay_samples}};
   // The closed-loop poles: max Re (continuous) or max modulus (sampled).
   out[m.sample_time > 0.0 ? "spectral_radius" : "max_real_pole"] =
       m.loop.closed_loop_stability_margin;

@@ -55,12 +55,12 @@ void require_below_nyquist(double f, double control_period, const std::string& n
 void SensorSettings::validate(double control_period) const {
   if (ideal) return;
   if (!(control_period >= 0.0) || !std::isfinite(control_period))
-    throw_invalid("control_period", "expected a finite value > 0, got " + format_double(control_period));
+    throw_invalid("control_period",
+                  "expected a finite value > 0, got " + format_double(control_period));
   require_bits(encoder_bits, "sensors.encoder_bits");
   require_nonnegative(gyro_noise_density, "sensors.gyro_noise_density");
   require_below_nyquist(gyro_bandwidth_hz, control_period, "sensors.gyro_bandwidth_hz");
-  require_below_nyquist(relative_rate_cutoff_hz, control_period,
-                        "sensors.relative_rate_cutoff_hz");
+  require_below_nyquist(relative_rate_cutoff_hz, control_period, "sensors.relative_rate_cutoff_hz");
   require_nonnegative(lens_noise_rms, "sensors.lens_noise_rms");
   require_nonnegative(lens_resolution, "sensors.lens_resolution");
   require_below_nyquist(lens_rate_cutoff_hz, control_period, "sensors.lens_rate_cutoff_hz");
@@ -106,8 +106,7 @@ MeasurementChannel::MeasurementChannel(const SensorSettings& settings, double co
       lens_noise_(stream_seed(settings.seed, kLensStream)) {
   settings_.validate(control_period);
   if (settings_.ideal) return;
-  if (settings_.encoder_bits > 0)
-    encoder_step_ = kTwoPi / std::ldexp(1.0, settings_.encoder_bits);
+  if (settings_.encoder_bits > 0) encoder_step_ = kTwoPi / std::ldexp(1.0, settings_.encoder_bits);
   const double two_ts_b = 2.0 * Ts_ * settings_.gyro_bandwidth_hz;
   gyro_pole_ = (1.0 - two_ts_b) / (1.0 + two_ts_b);
   gyro_noise_sigma_ = settings_.gyro_noise_density / std::sqrt(2.0 * Ts_);
@@ -132,8 +131,8 @@ Measurements MeasurementChannel::measure(double theta, double omega, double base
   const double encoder_rate = (encoder - encoder_previous_) / Ts_;
   base_rate_estimate_ =
       relative_pole_ * base_rate_estimate_ + (1.0 - relative_pole_) * (gyro_ - encoder_rate);
-  eta_rate_estimate_ = lens_pole_ * eta_rate_estimate_ +
-                       (1.0 - lens_pole_) * (eta_measured - eta_previous_) / Ts_;
+  eta_rate_estimate_ =
+      lens_pole_ * eta_rate_estimate_ + (1.0 - lens_pole_) * (eta_measured - eta_previous_) / Ts_;
   encoder_previous_ = encoder;
   eta_previous_ = eta_measured;
   return {base_angle + encoder, gyro_, gyro_ - base_rate_estimate_, eta_measured,

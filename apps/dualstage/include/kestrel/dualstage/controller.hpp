@@ -82,8 +82,9 @@ struct ControlOutput {
 };
 
 // Validates the design (sizes, finite K and P, bounds lower <= initial <= upper, gains >= 0,
-// Ts > 0) and the sample time: the sampled nominal error loop (ZOH on the double integrators,
-// W1, W2 discretized) must be stable with margin; otherwise InvalidInput "control_period: ...
+// Ts > 0) and the sample time: the sampled nominal error loop (ZOH on the error dynamics the
+// compensation leaves: double integrators for adaptive and nominal_linear, the uncompensated
+// nominal plant for none; W1, W2 discretized) must be stable with margin; otherwise InvalidInput "control_period: ...
 // too slow ..." naming the spectral radius and Ts |lambda_max|.
 ControllerModel make_controller(const Design& design, const ControllerOptions& options = {});
 

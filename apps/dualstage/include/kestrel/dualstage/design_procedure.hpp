@@ -126,8 +126,7 @@ std::vector<lti::FrequencyResponse> read_measured_runs(
 // the synthesis fails.
 // A: the error dynamics of the synthesis (error_dynamics; empty: the double integrators).
 Design design_with_weights(const DesignConfig& config, const lti::StateSpace& W1,
-                           const lti::StateSpace& W2,
-                           lti::StateFeedbackResult* synthesis = nullptr,
+                           const lti::StateSpace& W2, lti::StateFeedbackResult* synthesis = nullptr,
                            const Matrix& A = Matrix());
 
 }  // namespace kestrel::dualstage

@@ -8,7 +8,8 @@
 //   gyro         g_k   = a_g g_{k-1} + (1 - a_g)(omega_k + n_k),  n_k ~ N(0, N^2 / (2 Ts)),
 //                a_g = (1 - 2 Ts B) / (1 + 2 Ts B): the discrete first-order response whose
 //                noise-equivalent bandwidth is exactly B, so the rate noise RMS is N sqrt(B)
-//   relative rate  wb^_k = a_r wb^_{k-1} + (1 - a_r)(g_k - (q_k - q_{k-1}) / Ts),  qr'_m = g_k - wb^_k
+//   base rate    wb^_k = a_r wb^_{k-1} + (1 - a_r)(g_k - (q_k - q_{k-1}) / Ts)
+//   relative rate  qr'_m = g_k - wb^_k
 //                (a complementary filter: the base rate is the gyro minus the differenced
 //                encoder, low-passed; qr'_m = HPF(gyro) + LPF(differenced encoder))
 //   lens         eta_m = Q(eta + m_k, resolution),  m_k ~ N(0, noise_rms^2)
@@ -18,9 +19,9 @@
 // 2^dac_bits, after the clip) and applied from (k + computation_delay) Ts.
 //
 // Every random stream is seeded: the gyro and the lens sensor draw from their own SplitMix64
-// streams started at mix(seed, stream), Gaussian by Box-Muller, so a configuration gives the
-// same samples on every platform. ideal_sensors() is the exact state with no delay: the
-// simulation then reproduces the results of the channel-free loop bit for bit.
+// streams started at mix(seed, stream), Gaussian by Box-Muller (no standard-library
+// distribution), so a configuration gives the same samples on every run. ideal_sensors() is the
+// exact state with no delay: the simulation then reproduces the channel-free loop bit for bit.
 #pragma once
 
 #include <cstdint>
@@ -30,17 +31,17 @@
 namespace kestrel::dualstage {
 
 struct SensorSettings {
-  bool ideal = false;                    // true: exact state, no DAC, no delay (the other fields unused)
-  std::uint64_t seed = 1;                // of every noise stream
-  int encoder_bits = 20;                 // per turn of the relative angle; 0 = exact
-  double gyro_noise_density = 5e-6;      // N [rad/s/sqrt(Hz)], one-sided (0.017 deg/sqrt(h))
-  double gyro_bandwidth_hz = 1500.0;     // B, noise-equivalent (-3 dB corner ~ 2 B / pi)
+  bool ideal = false;      // true: exact state, no DAC, no delay (the other fields unused)
+  std::uint64_t seed = 1;  // of every noise stream
+  int encoder_bits = 20;   // per turn of the relative angle; 0 = exact
+  double gyro_noise_density = 5e-6;        // N [rad/s/sqrt(Hz)], one-sided (0.017 deg/sqrt(h))
+  double gyro_bandwidth_hz = 1500.0;       // B, noise-equivalent (-3 dB corner ~ 2 B / pi)
   double relative_rate_cutoff_hz = 100.0;  // -3 dB corner of the base-rate estimate
-  double lens_noise_rms = 1e-8;          // [m]
-  double lens_resolution = 1.5e-8;       // [m] (16 bits over the 1 mm stroke); 0 = exact
-  double lens_rate_cutoff_hz = 1000.0;   // -3 dB corner of the differenced lens position
-  int computation_delay = 1;             // control periods between sampling and output
-  int dac_bits = 16;                     // over [-limit, limit] of each amplifier; 0 = exact
+  double lens_noise_rms = 1e-8;            // [m]
+  double lens_resolution = 1.5e-8;         // [m] (16 bits over the 1 mm stroke); 0 = exact
+  double lens_rate_cutoff_hz = 1000.0;     // -3 dB corner of the differenced lens position
+  int computation_delay = 1;               // control periods between sampling and output
+  int dac_bits = 16;                       // over [-limit, limit] of each amplifier; 0 = exact
 
   // Throws InvalidInput "sensors.<field>: expected ..., got ..."; with control_period > 0 the
   // bandwidths must also lie below the Nyquist frequency 1 / (2 Ts) (0: not checked, as in the

@@ -4,7 +4,9 @@
 // The plant is integrated with classical RK4 at h = Ts / n (n = ceil(Ts / max_step), 10 us by
 // default), the controller runs once per Ts on the state at t = k Ts and its output is held
 // (ZOH). The lens delay of the unmodeled dynamics is a delay line on the held input, rounded
-// to a whole number of integration steps (exact for 0.3 ms at 10 us).
+// to a whole number of integration steps (exact for 0.3 ms at 10 us). The controller reads the
+// truth state through the scenario's measurement channel (sensing.hpp: sensors, computation
+// delay, DAC; ideal by default).
 #pragma once
 
 #include <optional>
