@@ -6,6 +6,7 @@
 #include "cli_support.hpp"
 #include "kestrel/benchmarks/data_dir.hpp"
 #include "kestrel/design/dualstage_recipe.hpp"
+#include "kestrel/design/loop_recipe.hpp"
 #include "kestrel/io/staged_directory.hpp"
 
 namespace kestrel::cli {
@@ -17,9 +18,36 @@ namespace fs = std::filesystem;
 struct DesignArgs {
   design::DualStageRunOptions run;
   std::string config, out = "out/design";
+  bool allow_unverified = false;
 };
 
+// recipe: loop. A failed check is a WARNING line each; without --allow-unverified the run
+// then exits 2 and DIR stays as it was.
+void run_loop_design(const DesignArgs& args) {
+  design::LoopRunOptions options;
+  options.config = args.config;
+  options.skip_compile = args.run.skip_compile;
+  // A bad configuration fails before anything is created.
+  const design::LoopConfig config = design::read_loop_config(options.config);
+  io::StagedDirectory run_directory(args.out, design::is_earlier_design_output);
+  const nlohmann::json summary =
+      design::run_loop_recipe(config, options, run_directory.path(), &std::cerr);
+  const std::vector<std::string> failed = design::failed_checks(summary);
+  for (const std::string& line : failed) std::cerr << "WARNING: " << line << "\n";
+  if (!failed.empty() && !args.allow_unverified)
+    throw NoSolution("the design failed " + std::to_string(failed.size()) +
+                     " check(s); nothing written to " + args.out +
+                     " (--allow-unverified keeps the files)");
+  run_directory.commit();
+  const fs::path shown = args.out;
+  std::cout << design::loop_summary_line(summary) << "\nwrote " << (shown / "report.html").string()
+            << ", " << (shown / "summary.json").string() << " and "
+            << (shown / "controller.json").string() << "\n";
+}
+
 void run_design(DesignArgs args) {
+  if (!args.config.empty() && design::config_recipe(args.config) == design::Recipe::loop)
+    return run_loop_design(args);
   design::validate(args.run);  // bad options fail before anything is created
   args.run.config = args.config.empty()
                         ? benchmarks::bundled_data_dir() / "dualstage" / "default.json"
@@ -45,8 +73,8 @@ void register_design_pipeline(CLI::App& app) {
       "report.html");
   auto args = std::make_shared<DesignArgs>();
   command->add_option("--config,-c", args->config,
-                      "design configuration, JSON, YAML or TOML by extension (default: "
-                      "data/dualstage/default.json)");
+                      "design configuration, JSON, YAML or TOML by extension; its recipe key picks the "
+                      "method: dualstage (default) or loop (default: data/dualstage/default.json)");
   command->add_option("--out,-o", args->out, "output directory (default out/design)");
   command->add_option("--runs,-n", args->run.runs, "Monte-Carlo draws (default 20)");
   command->add_option("--bound", args->run.bounds,
@@ -56,6 +84,9 @@ void register_design_pipeline(CLI::App& app) {
                       "seconds per simulation and draw (default: each scenario's)");
   command->add_flag("--skip-compile", args->run.skip_compile,
                     "generate the controller source but do not compile and replay it");
+  command->add_flag("--allow-unverified", args->allow_unverified,
+                    "recipe loop: keep the files and exit 0 when a check fails (each failed "
+                    "check is still a WARNING line)");
   command->callback([args] { run_design(*args); });
 }
 

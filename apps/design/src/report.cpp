@@ -288,6 +288,132 @@ void tables(std::ostringstream& html, const json& summary) {
   html << "</table>\n";
 }
 
+// The verdict, first thing on the page: a coloured banner, green when every check passed.
+void banner(std::ostringstream& html, bool passed, const std::string& headline,
+            const std::vector<std::string>& details) {
+  html << "<div class=\"verdict " << (passed ? "pass" : "fail") << "\"><strong>"
+       << escape(headline) << "</strong>";
+  if (!details.empty()) {
+    html << "<ul>";
+    for (const std::string& line : details) html << "<li>" << escape(line) << "</li>";
+    html << "</ul>";
+  }
+  html << "</div>\n";
+}
+
+void dualstage_banner(std::ostringstream& html, const json& summary) {
+  std::vector<std::string> problems;
+  const json& verification = summary["controller"]["verification"];
+  if (verification["status"] != "passed")
+    problems.push_back("generated controller: " + format(verification["status"]));
+  const json& mc = summary["monte_carlo"];
+  if (number(mc["failures"]) > 0)
+    problems.push_back("Monte-Carlo: " + format(mc["failures"]) + " of " + format(mc["runs"]) +
+                       " draws failed");
+  if (number(mc["corners"]["unstable"]) > 0)
+    problems.push_back("linear loop unstable at " + format(mc["corners"]["unstable"]) + " of " +
+                       format(mc["corners"]["tested"]) + " parameter corners");
+  banner(html, problems.empty(),
+         problems.empty() ? "Verified: controller replayed bit for bit, every Monte-Carlo draw "
+                            "and parameter corner within limits"
+                          : "Not verified",
+         problems);
+}
+
+void loop_banner(std::ostringstream& html, const json& summary) {
+  std::vector<std::string> failed;
+  for (const json& line : summary["verdict"]["failed"]) failed.push_back(line.get<std::string>());
+  const bool certified = summary["verdict"]["certified"].get<bool>();
+  const json& m = summary["margins"];
+  std::string headline =
+      certified ? "Certified on the measured data: robust stability peak " +
+                      format(summary["robust_stability"]["peak"]) + " < 1, every measured run "
+                      "stable with the implemented controller; bandwidth " +
+                      format(summary["bandwidth_hz"]) + " Hz, worst disk margin " +
+                      format(m["disk"]["gain_db"]) + " dB / " + format(m["disk"]["phase_deg"]) +
+                      " deg"
+                : "NOT certified";
+  if (summary["verification"]["status"] == "skipped")
+    failed.push_back("generated controller not compiled and replayed: " +
+                     format(summary["verification"]["reason"]));
+  banner(html, certified && failed.empty(), headline, failed);
+}
+
+void loop_tables(std::ostringstream& html, const json& summary) {
+  const json& rs = summary["robust_stability"];
+  const json& m = summary["margins"];
+  const json& c = summary["controller"];
+  const std::string channel = rs["form"] == "additive" ? "||W1 K S||" : "||W1 T||";
+  html << "<h2>Design</h2>\n<table>\n"
+       << "<tr><td>nominal</td><td>"
+       << (summary["nominal"]["identified"].get<bool>() ? "identified from the runs, " : "given, ")
+       << format(summary["nominal"]["states"]) << " states</td></tr>\n"
+       << "<tr><td>W1 (" << escape(format(rs["form"])) << ")</td><td>order "
+       << format(summary["uncertainty"]["order"]) << ", max excess "
+       << format(summary["uncertainty"]["max_excess_db"]) << " dB, "
+       << (summary["uncertainty"]["certified"].get<bool>() ? "certified" : "not certified")
+       << " on the radius of the runs</td></tr>\n"
+       << "<tr><td>gamma_opt / gamma</td><td>" << format(summary["synthesis"]["gamma_opt"])
+       << " / " << format(summary["synthesis"]["gamma"]) << "</td></tr>\n"
+       << "<tr><td>" << escape(channel) << " (nominal, implemented)</td><td>"
+       << format(rs["peak"]) << " at " << format(rs["peak_hz"]) << " Hz</td></tr>\n"
+       << "<tr><td>bandwidth, peak |S|</td><td>" << format(summary["bandwidth_hz"]) << " Hz, "
+       << format(summary["peak_sensitivity"]) << " at " << format(summary["peak_sensitivity_hz"])
+       << " Hz</td></tr>\n"
+       << "<tr><td>margins, nominal sampled loop</td><td>GM " << format(m["nominal"]["gain_db"])
+       << " dB, PM " << format(m["nominal"]["phase_deg"]) << " deg, disk "
+       << format(m["nominal"]["disk"]["gain_db"]) << " dB / "
+       << format(m["nominal"]["disk"]["phase_deg"]) << " deg</td></tr>\n"
+       << "<tr><td>margins, worst over the runs</td><td>GM " << format(m["gain_db"]) << " dB, PM "
+       << format(m["phase_deg"]) << " deg, disk " << format(m["disk"]["gain_db"]) << " dB / "
+       << format(m["disk"]["phase_deg"]) << " deg</td></tr>\n"
+       << "<tr><td>controller</td><td>" << format(c["states"]) << " states, Ts "
+       << format(c["sample_time"]) << " s, " << format(c["computation_delay"])
+       << " sample(s) of delay, " << escape(format(c["discretization"]))
+       << "; sampled closed loop spectral radius " << format(c["discrete_radius"], 8)
+       << "</td></tr>\n"
+       << "<tr><td>generated controller</td><td>" << escape(format(c["source"])) << ": "
+       << escape(format(summary["verification"]["status"]));
+  if (summary["verification"].contains("steps"))
+    html << ", " << format(summary["verification"]["steps"]) << " steps, "
+         << format(summary["verification"]["mismatches"]) << " differ in any bit";
+  html << "</td></tr>\n</table>\n<h2>Measured runs</h2>\n<table><tr><th>run</th><th>winding</th>"
+          "<th>closed loop</th><th>GM [dB]</th><th>PM [deg]</th><th>disk [dB / deg]</th></tr>\n";
+  for (const json& run : rs["runs"])
+    html << "<tr><td>" << escape(format(run["name"])) << "</td><td>" << format(run["winding"])
+         << "</td><td>" << (run["stable"].get<bool>() ? "stable" : "UNSTABLE") << "</td><td>"
+         << format(run["margins"]["gain_db"]) << "</td><td>" << format(run["margins"]["phase_deg"])
+         << "</td><td>" << format(run["margins"]["disk"]["gain_db"]) << " / "
+         << format(run["margins"]["disk"]["phase_deg"]) << "</td></tr>\n";
+  html << "</table>\n";
+}
+
+void loop_frequency_plots(Page& page, const json& f) {
+  std::vector<const json*> columns = {&f["freq_hz"], &f["nominal"], &f["radius"], &f["W1"],
+                                      &f["sensitivity"], &f["complementary"], &f["inverse_Wp"]};
+  for (const json& run : f["runs"]) columns.push_back(&run);
+  write_columns(page.scratch / "loop_frf.dat", columns);
+  std::ostringstream plot;
+  plot << "set logscale xy\nset format y '10^{%T}'\nset xlabel 'frequency [Hz]'\n"
+       << "set ylabel '|G|'\nplot ";
+  for (std::size_t r = 0; r < f["runs"].size(); ++r)
+    plot << dat("loop_frf") << " using 1:" << 8 + r << " with lines lw 1 title 'run " << r + 1
+         << "', ";
+  plot << dat("loop_frf") << " using 1:2 with lines lw 3 lc 'black' title 'nominal'";
+  page.figure("loop_frf", "Measured runs against the nominal model", plot.str());
+  page.figure("loop_radius", "Uncertainty radius of the runs about the nominal and |W1|",
+              "set logscale xy\nset format y '10^{%T}'\nset xlabel 'frequency [Hz]'\n"
+              "set ylabel 'magnitude'\nplot " +
+                  dat("loop_frf") + " using 1:3 with lines lw 2 title 'radius', " +
+                  dat("loop_frf") + " using 1:4 with lines lw 2 title '|W1| (certified)'");
+  page.figure("loop_sensitivity", "|S| and |T| of the implemented controller on the nominal",
+              "set logscale xy\nset format y '10^{%T}'\nset xlabel 'frequency [Hz]'\n"
+              "set ylabel 'magnitude'\nplot " +
+                  dat("loop_frf") + " using 1:5 with lines lw 2 title '|S|', " + dat("loop_frf") +
+                  " using 1:6 with lines lw 2 title '|T|', " + dat("loop_frf") +
+                  " using 1:7 with lines lw 2 dt 2 title '1/|Wp|'");
+}
+
 }  // namespace
 
 std::string find_gnuplot() {
@@ -308,9 +434,25 @@ void write_design_report(const json& summary, const fs::path& dir, const std::st
   page.html << "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>Kestrel design "
                "report</title>\n<style>body{font-family:sans-serif;max-width:1000px;margin:auto}"
                "table{border-collapse:collapse}td,th{border:1px solid #aaa;padding:2px 8px}"
-               "figure{margin:1em 0}svg{max-width:100%;height:auto}</style></head><body>\n"
-            << "<h1>Kestrel design report</h1>\n<p>Configuration: "
+               "figure{margin:1em 0}svg{max-width:100%;height:auto}"
+               ".verdict{padding:0.8em 1em;margin:1em 0;border-radius:6px;color:#fff}"
+               ".verdict.pass{background:#2e7d32}.verdict.fail{background:#c62828}"
+               "</style></head><body>\n";
+  const bool loop = summary.value("recipe", "dualstage") == "loop";
+  if (loop)
+    loop_banner(page.html, summary);
+  else
+    dualstage_banner(page.html, summary);
+  page.html << "<h1>Kestrel design report</h1>\n<p>Configuration: "
             << escape(format(summary["config"])) << "</p>\n";
+  if (loop) {
+    loop_tables(page.html, summary);
+    page.html << "<h2>Plots</h2>\n";
+    loop_frequency_plots(page, summary["frequency"]);
+    page.html << "</body></html>\n";
+    io::write_file_atomically(dir / "report.html", page.html.str());
+    return;
+  }
   tables(page.html, summary);
   page.html << "<h2>Plots</h2>\n";
   frequency_plots(page, summary["frequency"], summary["design"]);

@@ -385,9 +385,12 @@ DesignConfig config_from_json(const json& document, const std::filesystem::path&
   if (!document.is_object()) throw InvalidInput("configuration: expected a JSON object");
   DesignConfig config;  // FRF file lists stay empty unless given
   reject_unknown(document,
-                 {"description", "plant", "measured", "weights", "performance", "synthesis",
-                  "controller", "adaptation"},
+                 {"recipe", "description", "plant", "measured", "weights", "performance",
+                  "synthesis", "controller", "adaptation"},
                  "");
+  // `kestrel design` dispatches on recipe (kestrel/design/loop_config.hpp); this is its default.
+  if (document.contains("recipe") && document.at("recipe") != "dualstage")
+    throw InvalidInput("recipe: expected \"dualstage\" here, got " + describe(document.at("recipe")));
 
   read_plant_parameters(section(document, "plant", ""), config.nominal, "plant.");
 
