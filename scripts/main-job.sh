@@ -4,7 +4,8 @@
 # bundled measured FRFs, the time-domain cases AH vs conventional, a Monte-Carlo run, the generated
 # controller compiled and replayed bit for bit, out/design/summary.json and out/design/report.html),
 # plus the analysis of the bundled stage models (data/models/) and the certified W1 weights fitted
-# to data/frf/.
+# to data/frf/, and `kestrel design` with recipe loop on data/loop/voice-coil.yaml (a single-loop
+# controller for a voice-coil actuator from five synthetic runs, certified on them).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cmake --preset release
@@ -37,4 +38,6 @@ done
 "$kestrel" norm --model "$models/msl_nominal.json" --h2 --out "$out/msl_nominal.h2.json"
 echo "== kestrel design (data/dualstage/default.json)" >&2
 "$kestrel" design --config data/dualstage/default.json --out "$out/design" --runs 100
+echo "== kestrel design (data/loop/voice-coil.yaml: recipe loop, your own plant)" >&2
+"$kestrel" design --config data/loop/voice-coil.yaml --out "$out/voice-coil"
 echo "main job: wrote $(find "$out" -type f | wc -l) files to $out/" >&2

@@ -11,6 +11,6 @@ plant:
         ../frf/voice-coil/run4.csv, ../frf/voice-coil/run5.csv]
   nominal: ../frf/voice-coil/nominal.json
 uncertainty: {form: additive, max_order: 6}
-performance: {dc_gain: 1000, crossover_hz: 30, hf_gain: 0.5}
+performance: {dc_gain: 1000, crossover_hz: 25, hf_gain: 0.5}
 effort: {gain: 0.01}
 controller: {sample_time: 5.0e-5, computation_delay: 1}
