@@ -360,9 +360,11 @@ TEST(LoopConfigRecipe, RecipeKeyPicksTheMethod) {
   std::ofstream(dir / "a.yaml") << "recipe: loop\n";
   std::ofstream(dir / "b.json") << "{\"plant\": {}}\n";
   std::ofstream(dir / "c.yaml") << "recipe: triple\n";
+  std::ofstream(dir / "d.json") << "{";  // malformed: the dualstage recipe's stage 1 reports it
   EXPECT_EQ(config_recipe(dir / "a.yaml"), Recipe::loop);
   EXPECT_EQ(config_recipe(dir / "b.json"), Recipe::dualstage);
   EXPECT_THROW(config_recipe(dir / "c.yaml"), InvalidInput);
+  EXPECT_EQ(config_recipe(dir / "d.json"), Recipe::dualstage);
   EXPECT_EQ(config_recipe(example("voice-coil")), Recipe::loop);
   fs::remove_all(dir);
 }

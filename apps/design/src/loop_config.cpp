@@ -120,9 +120,14 @@ fs::path existing_file(const json& value, const std::string& field, const fs::pa
 }  // namespace
 
 Recipe config_recipe(const fs::path& path) {
-  if (!fs::is_regular_file(path))
-    throw InvalidInput(path.string() + ": cannot open the configuration file");
-  const json document = io::read_document(path);
+  // A file that cannot be read or parsed goes to the default recipe, whose first stage reports
+  // it as it always has.
+  json document;
+  try {
+    document = io::read_document(path);
+  } catch (const std::exception&) {
+    return Recipe::dualstage;
+  }
   if (!document.is_object() || !document.contains("recipe")) return Recipe::dualstage;
   const json& value = document.at("recipe");
   if (value == "dualstage") return Recipe::dualstage;

@@ -18,8 +18,9 @@ namespace kestrel::design {
 
 enum class Recipe { dualstage, loop };
 
-// The `recipe` key of a configuration file (absent: dualstage, the seed's method). Throws
-// InvalidInput naming the file for an unreadable document or another value.
+// The `recipe` key of a configuration file (absent: dualstage, the seed's method; an
+// unreadable or malformed file also gives dualstage, whose first stage reports it). Throws
+// InvalidInput naming the file for a recipe other than "dualstage" or "loop".
 Recipe config_recipe(const std::filesystem::path& path);
 
 enum class ControllerDiscretization { tustin, zoh };
