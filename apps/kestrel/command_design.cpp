@@ -73,8 +73,9 @@ void register_design_pipeline(CLI::App& app) {
       "report.html");
   auto args = std::make_shared<DesignArgs>();
   command->add_option("--config,-c", args->config,
-                      "design configuration, JSON, YAML or TOML by extension; its recipe key picks the "
-                      "method: dualstage (default) or loop (default: data/dualstage/default.json)");
+                      "design configuration, JSON, YAML or TOML by extension; its recipe key "
+                      "picks the method: dualstage (default) or loop (default: "
+                      "data/dualstage/default.json)");
   command->add_option("--out,-o", args->out, "output directory (default out/design)");
   command->add_option("--runs,-n", args->run.runs, "Monte-Carlo draws (default 20)");
   command->add_option("--bound", args->run.bounds,

@@ -228,7 +228,8 @@ void write_voice_coil(const std::filesystem::path& directory) {
 // ---------------------------------------------------------------------------------------------
 // The flexible single-axis gimbal (data/frf/README.md "flex-gimbal"): a rigid body with
 // bearing friction and two flexible modes, angle per volt [rad/V],
-//   G_r(s) = e^{-tau s} (k0 / (s (s + a)) + sum_{i=1,2} k_i w_i^2 / (s^2 + 2 zeta_i w_i s + w_i^2)),
+//   G_r(s) = e^{-tau s} (k0 / (s (s + a))
+//                        + sum_{i=1,2} k_i w_i^2 / (s^2 + 2 zeta_i w_i s + w_i^2)),
 // five runs with the parameter spread of kFlexGimbalRuns, the measurement model above with
 // |F| = |G_r| / (|rigid| + sum_i |mode_i|) and seeds 301-305.
 constexpr int kFlexGimbalPoints = 400;
@@ -271,8 +272,9 @@ void write_flex_gimbal(const std::filesystem::path& directory) {
            "is magnitude-squared\n"
         << "freq_hz,re,im,coherence\n";
     for (int k = 0; k < kFlexGimbalPoints; ++k) {
-      const double f = kFlexGimbalFirstHz * std::pow(kFlexGimbalLastHz / kFlexGimbalFirstHz,
-                                                     static_cast<double>(k) / (kFlexGimbalPoints - 1));
+      const double f =
+          kFlexGimbalFirstHz * std::pow(kFlexGimbalLastHz / kFlexGimbalFirstHz,
+                                        static_cast<double>(k) / (kFlexGimbalPoints - 1));
       const Complex s(0.0, 2 * kPi * f);
       Complex sum = flex_gimbal_rigid(truth_run, s);
       double parts = std::abs(sum);

@@ -13,18 +13,19 @@ namespace {
 fs::path source(const std::string& relative) { return fs::path(KESTREL_SOURCE_DIR) / relative; }
 
 // The voice-coil example with absolute paths, the given section contents and `extra` lines.
-std::string voice_coil_config(const std::string& performance = "crossover_hz: 30",
-                              const std::string& uncertainty = "form: additive, max_order: 6",
-                              const std::string& controller =
-                                  "sample_time: 5.0e-5, computation_delay: 1",
-                              const std::string& extra = "") {
+std::string voice_coil_config(
+    const std::string& performance = "crossover_hz: 30",
+    const std::string& uncertainty = "form: additive, max_order: 6",
+    const std::string& controller = "sample_time: 5.0e-5, computation_delay: 1",
+    const std::string& extra = "") {
   const std::string frf = source("data/frf/voice-coil").string();
   std::string runs;
-  for (int r = 1; r <= 5; ++r) runs += (r > 1 ? ", " : "") + frf + "/run" + std::to_string(r) + ".csv";
+  for (int r = 1; r <= 5; ++r)
+    runs += (r > 1 ? ", " : "") + frf + "/run" + std::to_string(r) + ".csv";
   return "recipe: loop\nplant:\n  frf: [" + runs + "]\n  nominal: " + frf +
          "/nominal.json\nuncertainty: {" + uncertainty + "}\nperformance: {dc_gain: 1000, " +
-         performance + ", hf_gain: 0.5}\neffort: {gain: 0.01}\ncontroller: {" + controller +
-         "}\n" + extra;
+         performance + ", hf_gain: 0.5}\neffort: {gain: 0.01}\ncontroller: {" + controller + "}\n" +
+         extra;
 }
 
 // Entries of dir besides the fixture's captured stdout.txt and stderr.txt.
@@ -41,9 +42,8 @@ using DesignLoopCli = Cli;
 
 TEST_F(DesignLoopCli, VoiceCoilExampleIsCertifiedAndWritesItsFiles) {
   const fs::path out = dir_ / "vc";
-  const RunResult r =
-      run("design --config " + source("data/loop/voice-coil.yaml").string() + " --out " +
-          out.string());
+  const RunResult r = run("design --config " + source("data/loop/voice-coil.yaml").string() +
+                          " --out " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(r.err.find("WARNING"), std::string::npos) << r.err;
   EXPECT_EQ(r.out.rfind("certified: bandwidth", 0), 0u) << r.out;
@@ -116,8 +116,7 @@ TEST_F(DesignLoopCli, FailedCheckIsAWarningAndExitStatusTwo) {
   EXPECT_NE(r.err.find("nothing written"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(out));
 
-  r = run("design --config " + config.string() + " --out " + out.string() +
-          " --allow-unverified");
+  r = run("design --config " + config.string() + " --out " + out.string() + " --allow-unverified");
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("WARNING: robust stability"), std::string::npos) << r.err;
   EXPECT_EQ(r.out.rfind("NOT certified", 0), 0u) << r.out;

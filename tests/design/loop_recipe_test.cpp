@@ -3,18 +3,19 @@
 // multiplicative W1), each checked against an independent computation; its configuration
 // reader on bad input; and a deliberately fragile controller that the winding check must
 // catch.
+#include "kestrel/design/loop_recipe.hpp"
+
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <memory>
-#include <unistd.h>
 #include <numbers>
 
 #include "kestrel/design/loop_config.hpp"
-#include "kestrel/design/loop_recipe.hpp"
 #include "kestrel/lti/analysis.hpp"
 #include "kestrel/lti/discretization.hpp"
 #include "kestrel/lti/frequency_response.hpp"
@@ -53,7 +54,7 @@ double closed_loop_radius(const lti::StateSpace& G, const lti::StateSpace& K, In
     A.block(0, 0, ng, n) += Gd.B() * u_row;
   } else {
     A.block(0, ng + nk + N - 1, ng, 1) = Gd.B();  // the oldest delayed u drives the plant
-    A.block(ng + nk, 0, 1, n) = u_row;             // d0+ = u[k]
+    A.block(ng + nk, 0, 1, n) = u_row;            // d0+ = u[k]
     for (Index i = 1; i < N; ++i) A(ng + nk + i, ng + nk + i - 1) = 1.0;
   }
   return lti::sorted_eigenvalues(A).cwiseAbs().maxCoeff();
@@ -80,13 +81,12 @@ const ExampleRun& run_example(const std::string& name) {
     r.nominal = loop_nominal(r.config, r.measurements);
     r.uncertainty = fit_loop_uncertainty(r.config, r.measurements, r.nominal.model);
     r.synthesis = synthesize_loop(r.config, r.nominal.model, r.uncertainty.fit.weight);
-    r.checks = check_loop_controller(r.measurements, r.nominal.model,
-                                     r.uncertainty.fit.weight, r.config.form,
-                                     r.synthesis.discrete, r.config.computation_delay);
+    r.checks =
+        check_loop_controller(r.measurements, r.nominal.model, r.uncertainty.fit.weight,
+                              r.config.form, r.synthesis.discrete, r.config.computation_delay);
   }
   return *slot;
 }
-
 
 void check_measurements(const ExampleRun& r, const std::string& plant) {
   ASSERT_EQ(r.measurements.runs.size(), 5u);
@@ -127,8 +127,7 @@ void check_w1_overbounds_radius(const ExampleRun& r, const std::string& /*plant*
   for (Index k = 0; k < w.size(); ++k)
     for (const auto& run : r.measurements.runs) {
       const Complex g = G.at(k)(0, 0);
-      const double radius =
-          std::abs(run.at(k)(0, 0) - g) / (additive ? 1.0 : std::abs(g));
+      const double radius = std::abs(run.at(k)(0, 0) - g) / (additive ? 1.0 : std::abs(g));
       EXPECT_GE(std::abs(W1.at(k)(0, 0)), radius * (1.0 - 1e-9)) << "at " << w(k) << " rad/s";
     }
 }
@@ -163,8 +162,7 @@ void check_certificate(const ExampleRun& r, const std::string& /*plant*/) {
   }
   // The spectral radius of the sampled loop, from a closed loop assembled by hand.
   EXPECT_NEAR(c.sampled_radius,
-              closed_loop_radius(r.nominal.model, r.synthesis.discrete,
-                                 r.config.computation_delay),
+              closed_loop_radius(r.nominal.model, r.synthesis.discrete, r.config.computation_delay),
               1e-9);
   EXPECT_LT(c.sampled_radius, 1.0);
   // The worst margins over the runs are the worst of the runs' own.
@@ -175,15 +173,14 @@ void check_certificate(const ExampleRun& r, const std::string& /*plant*/) {
   EXPECT_GT(c.phase_margin_deg, 30.0);
   // Bandwidth: |S| = 1/sqrt(2) there, from the implemented controller on the nominal.
   const double wb = kTwoPi * c.bandwidth_hz;
-  const Complex K = lti::implemented_controller_response(r.synthesis.discrete,
-                                                         Vector::Constant(1, wb),
-                                                         r.config.computation_delay)[0](0, 0);
+  const Complex K = lti::implemented_controller_response(
+      r.synthesis.discrete, Vector::Constant(1, wb), r.config.computation_delay)[0](0, 0);
   EXPECT_NEAR(std::abs(1.0 / (1.0 + siso(r.nominal.model, wb) * K)), 1.0 / std::sqrt(2.0), 2e-3);
 }
 
 void check_replay(const ExampleRun& r, const std::string& plant) {
-  const std::vector<double> errors = record_loop_errors(
-      r.nominal.model, r.synthesis.discrete, r.config.computation_delay, 500);
+  const std::vector<double> errors =
+      record_loop_errors(r.nominal.model, r.synthesis.discrete, r.config.computation_delay, 500);
   ASSERT_EQ(errors.size(), 500u);
   EXPECT_DOUBLE_EQ(errors.front(), 1.0);  // the step, before the loop reacts
   // A stable loop with integral-like action drives the error towards 0.
@@ -191,8 +188,8 @@ void check_replay(const ExampleRun& r, const std::string& plant) {
   const fs::path dir = fs::temp_directory_path() /
                        ("kestrel_loop_replay_" + plant + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);
-  const LoopReplay replay = replay_loop_controller(r.synthesis.discrete, errors, dir,
-                                                   KESTREL_CXX_COMPILER);
+  const LoopReplay replay =
+      replay_loop_controller(r.synthesis.discrete, errors, dir, KESTREL_CXX_COMPILER);
   fs::remove_all(dir);
   EXPECT_TRUE(replay.passed()) << replay.message;
   EXPECT_EQ(replay.mismatches, 0);
@@ -287,8 +284,9 @@ class LoopConfigTest : public ::testing::Test {
   nlohmann::json good() const {
     const fs::path frf = fs::path(KESTREL_SOURCE_DIR) / "data" / "frf" / "voice-coil";
     return {{"recipe", "loop"},
-            {"plant", {{"frf", {(frf / "run1.csv").string(), (frf / "run2.csv").string()}},
-                       {"nominal", (frf / "nominal.json").string()}}},
+            {"plant",
+             {{"frf", {(frf / "run1.csv").string(), (frf / "run2.csv").string()}},
+              {"nominal", (frf / "nominal.json").string()}}},
             {"performance", {{"crossover_hz", 30.0}}},
             {"effort", {{"gain", 0.01}}},
             {"controller", {{"sample_time", 5e-5}, {"computation_delay", 1}}}};
@@ -335,8 +333,7 @@ TEST_F(LoopConfigTest, BadInputNamesTheField) {
       << error(doc);
   doc = good();
   doc["effort"]["gain"] = -0.01;
-  EXPECT_NE(error(doc).find("effort.gain: expected a positive value, got -0.01"),
-            std::string::npos)
+  EXPECT_NE(error(doc).find("effort.gain: expected a positive value, got -0.01"), std::string::npos)
       << error(doc);
   doc = good();
   doc["uncertainty"] = {{"form", "multiplicative"}};

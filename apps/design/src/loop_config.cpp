@@ -78,14 +78,13 @@ int integer(const json& object, const char* key, const std::string& prefix, int 
     throw InvalidInput(prefix + key + ": expected an integer, got " + describe(value));
   const long long x = value.get<long long>();
   if (x < lowest || x > highest)
-    throw InvalidInput(prefix + key + ": expected an integer in [" + std::to_string(lowest) +
-                       ", " + std::to_string(highest) + "], got " + std::to_string(x));
+    throw InvalidInput(prefix + key + ": expected an integer in [" + std::to_string(lowest) + ", " +
+                       std::to_string(highest) + "], got " + std::to_string(x));
   return static_cast<int>(x);
 }
 
 // "auto" (-1) or an integer in [lowest, highest].
-int order(const json& object, const char* key, const std::string& prefix, int lowest,
-          int highest) {
+int order(const json& object, const char* key, const std::string& prefix, int lowest, int highest) {
   if (object.contains(key) && object.at(key).is_string()) {
     if (object.at(key).get<std::string>() == "auto") return -1;
     throw InvalidInput(prefix + key + ": expected \"auto\" or an integer, got " +
@@ -153,14 +152,13 @@ LoopConfig loop_config_from_json(const json& document, const fs::path& base) {
   }
 
   const json& plant = section(document, "plant", "");
-  reject_unknown(plant, {"frf", "nominal", "nominal_order", "nominal_max_order", "delay",
-                         "delay_pade_order"},
-                 "plant.");
+  reject_unknown(
+      plant, {"frf", "nominal", "nominal_order", "nominal_max_order", "delay", "delay_pade_order"},
+      "plant.");
   if (!plant.contains("frf")) throw InvalidInput("plant.frf: required (a list of FRF files)");
   const json& frf = plant.at("frf");
   if (!frf.is_array() || frf.empty())
-    throw InvalidInput("plant.frf: expected a non-empty list of file names, got " +
-                       describe(frf));
+    throw InvalidInput("plant.frf: expected a non-empty list of file names, got " + describe(frf));
   for (std::size_t k = 0; k < frf.size(); ++k)
     config.frf.push_back(existing_file(frf[k], "plant.frf[" + std::to_string(k) + "]", base));
   if (plant.contains("nominal"))
@@ -189,10 +187,10 @@ LoopConfig loop_config_from_json(const json& document, const fs::path& base) {
   const json& uncertainty = section(document, "uncertainty", "");
   reject_unknown(uncertainty, {"form", "order", "max_order", "target_excess_db", "min_damping"},
                  "uncertainty.");
-  config.form = choice(uncertainty, "form", "uncertainty.", {"additive", "multiplicative"}) ==
-                        "additive"
-                    ? weights::UncertaintyForm::kAdditive
-                    : weights::UncertaintyForm::kInputMultiplicative;
+  config.form =
+      choice(uncertainty, "form", "uncertainty.", {"additive", "multiplicative"}) == "additive"
+          ? weights::UncertaintyForm::kAdditive
+          : weights::UncertaintyForm::kInputMultiplicative;
   config.uncertainty_order = order(uncertainty, "order", "uncertainty.", 0, 20);
   config.uncertainty_max_order = integer(uncertainty, "max_order", "uncertainty.", 4, 0, 20);
   config.target_excess_db = positive(uncertainty, "target_excess_db", "uncertainty.", 6.0);
@@ -208,20 +206,21 @@ LoopConfig loop_config_from_json(const json& document, const fs::path& base) {
   config.hf_gain = positive(performance, "hf_gain", "performance.", 0.5);
   config.performance_order = integer(performance, "order", "performance.", 1, 1, 20);
   if (!(config.dc_gain > 1.0 && config.hf_gain < 1.0))
-    throw InvalidInput("performance: expected dc_gain > 1 > hf_gain (|S| small at low "
-                       "frequency, peak |S| <= 1/hf_gain), got dc_gain " +
-                       number_text(config.dc_gain) + ", hf_gain " + number_text(config.hf_gain));
+    throw InvalidInput(
+        "performance: expected dc_gain > 1 > hf_gain (|S| small at low "
+        "frequency, peak |S| <= 1/hf_gain), got dc_gain " +
+        number_text(config.dc_gain) + ", hf_gain " + number_text(config.hf_gain));
 
   const json& effort = section(document, "effort", "");
   reject_unknown(effort, {"gain"}, "effort.");
   if (effort.contains("gain")) config.effort_gain = positive(effort, "gain", "effort.", 0.0);
   if (config.form == weights::UncertaintyForm::kInputMultiplicative && !config.effort_gain)
-    throw InvalidInput("effort.gain: required with uncertainty.form multiplicative (the weight "
-                       "on K S is then the only term that makes the synthesis regular)");
+    throw InvalidInput(
+        "effort.gain: required with uncertainty.form multiplicative (the weight "
+        "on K S is then the only term that makes the synthesis regular)");
 
   const json& controller = section(document, "controller", "");
-  reject_unknown(controller, {"sample_time", "computation_delay", "discretization"},
-                 "controller.");
+  reject_unknown(controller, {"sample_time", "computation_delay", "discretization"}, "controller.");
   config.sample_time = positive(controller, "sample_time", "controller.", std::nullopt);
   config.computation_delay = integer(controller, "computation_delay", "controller.", 1, 0, 100);
   config.discretization =
@@ -230,11 +229,10 @@ LoopConfig loop_config_from_json(const json& document, const fs::path& base) {
           : ControllerDiscretization::zoh;
   if (1.0 / config.sample_time < kMinSamplesPerCrossover * config.crossover_hz)
     throw InvalidInput("controller.sample_time: expected a sampling rate of at least " +
-                       number_text(kMinSamplesPerCrossover) +
-                       " x performance.crossover_hz = " +
-                       number_text(kMinSamplesPerCrossover * config.crossover_hz) +
-                       " Hz, got 1/" + number_text(config.sample_time) + " s = " +
-                       number_text(1.0 / config.sample_time) + " Hz");
+                       number_text(kMinSamplesPerCrossover) + " x performance.crossover_hz = " +
+                       number_text(kMinSamplesPerCrossover * config.crossover_hz) + " Hz, got 1/" +
+                       number_text(config.sample_time) +
+                       " s = " + number_text(1.0 / config.sample_time) + " Hz");
 
   const json& synthesis = section(document, "synthesis", "");
   reject_unknown(synthesis, {"suboptimality"}, "synthesis.");
@@ -275,8 +273,8 @@ json loop_config_to_json(const LoopConfig& config) {
       {"recipe", "loop"},
       {"plant", plant},
       {"uncertainty",
-       {{"form", config.form == weights::UncertaintyForm::kAdditive ? "additive"
-                                                                     : "multiplicative"},
+       {{"form",
+         config.form == weights::UncertaintyForm::kAdditive ? "additive" : "multiplicative"},
         {"order", config.uncertainty_order < 0 ? json("auto") : json(config.uncertainty_order)},
         {"max_order", config.uncertainty_max_order},
         {"target_excess_db", config.target_excess_db},

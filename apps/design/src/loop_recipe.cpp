@@ -67,8 +67,7 @@ ComplexVector siso_response(const lti::StateSpace& sys, const Vector& w) {
   return out;
 }
 
-ComplexVector implemented_response(const lti::StateSpace& discrete, const Vector& w,
-                                   Index delay) {
+ComplexVector implemented_response(const lti::StateSpace& discrete, const Vector& w, Index delay) {
   const std::vector<ComplexMatrix> K = lti::implemented_controller_response(discrete, w, delay);
   ComplexVector out(w.size());
   for (Index k = 0; k < w.size(); ++k) out(k) = K[static_cast<std::size_t>(k)](0, 0);
@@ -81,8 +80,7 @@ lti::FrequencyResponse without_dc(const lti::FrequencyResponse& data) {
   const Index n = data.num_frequencies() - 1;
   std::vector<ComplexMatrix> response(data.response().begin() + 1, data.response().end());
   std::vector<Matrix> coherence;
-  if (data.has_coherence())
-    coherence.assign(data.coherence().begin() + 1, data.coherence().end());
+  if (data.has_coherence()) coherence.assign(data.coherence().begin() + 1, data.coherence().end());
   return lti::FrequencyResponse(data.frequencies().tail(n), std::move(response),
                                 std::move(coherence), data.channels());
 }
@@ -221,8 +219,8 @@ LoopMeasurements read_loop_measurements(const LoopConfig& config) {
                        number_text(kCoverageFactor * config.crossover_hz) + " Hz");
   if (out.frequencies(0) / kTwoPi > config.crossover_hz)
     throw InvalidInput("plant.frf: the runs start at " + number_text(out.frequencies(0) / kTwoPi) +
-                       " Hz, above performance.crossover_hz = " +
-                       number_text(config.crossover_hz) + " Hz");
+                       " Hz, above performance.crossover_hz = " + number_text(config.crossover_hz) +
+                       " Hz");
   return out;
 }
 
@@ -254,8 +252,7 @@ LoopNominal loop_nominal(const LoopConfig& config, const LoopMeasurements& measu
   return out;
 }
 
-LoopUncertainty fit_loop_uncertainty(const LoopConfig& config,
-                                     const LoopMeasurements& measurements,
+LoopUncertainty fit_loop_uncertainty(const LoopConfig& config, const LoopMeasurements& measurements,
                                      const lti::StateSpace& nominal) {
   weights::UncertaintyOptions options;
   options.form = config.form;
@@ -271,8 +268,7 @@ LoopUncertainty fit_loop_uncertainty(const LoopConfig& config,
   fit.target_excess_db = config.target_excess_db;
   fit.min_damping = config.min_damping;
   out.fit = weights::fit_uncertainty_weight(measurements.frequencies, out.radius, fit);
-  if (!out.fit.certified)
-    throw std::runtime_error("no certified W1: " + out.fit.message);
+  if (!out.fit.certified) throw std::runtime_error("no certified W1: " + out.fit.message);
   return out;
 }
 
@@ -280,15 +276,16 @@ LoopSynthesis synthesize_loop(const LoopConfig& config, const lti::StateSpace& n
                               const lti::StateSpace& W1) {
   LoopSynthesis out;
   const double Ts = config.sample_time;
-  out.performance =
-      weights::makeweight(config.dc_gain, kTwoPi * config.crossover_hz, 1.0, config.hf_gain,
-                          config.performance_order);
+  out.performance = weights::makeweight(config.dc_gain, kTwoPi * config.crossover_hz, 1.0,
+                                        config.hf_gain, config.performance_order);
   // The implementation delay the controller must live with: the ZOH's half sample and the
   // computation delay, as a Pade model in series with G.
   const double implementation_delay = (0.5 + config.computation_delay) * Ts;
   out.design_plant = lti::series(lti::pade_delay(implementation_delay, 2), nominal);
   std::optional<lti::StateSpace> W2, W3;
-  const auto effort = [&] { return lti::StateSpace::gain(Matrix::Constant(1, 1, *config.effort_gain)); };
+  const auto effort = [&] {
+    return lti::StateSpace::gain(Matrix::Constant(1, 1, *config.effort_gain));
+  };
   if (config.form == weights::UncertaintyForm::kAdditive) {
     W2 = config.effort_gain ? lti::vertcat(W1, effort()) : W1;
   } else {
@@ -336,7 +333,7 @@ LoopChecks check_loop_controller(const LoopMeasurements& measurements,
       out.robust_peak_hz = w(k) / kTwoPi;
     }
   }
-  out.robust_ok = out.sampled_stable && out.robust_peak < 1.0;
+  out.robust_ok = out.robust_peak < 1.0;
 
   // Bandwidth and peak sensitivity of the nominal.
   const double threshold = 1.0 / std::sqrt(2.0);
@@ -353,8 +350,8 @@ LoopChecks check_loop_controller(const LoopMeasurements& measurements,
       } else {  // interpolated in log w, log |S|
         const double s0 = std::abs(loop.S(k - 1));
         const double t = (std::log(threshold) - std::log(s0)) / (std::log(s) - std::log(s0));
-        out.bandwidth_hz = std::exp(std::log(w(k - 1)) + t * (std::log(w(k)) - std::log(w(k - 1)))) /
-                           kTwoPi;
+        out.bandwidth_hz =
+            std::exp(std::log(w(k - 1)) + t * (std::log(w(k)) - std::log(w(k - 1)))) / kTwoPi;
       }
     }
   }
@@ -366,7 +363,8 @@ LoopChecks check_loop_controller(const LoopMeasurements& measurements,
   out.disk.alpha = std::numeric_limits<double>::infinity();
   for (std::size_t r = 0; r < measurements.runs.size(); ++r) {
     RunCheck check;
-    check.name = r < measurements.names.size() ? measurements.names[r] : "run " + std::to_string(r + 1);
+    check.name =
+        r < measurements.names.size() ? measurements.names[r] : "run " + std::to_string(r + 1);
     check.margins = lti::measured_loop_margins(measurements.runs[r], nominal, discrete,
                                                computation_delay, out.sampled_stable);
     check.stable = check.margins.closed_loop_stable.value_or(false);
@@ -393,19 +391,16 @@ std::vector<double> record_loop_errors(const lti::StateSpace& nominal,
   errors.reserve(static_cast<std::size_t>(steps));
   const double reference = 1.0;  // a unit step of the reference
   for (int k = 0; k < steps; ++k) {
-    double applied = 0.0;
-    if (pending.empty()) {
-      // Without delay u[k] acts at once: y = C x (G strictly proper, checked by D below).
-    } else {
-      applied = pending.front();
-    }
-    const double y = (plant.C() * x)(0) + plant.D()(0, 0) * applied;
+    // With N >= 1 the plant sees u[k - N]; with N = 0 it sees u[k], which a strictly proper G
+    // (D = 0) does not pass to y[k].
+    const double delayed = pending.empty() ? 0.0 : pending.front();
+    const double y = (plant.C() * x)(0) + plant.D()(0, 0) * delayed;
     double e = reference - y, u = 0.0;
     errors.push_back(e);
     codegen::reference_step(controller, &e, &u);
-    if (pending.empty()) {
-      applied = u;
-    } else {
+    double applied = u;
+    if (!pending.empty()) {
+      applied = delayed;
       pending.erase(pending.begin());
       pending.push_back(u);
     }
@@ -460,8 +455,8 @@ LoopReplay replay_loop_controller(const lti::StateSpace& discrete,
     double e = errors[static_cast<std::size_t>(k)], u = 0.0;
     const int status = codegen::reference_step(reference, &e, &u);
     const double* row = &rows[2 * static_cast<std::size_t>(k)];
-    const bool same = row[0] == static_cast<double>(status) &&
-                      std::memcmp(&row[1], &u, sizeof(double)) == 0;
+    const bool same =
+        row[0] == static_cast<double>(status) && std::memcmp(&row[1], &u, sizeof(double)) == 0;
     result.max_abs_difference = std::max(result.max_abs_difference, std::abs(row[1] - u));
     if (!same) {
       if (result.first_mismatch < 0) result.first_mismatch = k;
@@ -490,17 +485,18 @@ json run_loop_recipe(const LoopConfig& config, const LoopRunOptions& options, co
   LoopMeasurements measurements;
   stages.run(1, "measurements (" + std::to_string(config.frf.size()) + " files)", [&] {
     measurements = read_loop_measurements(config);
-    summary["measurements"] = {{"runs", measurements.names},
-                               {"points", measurements.frequencies.size()},
-                               {"grid", measurements.grid},
-                               {"min_hz", measurements.frequencies(0) / kTwoPi},
-                               {"max_hz", measurements.frequencies(measurements.frequencies.size() - 1) /
-                                              kTwoPi}};
+    summary["measurements"] = {
+        {"runs", measurements.names},
+        {"points", measurements.frequencies.size()},
+        {"grid", measurements.grid},
+        {"min_hz", measurements.frequencies(0) / kTwoPi},
+        {"max_hz", measurements.frequencies(measurements.frequencies.size() - 1) / kTwoPi}};
   });
 
   LoopNominal nominal;
-  stages.run(2, config.nominal ? "nominal (" + config.nominal->filename().string() + ")"
-                               : std::string("nominal (identified from the runs)"),
+  stages.run(2,
+             config.nominal ? "nominal (" + config.nominal->filename().string() + ")"
+                            : std::string("nominal (identified from the runs)"),
              [&] {
                nominal = loop_nominal(config, measurements);
                json entry = {{"identified", nominal.identified},
@@ -535,7 +531,8 @@ json run_loop_recipe(const LoopConfig& config, const LoopRunOptions& options, co
     uncertainty = fit_loop_uncertainty(config, measurements, nominal.model);
     const weights::W1FitResult& fit = uncertainty.fit;
     summary["uncertainty"] = {
-        {"form", config.form == weights::UncertaintyForm::kAdditive ? "additive" : "multiplicative"},
+        {"form",
+         config.form == weights::UncertaintyForm::kAdditive ? "additive" : "multiplicative"},
         {"order", fit.order},
         {"status", std::string(weights::to_string(fit.status))},
         {"certified", fit.certified},
@@ -566,47 +563,45 @@ json run_loop_recipe(const LoopConfig& config, const LoopRunOptions& options, co
 
   LoopChecks checks;
   stages.run(5, "checks on the nominal and on every run", [&] {
-    checks = check_loop_controller(measurements, nominal.model, uncertainty.fit.weight,
-                                   config.form, synthesis.discrete, delay);
+    checks = check_loop_controller(measurements, nominal.model, uncertainty.fit.weight, config.form,
+                                   synthesis.discrete, delay);
     json runs = json::array();
     for (const RunCheck& run : checks.runs)
-      runs.push_back({{"name", run.name},
-                      {"winding", run.margins.winding.value_or(0)},
-                      {"stable", run.stable},
-                      {"margins", margins_json(run.margins.worst.gain_margin_db,
-                                               run.margins.worst.phase_margin_deg,
-                                               run.margins.disk)},
-                      {"message", run.margins.message}});
-    summary["robust_stability"] = {
-        {"certified", checks.certified()},
-        {"form", summary["uncertainty"]["form"]},
-        {"peak", number_to_json(checks.robust_peak)},
-        {"peak_hz", number_to_json(checks.robust_peak_hz)},
-        {"peak_below_one", checks.robust_ok},
-        {"runs_stable", checks.runs_stable},
-        {"sampled_loop_stable", checks.sampled_stable},
-        {"runs", runs}};
+      runs.push_back(
+          {{"name", run.name},
+           {"winding", run.margins.winding.value_or(0)},
+           {"stable", run.stable},
+           {"margins", margins_json(run.margins.worst.gain_margin_db,
+                                    run.margins.worst.phase_margin_deg, run.margins.disk)},
+           {"message", run.margins.message}});
+    summary["robust_stability"] = {{"certified", checks.certified()},
+                                   {"form", summary["uncertainty"]["form"]},
+                                   {"peak", number_to_json(checks.robust_peak)},
+                                   {"peak_hz", number_to_json(checks.robust_peak_hz)},
+                                   {"peak_below_one", checks.robust_ok},
+                                   {"runs_stable", checks.runs_stable},
+                                   {"sampled_loop_stable", checks.sampled_stable},
+                                   {"runs", runs}};
     json margins = margins_json(checks.gain_margin_db, checks.phase_margin_deg, checks.disk);
     margins["over"] = "measured runs (worst)";
-    margins["nominal"] = margins_json(checks.nominal_margins.worst.gain_margin_db,
-                                      checks.nominal_margins.worst.phase_margin_deg,
-                                      checks.nominal_margins.disk);
+    margins["nominal"] =
+        margins_json(checks.nominal_margins.worst.gain_margin_db,
+                     checks.nominal_margins.worst.phase_margin_deg, checks.nominal_margins.disk);
     margins["nominal"]["crossover_hz"] =
         number_to_json(checks.nominal_margins.worst.phase_margin_frequency / kTwoPi);
     summary["margins"] = margins;
     summary["bandwidth_hz"] = number_to_json(checks.bandwidth_hz);
     summary["peak_sensitivity"] = number_to_json(checks.peak_sensitivity);
     summary["peak_sensitivity_hz"] = number_to_json(checks.peak_sensitivity_hz);
-    summary["controller"] = {{"model", "controller.json"},
-                             {"states", synthesis.discrete.num_states()},
-                             {"sample_time", config.sample_time},
-                             {"computation_delay", config.computation_delay},
-                             {"discretization", config.discretization ==
-                                                        ControllerDiscretization::tustin
-                                                    ? "tustin"
-                                                    : "zoh"},
-                             {"discrete_radius", number_to_json(checks.sampled_radius)},
-                             {"controller_radius", number_to_json(spectral_radius(synthesis.discrete))}};
+    summary["controller"] = {
+        {"model", "controller.json"},
+        {"states", synthesis.discrete.num_states()},
+        {"sample_time", config.sample_time},
+        {"computation_delay", config.computation_delay},
+        {"discretization",
+         config.discretization == ControllerDiscretization::tustin ? "tustin" : "zoh"},
+        {"discrete_radius", number_to_json(checks.sampled_radius)},
+        {"controller_radius", number_to_json(spectral_radius(synthesis.discrete))}};
   });
 
   stages.run(6, "controller source (generate, compile, replay)", [&] {
@@ -622,9 +617,10 @@ json run_loop_recipe(const LoopConfig& config, const LoopRunOptions& options, co
     if (cxx.empty()) {
       const std::string reason =
           options.skip_compile ? "--skip-compile" : "no C++ compiler ($CXX or c++)";
-      summary["verification"] = {{"status", "skipped"}, {"replay_passed", false},
-                                 {"reason", reason}};
-      if (progress != nullptr) *progress << "    skipped the compile and replay: " << reason << "\n";
+      summary["verification"] = {
+          {"status", "skipped"}, {"replay_passed", false}, {"reason", reason}};
+      if (progress != nullptr)
+        *progress << "    skipped the compile and replay: " << reason << "\n";
       return;
     }
     const std::vector<double> errors =
@@ -645,15 +641,16 @@ json run_loop_recipe(const LoopConfig& config, const LoopRunOptions& options, co
     const NominalLoop loop = nominal_loop(nominal.model, synthesis.discrete, delay, w);
     Vector nominal_mag = loop.G.cwiseAbs(), S = loop.S.cwiseAbs(),
            T = (ComplexVector::Ones(w.size()) - loop.S).cwiseAbs();
-    json frequency = {{"freq_hz", vector_json(w / kTwoPi)},
-                      {"nominal", vector_json(nominal_mag)},
-                      {"radius", vector_json(uncertainty.radius)},
-                      {"W1", vector_json(siso_response(uncertainty.fit.weight, w).cwiseAbs())},
-                      {"sensitivity", vector_json(S)},
-                      {"complementary", vector_json(T)},
-                      {"inverse_Wp",
-                       vector_json(siso_response(synthesis.performance.model, w).cwiseAbs().cwiseInverse())},
-                      {"runs", json::array()}};
+    json frequency = {
+        {"freq_hz", vector_json(w / kTwoPi)},
+        {"nominal", vector_json(nominal_mag)},
+        {"radius", vector_json(uncertainty.radius)},
+        {"W1", vector_json(siso_response(uncertainty.fit.weight, w).cwiseAbs())},
+        {"sensitivity", vector_json(S)},
+        {"complementary", vector_json(T)},
+        {"inverse_Wp",
+         vector_json(siso_response(synthesis.performance.model, w).cwiseAbs().cwiseInverse())},
+        {"runs", json::array()}};
     for (const auto& run : measurements.runs) {
       Vector m(w.size());
       for (Index k = 0; k < w.size(); ++k) m(k) = std::abs(run.at(k)(0, 0));
@@ -686,9 +683,8 @@ std::vector<std::string> failed_checks(const json& summary) {
                      " >= 1 on the nominal");
   if (!rs["peak_below_one"].get<bool>()) {
     const std::string what = rs["form"] == "additive" ? "||W1 K S||" : "||W1 T||";
-    failed.push_back("robust stability: " + what + " = " +
-                     number_text(value(rs["peak"])) + " >= 1 at " +
-                     number_text(value(rs["peak_hz"])) + " Hz");
+    failed.push_back("robust stability: " + what + " = " + number_text(value(rs["peak"])) +
+                     " >= 1 at " + number_text(value(rs["peak_hz"])) + " Hz");
   }
   for (const json& run : rs["runs"])
     if (!run["stable"].get<bool>())
@@ -709,9 +705,8 @@ std::string loop_summary_line(const json& summary) {
      << ": bandwidth " << number_text(value(summary["bandwidth_hz"])) << " Hz, robust peak "
      << number_text(value(summary["robust_stability"]["peak"])) << ", worst over "
      << summary["robust_stability"]["runs"].size() << " runs GM "
-     << number_text(value(m["gain_db"])) << " dB, PM "
-     << number_text(value(m["phase_deg"])) << " deg, disk "
-     << number_text(value(m["disk"]["gain_db"])) << " dB / "
+     << number_text(value(m["gain_db"])) << " dB, PM " << number_text(value(m["phase_deg"]))
+     << " deg, disk " << number_text(value(m["disk"]["gain_db"])) << " dB / "
      << number_text(value(m["disk"]["phase_deg"])) << " deg; controller "
      << summary["verification"]["status"].get<std::string>();
   return os.str();

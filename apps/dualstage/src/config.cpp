@@ -390,7 +390,8 @@ DesignConfig config_from_json(const json& document, const std::filesystem::path&
                  "");
   // `kestrel design` dispatches on recipe (kestrel/design/loop_config.hpp); this is its default.
   if (document.contains("recipe") && document.at("recipe") != "dualstage")
-    throw InvalidInput("recipe: expected \"dualstage\" here, got " + describe(document.at("recipe")));
+    throw InvalidInput("recipe: expected \"dualstage\" here, got " +
+                       describe(document.at("recipe")));
 
   read_plant_parameters(section(document, "plant", ""), config.nominal, "plant.");
 

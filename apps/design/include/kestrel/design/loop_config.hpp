@@ -28,15 +28,15 @@ enum class ControllerDiscretization { tustin, zoh };
 struct LoopConfig {
   std::string description;
   // plant
-  std::vector<std::filesystem::path> frf;     // >= 1 measured runs (weights::read_frf_file)
+  std::vector<std::filesystem::path> frf;        // >= 1 measured runs (weights::read_frf_file)
   std::optional<std::filesystem::path> nominal;  // model file; absent: identified from frf
-  int nominal_order = -1;                     // identification order; -1 = automatic
-  int nominal_max_order = 12;                 // automatic identification: highest order tried
-  std::optional<double> nominal_delay;        // s; absent: estimated (identification only)
-  int delay_pade_order = 3;                   // Pade order of the identified delay in the model
+  int nominal_order = -1;                        // identification order; -1 = automatic
+  int nominal_max_order = 12;                    // automatic identification: highest order tried
+  std::optional<double> nominal_delay;           // s; absent: estimated (identification only)
+  int delay_pade_order = 3;                      // Pade order of the identified delay in the model
   // uncertainty
   weights::UncertaintyForm form = weights::UncertaintyForm::kAdditive;  // or input multiplicative
-  int uncertainty_order = -1;                 // W1 order; -1 = automatic up to max_order
+  int uncertainty_order = -1;  // W1 order; -1 = automatic up to max_order
   int uncertainty_max_order = 4;
   double target_excess_db = 6.0;
   // Least damping of W1's sections. The controller inverts W1 on the K S channel (K ~ 1/W1 at
@@ -52,8 +52,8 @@ struct LoopConfig {
   // multiplicative form, where it is the only term that makes D12 full rank)
   std::optional<double> effort_gain;
   // controller
-  double sample_time = 0.0;    // s, required
-  int computation_delay = 1;   // samples between reading e[k] and applying u[k]
+  double sample_time = 0.0;   // s, required
+  int computation_delay = 1;  // samples between reading e[k] and applying u[k]
   ControllerDiscretization discretization = ControllerDiscretization::tustin;
   // synthesis
   double suboptimality = 0.05;  // the controller at (1 + delta) gamma_opt
@@ -62,8 +62,7 @@ struct LoopConfig {
 // Throws InvalidInput "<path>: <field>: ..." (missing files included: "plant.frf[2]: cannot
 // open 'x.csv'"). Relative file names are relative to the configuration's directory.
 LoopConfig read_loop_config(const std::filesystem::path& path);
-LoopConfig loop_config_from_json(const nlohmann::json& document,
-                                 const std::filesystem::path& base);
+LoopConfig loop_config_from_json(const nlohmann::json& document, const std::filesystem::path& base);
 
 // The configuration as read, defaults filled in (DIR/config.json).
 nlohmann::json loop_config_to_json(const LoopConfig& config);

@@ -69,8 +69,7 @@ struct LoopUncertainty {
   Vector radius;  // on measurements.frequencies
   weights::W1FitResult fit;
 };
-LoopUncertainty fit_loop_uncertainty(const LoopConfig& config,
-                                     const LoopMeasurements& measurements,
+LoopUncertainty fit_loop_uncertainty(const LoopConfig& config, const LoopMeasurements& measurements,
                                      const lti::StateSpace& nominal);
 
 // Stage 4 + 5.
@@ -96,13 +95,13 @@ struct LoopChecks {
   // nominal, max over the measured grid and a dense log grid up to the Nyquist frequency.
   double robust_peak = 0.0;
   double robust_peak_hz = 0.0;
-  bool robust_ok = false;
+  bool robust_ok = false;  // robust_peak < 1 (meaningful with sampled_stable)
   std::vector<RunCheck> runs;
   bool runs_stable = false;
   lti::LoopMargins nominal_margins;  // of the exact sampled loop c2d_zoh(G) z^-N K
   double sampled_radius = 0.0;       // max |pole| of its closed loop
   bool sampled_stable = false;
-  double bandwidth_hz = 0.0;         // first |S| = 1/sqrt(2) from below (nominal)
+  double bandwidth_hz = 0.0;  // first |S| = 1/sqrt(2) from below (nominal; NaN: never)
   double peak_sensitivity = 0.0, peak_sensitivity_hz = 0.0;
   // Worst over the runs (grid margins): smallest |GM|, |PM| and disk margin.
   double gain_margin_db = 0.0, phase_margin_deg = 0.0;
@@ -137,14 +136,14 @@ LoopReplay replay_loop_controller(const lti::StateSpace& discrete,
 
 struct LoopRunOptions {
   std::filesystem::path config;  // where `config` was read from (named in summary.json)
-  bool skip_compile = false;  // generate the controller source, do not compile/replay it
+  bool skip_compile = false;     // generate the controller source, do not compile/replay it
 };
 
 // Runs the stages ("[i/8] name ..." on `progress`), writing every file under `dir` (fresh,
 // empty; the caller makes it appear whole, io::StagedDirectory), and returns summary.json's
 // contents. Throws std::runtime_error naming the stage that failed (bad data included: a
-// configuration is checked by read_loop_config, data only when read). A check that fails is not an error: it is
-// in summary["verdict"]["failed"] (failed_checks).
+// configuration is checked by read_loop_config, data only when read). A check that fails is not an
+// error: it is in summary["verdict"]["failed"] (failed_checks).
 nlohmann::json run_loop_recipe(const LoopConfig& config, const LoopRunOptions& options,
                                const std::filesystem::path& dir, std::ostream* progress);
 
