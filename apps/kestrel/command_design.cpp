@@ -45,9 +45,16 @@ void run_loop_design(const DesignArgs& args) {
             << (shown / "controller.json").string() << "\n";
 }
 
-void run_design(DesignArgs args) {
-  if (!args.config.empty() && design::config_recipe(args.config) == design::Recipe::loop)
+void run_design(DesignArgs args, const CLI::App& command) {
+  if (!args.config.empty() && design::config_recipe(args.config) == design::Recipe::loop) {
+    for (const char* option : {"--runs", "--bound", "--duration"})
+      if (command.get_option(option)->count() > 0)
+        throw_invalid(option, "applies to recipe dualstage only; " + args.config +
+                                  " has recipe loop");
     return run_loop_design(args);
+  }
+  if (args.allow_unverified)
+    throw_invalid("--allow-unverified", "applies to recipe loop only");
   design::validate(args.run);  // bad options fail before anything is created
   args.run.config = args.config.empty()
                         ? benchmarks::bundled_data_dir() / "dualstage" / "default.json"
@@ -88,7 +95,7 @@ void register_design_pipeline(CLI::App& app) {
   command->add_flag("--allow-unverified", args->allow_unverified,
                     "recipe loop: keep the files and exit 0 when a check fails (each failed "
                     "check is still a WARNING line)");
-  command->callback([args] { run_design(*args); });
+  command->callback([args, command] { run_design(*args, *command); });
 }
 
 }  // namespace kestrel::cli

@@ -104,6 +104,16 @@ TEST_F(DesignLoopCli, BadConfigurationIsOneLineAndWritesNothing) {
   }
 }
 
+TEST_F(DesignLoopCli, DualstageOptionsAreRefused) {
+  const std::string config = source("data/loop/voice-coil.yaml").string();
+  const std::string out = (dir_ / "out").string();
+  expect_one_line_error(run("design --config " + config + " --out " + out + " --runs 5"),
+                        "kestrel design: --runs: applies to recipe dualstage only");
+  expect_one_line_error(run("design --out " + out + " --allow-unverified"),
+                        "kestrel design: --allow-unverified: applies to recipe loop only");
+  EXPECT_FALSE(fs::exists(dir_ / "out"));
+}
+
 // A 80 Hz crossover with a 4th-order W1: the synthesis cannot meet it, and the implemented
 // controller's ||W1 K S|| is above 1, which the recipe reports instead of hiding.
 TEST_F(DesignLoopCli, FailedCheckIsAWarningAndExitStatusTwo) {

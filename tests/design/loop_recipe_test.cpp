@@ -277,6 +277,30 @@ TEST(LoopChecks, FragileControllerIsNotCertifiedByTheWindingCheck) {
   EXPECT_FALSE(checks.certified());
 }
 
+// Runs that end before the loop's gain crossover cannot show the Nyquist curve whole: the
+// winding check then refuses to call the run stable, though the loop is.
+TEST(LoopChecks, RunsThatEndBeforeTheCrossoverDecideNothing) {
+  const lti::StateSpace nominal = second_order(100.0, 0.5);
+  const double Ts = 1e-4;
+  const lti::StateSpace K = lti::StateSpace::gain(Matrix::Constant(1, 1, 3.0), Ts);
+  ASSERT_LT(closed_loop_radius(nominal, K, 1), 1.0);
+  LoopMeasurements measurements;
+  // |L| = 3 |G| stays above 1 up to ~140 Hz: a grid ending at 50 Hz misses the crossover.
+  measurements.frequencies = lti::log_frequency_grid(kTwoPi * 1.0, kTwoPi * 50.0, 200);
+  const lti::FrequencyResponse response =
+      lti::frequency_response(nominal, measurements.frequencies);
+  measurements.runs.emplace_back(response.frequencies(), response.response());
+  measurements.names = {"short"};
+  const lti::StateSpace W1 = lti::StateSpace::gain(Matrix::Constant(1, 1, 1e-3));
+  const LoopChecks checks = check_loop_controller(measurements, nominal, W1,
+                                                  weights::UncertaintyForm::kAdditive, K, 1);
+  ASSERT_EQ(checks.runs.size(), 1u);
+  EXPECT_EQ(checks.runs[0].margins.winding.value_or(99), 0);
+  EXPECT_FALSE(checks.runs[0].crossovers_on_grid);
+  EXPECT_FALSE(checks.runs[0].stable);
+  EXPECT_FALSE(checks.certified());
+}
+
 // ---------------------------------------------------------------------------------------------
 // The configuration reader: each bad input one InvalidInput naming the field.
 class LoopConfigTest : public ::testing::Test {

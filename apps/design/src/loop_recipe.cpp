@@ -367,7 +367,8 @@ LoopChecks check_loop_controller(const LoopMeasurements& measurements,
         r < measurements.names.size() ? measurements.names[r] : "run " + std::to_string(r + 1);
     check.margins = lti::measured_loop_margins(measurements.runs[r], nominal, discrete,
                                                computation_delay, out.sampled_stable);
-    check.stable = check.margins.closed_loop_stable.value_or(false);
+    check.crossovers_on_grid = !check.margins.gain_crossover_may_lie_outside;
+    check.stable = check.margins.closed_loop_stable.value_or(false) && check.crossovers_on_grid;
     out.runs_stable = out.runs_stable && check.stable;
     if (worse_gain(check.margins.worst.gain_margin_db, out.gain_margin_db))
       out.gain_margin_db = check.margins.worst.gain_margin_db;
@@ -571,6 +572,7 @@ json run_loop_recipe(const LoopConfig& config, const LoopRunOptions& options, co
           {{"name", run.name},
            {"winding", run.margins.winding.value_or(0)},
            {"stable", run.stable},
+           {"crossovers_on_grid", run.crossovers_on_grid},
            {"margins", margins_json(run.margins.worst.gain_margin_db,
                                     run.margins.worst.phase_margin_deg, run.margins.disk)},
            {"message", run.margins.message}});
@@ -686,11 +688,16 @@ std::vector<std::string> failed_checks(const json& summary) {
     failed.push_back("robust stability: " + what + " = " + number_text(value(rs["peak"])) +
                      " >= 1 at " + number_text(value(rs["peak_hz"])) + " Hz");
   }
-  for (const json& run : rs["runs"])
-    if (!run["stable"].get<bool>())
+  for (const json& run : rs["runs"]) {
+    if (!run["crossovers_on_grid"].get<bool>())
+      failed.push_back("winding: on measured run " + run["name"].get<std::string>() +
+                       " a gain crossover may lie outside the measured grid (|L| >= 1 at its "
+                       "top or <= 1 at its bottom), so the data cannot decide stability");
+    else if (!run["stable"].get<bool>())
       failed.push_back("winding: the loop on measured run " + run["name"].get<std::string>() +
                        " is not stable (winding " + std::to_string(run["winding"].get<int>()) +
                        " about the nominal)");
+  }
   const json& verification = summary["verification"];
   if (verification["status"] == "failed")
     failed.push_back("replay: the generated controller is not bit-exact (" +

@@ -88,7 +88,10 @@ LoopSynthesis synthesize_loop(const LoopConfig& config, const lti::StateSpace& n
 struct RunCheck {
   std::string name;
   lti::GridMargins margins;  // winding and closed_loop_stable set
-  bool stable = false;
+  // The winding test is closed only when the grid holds every gain crossover: |L| > 1 at its
+  // first point and < 1 at its last (else the data cannot show the loop's Nyquist curve whole).
+  bool crossovers_on_grid = false;
+  bool stable = false;  // the winding says stable, and crossovers_on_grid
 };
 struct LoopChecks {
   // ||W1 K S|| (additive) or ||W1 T|| (multiplicative) of the implemented controller on the
