@@ -10,7 +10,8 @@ plant:
   frf: [../frf/flex-gimbal/run1.csv, ../frf/flex-gimbal/run2.csv, ../frf/flex-gimbal/run3.csv,
         ../frf/flex-gimbal/run4.csv, ../frf/flex-gimbal/run5.csv]
   nominal_order: auto
-uncertainty: {form: multiplicative, max_order: 6}
+# W1 order 6: the automatic search (max_order: 6) picks the same weight in twice the time.
+uncertainty: {form: multiplicative, order: 6}
 performance: {dc_gain: 1000, crossover_hz: 15, hf_gain: 0.5}
 effort: {gain: 0.001}
 controller: {sample_time: 5.0e-4, computation_delay: 1}

@@ -10,7 +10,9 @@ plant:
   frf: [../frf/voice-coil/run1.csv, ../frf/voice-coil/run2.csv, ../frf/voice-coil/run3.csv,
         ../frf/voice-coil/run4.csv, ../frf/voice-coil/run5.csv]
   nominal: ../frf/voice-coil/nominal.json
-uncertainty: {form: additive, max_order: 6}
+# W1 order 6: the automatic search (max_order: 6) picks the same weight (no order reaches the 6 dB
+# target; the excess lower bound is 11.4 dB) in twice the time.
+uncertainty: {form: additive, order: 6}
 performance: {dc_gain: 1000, crossover_hz: 25, hf_gain: 0.5}
 effort: {gain: 0.01}
 controller: {sample_time: 5.0e-5, computation_delay: 1}

@@ -366,6 +366,13 @@ TEST_F(LoopConfigTest, BadInputNamesTheField) {
             std::string::npos)
       << error(doc);
   doc = good();
+  doc["uncertainty"] = {{"order", 6}, {"max_order", 5}};
+  EXPECT_NE(error(doc).find("uncertainty.order: expected at most uncertainty.max_order = 5, got 6"),
+            std::string::npos)
+      << error(doc);
+  doc["uncertainty"] = {{"order", 6}};  // a fixed order above the default search limit
+  EXPECT_EQ(loop_config_from_json(doc, "/").uncertainty_max_order, 6);
+  doc = good();
   doc["plant"].erase("frf");
   EXPECT_NE(error(doc).find("plant.frf: required"), std::string::npos) << error(doc);
   doc = good();

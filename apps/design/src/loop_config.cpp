@@ -193,6 +193,13 @@ LoopConfig loop_config_from_json(const json& document, const fs::path& base) {
           : weights::UncertaintyForm::kInputMultiplicative;
   config.uncertainty_order = order(uncertainty, "order", "uncertainty.", 0, 20);
   config.uncertainty_max_order = integer(uncertainty, "max_order", "uncertainty.", 4, 0, 20);
+  if (config.uncertainty_order > config.uncertainty_max_order) {
+    if (uncertainty.contains("max_order"))
+      throw InvalidInput("uncertainty.order: expected at most uncertainty.max_order = " +
+                         std::to_string(config.uncertainty_max_order) + ", got " +
+                         std::to_string(config.uncertainty_order));
+    config.uncertainty_max_order = config.uncertainty_order;  // a fixed order needs no search
+  }
   config.target_excess_db = positive(uncertainty, "target_excess_db", "uncertainty.", 6.0);
   config.min_damping = positive(uncertainty, "min_damping", "uncertainty.", 0.05);
   if (config.min_damping >= 1.0)
