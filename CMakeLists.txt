@@ -13,6 +13,7 @@ option(KESTREL_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(KESTREL_WITH_SLICOT "Link Debian's libslicot into tests and benchmarks as a reference (GPL-2+)" ON)
 option(KESTREL_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)
 option(KESTREL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(KESTREL_BUILD_PYTHON "Build the Python module when pybind11 and python3-dev are found" ON)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(GNUInstallDirs)
@@ -29,6 +30,10 @@ include(KestrelInstall)  # cmake --install, find_package(Kestrel), kestrel.pc
 if(KESTREL_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+# The Python module (python/; after enable_testing, which its pytest run needs).
+if(KESTREL_BUILD_PYTHON)
+  add_subdirectory(python)
 endif()
 if(KESTREL_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)

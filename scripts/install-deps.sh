@@ -21,6 +21,8 @@ packages=(
   libgtest-dev libgmock-dev          # unit tests
   libbenchmark-dev                   # benchmarks
   libslicot-dev                      # reference only: tests and benchmarks (GPL-2+ in Debian)
+  pybind11-dev python3-dev python3-numpy  # the Python module (python/, docs/python.md)
+  python3-pytest python3-scipy       # its tests (SciPy: the Riccati cross-check)
   clang libclang-rt-14-dev           # libFuzzer targets (optional)
 )
 
