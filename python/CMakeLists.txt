@@ -48,13 +48,13 @@ if(KESTREL_BUILD_TESTS)
                    "pytest: Debian python3-numpy, python3-pytest)")
     return()
   endif()
-  # -p no:cacheprovider: nothing written into the source tree.
+  # -p no:cacheprovider and no bytecode: nothing written into the source tree.
   add_test(NAME python_module
            COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
                    ${CMAKE_CURRENT_SOURCE_DIR}/tests
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(python_module PROPERTIES
-    ENVIRONMENT "PYTHONPATH=$<TARGET_FILE_DIR:kestrel_python>"
+    ENVIRONMENT "PYTHONPATH=$<TARGET_FILE_DIR:kestrel_python>;PYTHONDONTWRITEBYTECODE=1"
     LABELS python)
   # The installed module imports from the prefix alone (no build tree on PYTHONPATH).
   add_test(NAME python_module.installed

@@ -60,8 +60,7 @@ std::string repr_fields(py::handle self, std::string_view class_name,
     const py::object value = self.attr(field);
     std::string shown;
     if (py::isinstance<py::array>(value)) {
-      const py::tuple shape = value.attr("shape");
-      shown = "<array " + std::string(py::str(shape)) + ">";
+      shown = "<array " + py::str(value.attr("shape")).cast<std::string>() + ">";
     } else {
       shown = py::repr(value);
     }

@@ -1,4 +1,6 @@
 """hinfnorm of systems with known norms; hinfsyn checked by an independent closed loop."""
+import pathlib
+
 import numpy as np
 import pytest
 
@@ -87,3 +89,18 @@ def test_augw_needs_w1_and_rejects_an_unstable_weight():
         kestrel.augw(G)
     with pytest.raises(ValueError, match="W1|unstable|pole"):
         kestrel.augw(G, kestrel.tf2ss([1.0], [1.0, -1.0]))
+
+
+def test_hinfsyn_on_compleib_ac4_reaches_the_published_optimum():
+    # COMPleib AC4 (bundled data/compleib): the verified full-order optimum 0.557291 that
+    # `kestrel bench hinfsyn` compares against (docs/hinf-compleib.md).
+    path = pathlib.Path(__file__).resolve().parents[2] / "data" / "compleib" / "AC4.json"
+    plant = kestrel.read_model(str(path))
+    assert plant.format == "compleib" and (plant.nmeas, plant.ncon) == (2, 1)
+    result = kestrel.hinfsyn(plant.model, plant.nmeas, plant.ncon)
+    assert result.status == "ok", result.message
+    assert abs(result.gamma_opt / 0.557291 - 1.0) < 1e-5
+    K, CL, gamma = result
+    Acl, Bcl, Ccl, Dcl = numpy_lft(plant.model, K, plant.nmeas, plant.ncon)
+    assert np.max(np.linalg.eigvals(Acl).real) < 0
+    assert sweep_peak(Acl, Bcl, Ccl, Dcl) <= gamma * (1 + 1e-6)
