@@ -1,4 +1,5 @@
 """codegen: the generated C++ controller, compiled and stepped against a NumPy simulation."""
+import re
 import shutil
 import subprocess
 
@@ -52,7 +53,10 @@ def test_codegen_discretizes_with_ts_and_is_deterministic():
     Kc = kestrel.StateSpace([[-1.0]], [[1.0]], [[2.0]], [[0.5]])
     first, again = kestrel.codegen(Kc, Ts=0.01), kestrel.codegen(Kc, Ts=0.01)
     assert first.header == again.header and first.data_hash == again.data_hash
-    assert repr(float(np.exp(-0.01))) in first.source or "0.99004983374916811" in first.source
+    # The constants are the ZOH model's: Ad = e^{-Ts}, Bd = 1 - e^{-Ts}, C, D.
+    block = first.source.split("controller_default_params = {", 1)[1].split(";", 1)[0]
+    constants = [float(x) for x in re.findall(r"[-+0-9.eE]+", block)]
+    assert np.allclose(constants, [np.exp(-0.01), 1 - np.exp(-0.01), 2.0, 0.5], rtol=1e-15)
 
 
 @pytest.mark.parametrize(

@@ -39,20 +39,23 @@ def test_hinfnorm_rejects_a_bad_tolerance():
 
 
 def mixed_sensitivity_plant():
-    """G = 1/(s (s + 1)) (integrator), W1 = performance_weight, W2 = 0.1: python-control's
-    augw(G, w1, w2) shape, outputs [z1; z2; e], inputs [w; u]."""
-    G = kestrel.tf2ss([1.0], [1.0, 1.0, 0.0])
+    """G = 10/((s + 1)(0.2 s + 1)), W1 = performance_weight, W2 = 0.1: python-control's
+    augw(G, w1, w2) shape, outputs [z1; z2; e], inputs [w; u]. (A pole of G on the axis would
+    be a zero of P21 there: refused by the assumptions.)"""
+    G = kestrel.tf2ss([10.0], [0.2, 1.2, 1.0])
     W1 = kestrel.performance_weight(ms=2.0, wb=0.5, a=1e-3).model
     W2 = kestrel.StateSpace.gain([[0.1]])
     return kestrel.augw(G, W1, W2)
 
 
 def test_hinfsyn_controller_stabilizes_and_meets_gamma_independently():
+    # 1 % above gamma_opt: the controller at gamma_opt itself has a pole near -2e6 and a
+    # closed-loop A with cond 5e15, on which NumPy's dense solves lose 6 digits.
     P = mixed_sensitivity_plant()
-    result = kestrel.hinfsyn(P, 1, 1)
+    result = kestrel.hinfsyn(P, 1, 1, suboptimal=0.01)
     assert result.status == "ok", result.message
     K, CL, gamma = result  # python-control's unpacking
-    assert gamma == result.gamma and result.gamma_opt <= gamma
+    assert gamma == result.gamma and np.isclose(gamma, 1.01 * result.gamma_opt, rtol=1e-12)
     Acl, Bcl, Ccl, Dcl = numpy_lft(P, K, 1, 1)
     assert np.max(np.linalg.eigvals(Acl).real) < 0  # stabilizing, u = K y
     peak = sweep_peak(Acl, Bcl, Ccl, Dcl)
