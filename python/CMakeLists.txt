@@ -12,9 +12,12 @@ if(Python3_FOUND)
   set(PYBIND11_FINDPYTHON ON)  # pybind11 uses the Python3 found above
   find_package(pybind11 2.6 CONFIG QUIET)
 endif()
-if(NOT Python3_FOUND OR NOT pybind11_FOUND)
-  message(STATUS "Kestrel: Python module not built (needs Debian's python3-dev and pybind11-dev; "
-                 "Python3 found: ${Python3_FOUND}, pybind11 found: ${pybind11_FOUND})")
+if(NOT Python3_FOUND)
+  message(STATUS "Kestrel: Python module not built: no Python >= 3.9 with development files at "
+                 "${Python3_EXECUTABLE} (Debian python3-dev)")
+  return()
+elseif(NOT pybind11_FOUND)
+  message(STATUS "Kestrel: Python module not built: pybind11 not found (Debian pybind11-dev)")
   return()
 endif()
 message(STATUS "Kestrel: Python module for ${Python3_EXECUTABLE} (${Python3_VERSION}), "

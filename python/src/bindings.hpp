@@ -17,11 +17,11 @@ namespace kestrel::python {
 
 namespace py = pybind11;
 
-void bind_models(py::module_& m);    // StateSpace, model files, tf2ss, c2d, freqresp
-void bind_riccati(py::module_& m);   // care, dare
-void bind_hinf(py::module_& m);      // hinfnorm, augw, hinfsyn
-void bind_weights(py::module_& m);   // makeweight, performance_weight, fit_w1, certify_weight
-void bind_codegen(py::module_& m);   // codegen
+void bind_models(py::module_& m);   // StateSpace, model files, tf2ss, c2d, freqresp
+void bind_riccati(py::module_& m);  // care, dare
+void bind_hinf(py::module_& m);     // hinfnorm, augw, hinfsyn
+void bind_weights(py::module_& m);  // makeweight, performance_weight, fit_w1, certify_weight
+void bind_codegen(py::module_& m);  // codegen
 
 // Anything NumPy reads as a real array of at most two dimensions, as python-control reads its
 // matrices (np.array(value, ndmin=2)): a scalar is 1 x 1, a 1-D array one row, [] 0 x 0. Throws

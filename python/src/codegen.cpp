@@ -37,7 +37,8 @@ void bind_codegen(py::module_& m) {
   m.def(
       "codegen",
       [](const lti::StateSpace& sys, const std::string& name, const std::string& name_space,
-         const std::string& precision, py::handle y_min, py::handle y_max, double Ts) {
+         const std::string& precision, const py::object& y_min, const py::object& y_max,
+         double Ts) {
         codegen::ModuleOptions options;
         options.name = name;
         options.name_space = name_space;

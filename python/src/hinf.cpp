@@ -30,7 +30,7 @@ struct SynthesisResult {
 };
 
 // "auto" (-1), an eps > 0, or None (0), as `kestrel hinfsyn --regularize`.
-double regularization(py::handle value) {
+double regularization(const py::object& value) {
   if (value.is_none()) return 0.0;
   if (py::isinstance<py::str>(value)) {
     const std::string text = py::str(value);
@@ -44,7 +44,7 @@ double regularization(py::handle value) {
 }
 
 SynthesisResult hinfsyn(const StateSpace& P, Index nmeas, Index ncon, double rel_tol,
-                        double suboptimal, double gamma_max, py::handle regularize) {
+                        double suboptimal, double gamma_max, const py::object& regularize) {
   lti::HinfSynthesisOptions options;
   options.relative_tolerance = rel_tol;
   options.suboptimality = suboptimal;
@@ -100,9 +100,9 @@ void bind_hinf(py::module_& m) {
       .def_readonly("iterations", &lti::HinfNormResult::iterations)
       .def_readonly("log", &lti::HinfNormResult::log)
       .def("__repr__", [](py::handle self) {
-        return repr_fields(self, "HinfNormResult",
-                           {"status", "norm", "peak_frequency", "lower_bound", "upper_bound",
-                            "iterations"});
+        return repr_fields(
+            self, "HinfNormResult",
+            {"status", "norm", "peak_frequency", "lower_bound", "upper_bound", "iterations"});
       });
   m.def(
       "hinfnorm",

@@ -16,10 +16,10 @@ namespace {
 using lti::StateSpace;
 
 // python-control's ss(A, B, C, D, dt); D = 0 (a scalar) stands for the p x m zero matrix.
-StateSpace make_state_space(py::handle A, py::handle B, py::handle C, py::handle D, double dt,
-                            std::vector<std::string> inputs, std::vector<std::string> outputs) {
-  Matrix a = to_matrix(A, "A"), b = to_matrix(B, "B"), c = to_matrix(C, "C"),
-         d = to_matrix(D, "D");
+StateSpace make_state_space(const py::object& A, const py::object& B, const py::object& C,
+                            const py::object& D, double dt, std::vector<std::string> inputs,
+                            std::vector<std::string> outputs) {
+  Matrix a = to_matrix(A, "A"), b = to_matrix(B, "B"), c = to_matrix(C, "C"), d = to_matrix(D, "D");
   if (py::array(py::module_::import("numpy").attr("asarray")(D)).ndim() == 0 && d(0, 0) == 0.0)
     d = Matrix::Zero(c.rows(), b.cols());
   return StateSpace(std::move(a), std::move(b), std::move(c), std::move(d), dt, std::move(inputs),
@@ -68,7 +68,8 @@ void bind_models(py::module_& m) {
            "inputs"_a = std::vector<std::string>{}, "outputs"_a = std::vector<std::string>{},
            "Validates sizes, finiteness and dt >= 0 (ValueError naming the matrix).")
       .def_static(
-          "gain", [](py::handle D, double dt) { return StateSpace::gain(to_matrix(D, "D"), dt); },
+          "gain",
+          [](const py::object& D, double dt) { return StateSpace::gain(to_matrix(D, "D"), dt); },
           "D"_a, "dt"_a = 0.0, "The static gain y = D u.")
       .def_property_readonly("A", &StateSpace::A)
       .def_property_readonly("B", &StateSpace::B)
@@ -133,7 +134,7 @@ void bind_models(py::module_& m) {
 
   m.def(
       "tf2ss",
-      [](py::handle num, py::handle den, double dt) {
+      [](const py::object& num, const py::object& den, double dt) {
         return lti::transfer_function(to_vector(num, "num"), to_vector(den, "den"), dt);
       },
       "num"_a, "den"_a, "dt"_a = 0.0,
@@ -158,8 +159,7 @@ void bind_models(py::module_& m) {
       .def_property_readonly("response", &response_array, "complex, p x m x nw")
       .def_property_readonly("near_pole",
                              [](const lti::FrequencyResponse& r) {
-                               return std::vector<bool>(r.near_pole().begin(),
-                                                        r.near_pole().end());
+                               return std::vector<bool>(r.near_pole().begin(), r.near_pole().end());
                              })
       .def_property_readonly("rcond", &lti::FrequencyResponse::rcond,
                              "rcond(s I - H) per frequency (H: balanced Hessenberg form of A)")
@@ -169,7 +169,7 @@ void bind_models(py::module_& m) {
 
   m.def(
       "freqresp",
-      [](const StateSpace& sys, py::handle w) {
+      [](const StateSpace& sys, const py::object& w) {
         return lti::frequency_response(sys, to_vector(w, "w"));
       },
       "sys"_a, "w"_a,

@@ -16,8 +16,7 @@ py::array real_array(py::handle value, std::string_view name) {
     throw_invalid(name, std::string("expected an array of real numbers (") + e.what() + ")");
   }
   const std::string kind = py::str(array.attr("dtype").attr("kind"));
-  if (kind == "c")
-    throw_invalid(name, "expected real numbers, got a complex array");
+  if (kind == "c") throw_invalid(name, "expected real numbers, got a complex array");
   if (kind != "b" && kind != "i" && kind != "u" && kind != "f")
     throw_invalid(name, "expected an array of real numbers, got dtype " +
                             std::string(py::str(array.attr("dtype"))));
@@ -29,8 +28,8 @@ py::array real_array(py::handle value, std::string_view name) {
 Matrix to_matrix(py::handle value, std::string_view name) {
   const py::array array = real_array(value, name);
   if (array.ndim() > 2)
-    throw_invalid(name, "expected a 2-D array, got " + std::to_string(array.ndim()) +
-                            " dimensions");
+    throw_invalid(name,
+                  "expected a 2-D array, got " + std::to_string(array.ndim()) + " dimensions");
   // [] (size 0, one dimension) is the empty matrix, 0 x 0.
   const bool empty_list = array.ndim() == 1 && array.shape(0) == 0;
   const Index rows = array.ndim() == 2 ? array.shape(0) : empty_list ? 0 : 1;
@@ -45,8 +44,8 @@ Matrix to_matrix(py::handle value, std::string_view name) {
 Vector to_vector(py::handle value, std::string_view name) {
   const py::array array = real_array(value, name);
   if (array.ndim() > 1)
-    throw_invalid(name, "expected a 1-D array, got " + std::to_string(array.ndim()) +
-                            " dimensions");
+    throw_invalid(name,
+                  "expected a 1-D array, got " + std::to_string(array.ndim()) + " dimensions");
   const Index size = array.ndim() == 0 ? 1 : array.shape(0);
   const auto* data = static_cast<const double*>(array.data());
   return Eigen::Map<const Vector>(data, size);

@@ -1,7 +1,8 @@
 // care / dare: dense algebraic Riccati equations with their certificates (solvers/riccati.hpp).
 // The result's fields are those of `kestrel care` JSON (docs/formats.md).
-#include "bindings.hpp"
 #include "kestrel/solvers/riccati.hpp"
+
+#include "bindings.hpp"
 
 namespace kestrel::python {
 
@@ -11,13 +12,13 @@ using solvers::RiccatiResult;
 
 // Optional matrices: None is empty (S = 0, E = I, no G form); R = None is the identity, as
 // python-control's care(A, B, Q) has it.
-Matrix optional_matrix(py::handle value, std::string_view name) {
+Matrix optional_matrix(const py::object& value, std::string_view name) {
   return value.is_none() ? Matrix() : to_matrix(value, name);
 }
 
-RiccatiResult solve(bool discrete, py::handle A, py::handle B, py::handle Q, py::handle R,
-                    py::handle S, py::handle E, py::handle G, const std::string& method,
-                    bool refine) {
+RiccatiResult solve(bool discrete, const py::object& A, const py::object& B, const py::object& Q,
+                    const py::object& R, const py::object& S, const py::object& E,
+                    const py::object& G, const std::string& method, bool refine) {
   solvers::RiccatiProblem problem;
   problem.A = to_matrix(A, "A");
   problem.B = optional_matrix(B, "B");
@@ -27,15 +28,15 @@ RiccatiResult solve(bool discrete, py::handle A, py::handle B, py::handle Q, py:
   problem.E = optional_matrix(E, "E");
   problem.G = optional_matrix(G, "G");
   if (B.is_none() && G.is_none()) throw_invalid("B", "missing (give B, or G for the G form)");
-  if (R.is_none() && G.is_none())
-    problem.R = Matrix::Identity(problem.B.cols(), problem.B.cols());
+  if (R.is_none() && G.is_none()) problem.R = Matrix::Identity(problem.B.cols(), problem.B.cols());
   solvers::RiccatiOptions options;
   options.method = solvers::riccati_method_from_string(method);
   options.refine = refine;
   RiccatiResult result;
   {
     py::gil_scoped_release release;
-    result = discrete ? solvers::solve_dare(problem, options) : solvers::solve_care(problem, options);
+    result =
+        discrete ? solvers::solve_dare(problem, options) : solvers::solve_care(problem, options);
   }
   // As the CLI: invalid input is an error (one message naming the argument); a numerical
   // outcome is the status of the result.
@@ -50,8 +51,9 @@ void bind_riccati(py::module_& m) {
   py::class_<RiccatiResult>(m, "RiccatiResult",
                             "Stabilizing solution X, gain K and the certificate (fields as the "
                             "care / dare JSON; status \"ok\" or the numerical outcome).")
-      .def_property_readonly("status",
-                             [](const RiccatiResult& r) { return std::string(solvers::to_string(r.status)); })
+      .def_property_readonly(
+          "status",
+          [](const RiccatiResult& r) { return std::string(solvers::to_string(r.status)); })
       .def_readonly("message", &RiccatiResult::message)
       .def_readonly("X", &RiccatiResult::X)
       .def_readonly("K", &RiccatiResult::K)
@@ -81,18 +83,16 @@ void bind_riccati(py::module_& m) {
       "K = (R + B'XB)^-1 (B'XA + S') (u = -K x). R = None: identity.";
   m.def(
       "care",
-      [](py::handle A, py::handle B, py::handle Q, py::handle R, py::handle S, py::handle E,
-         py::handle G, const std::string& method, bool refine) {
-        return solve(false, A, B, Q, R, S, E, G, method, refine);
-      },
+      [](const py::object& A, const py::object& B, const py::object& Q, const py::object& R,
+         const py::object& S, const py::object& E, const py::object& G, const std::string& method,
+         bool refine) { return solve(false, A, B, Q, R, S, E, G, method, refine); },
       "A"_a, "B"_a, "Q"_a, "R"_a = py::none(), "S"_a = py::none(), "E"_a = py::none(),
       py::kw_only(), "G"_a = py::none(), "method"_a = "auto", "refine"_a = false, care_doc);
   m.def(
       "dare",
-      [](py::handle A, py::handle B, py::handle Q, py::handle R, py::handle S, py::handle E,
-         const std::string& method, bool refine) {
-        return solve(true, A, B, Q, R, S, E, py::none(), method, refine);
-      },
+      [](const py::object& A, const py::object& B, const py::object& Q, const py::object& R,
+         const py::object& S, const py::object& E, const std::string& method,
+         bool refine) { return solve(true, A, B, Q, R, S, E, py::none(), method, refine); },
       "A"_a, "B"_a, "Q"_a, "R"_a = py::none(), "S"_a = py::none(), "E"_a = py::none(),
       py::kw_only(), "method"_a = "auto", "refine"_a = false, dare_doc);
 }

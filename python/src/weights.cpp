@@ -90,8 +90,8 @@ void bind_weights(py::module_& m) {
       });
   m.def(
       "fit_w1",
-      [](py::handle w, py::handle radius, int order, int max_order, int relative_degree,
-         double target_db, const std::string& optimizer, bool scaled_start) {
+      [](const py::object& w, const py::object& radius, int order, int max_order,
+         int relative_degree, double target_db, const std::string& optimizer, bool scaled_start) {
         weights::W1FitOptions options;
         options.order = order;
         options.max_order = max_order;
@@ -103,9 +103,8 @@ void bind_weights(py::module_& m) {
         py::gil_scoped_release release;
         return weights::fit_uncertainty_weight(frequencies, r, options);
       },
-      "w"_a, "radius"_a, py::kw_only(), "order"_a = -1, "max_order"_a = 6,
-      "relative_degree"_a = 0, "target_db"_a = 6.0, "optimizer"_a = "both",
-      "scaled_start"_a = false,
+      "w"_a, "radius"_a, py::kw_only(), "order"_a = -1, "max_order"_a = 6, "relative_degree"_a = 0,
+      "target_db"_a = 6.0, "optimizer"_a = "both", "scaled_start"_a = false,
       "Certified W1 over an uncertainty radius r(w) (w rad/s increasing, r > 0): order -1 picks "
       "the lowest order whose max excess is below target_db.");
 
@@ -129,7 +128,7 @@ void bind_weights(py::module_& m) {
       });
   m.def(
       "certify_weight",
-      [](const lti::StateSpace& W, py::handle w, py::handle radius) {
+      [](const lti::StateSpace& W, const py::object& w, const py::object& radius) {
         return weights::certify_weight(W, to_vector(w, "w"), to_vector(radius, "radius"));
       },
       "W"_a, "w"_a, "radius"_a,
