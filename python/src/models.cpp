@@ -55,6 +55,35 @@ py::array_t<Complex> response_array(const lti::FrequencyResponse& response) {
   return out;
 }
 
+// FRF data from NumPy: response[i, j, k] = H_ij(w_k), or a 1-D array of nw for SISO.
+lti::FrequencyResponse make_frequency_response(const py::object& frequencies,
+                                               const py::object& response) {
+  const Vector w = to_vector(frequencies, "frequencies");
+  py::array data;
+  try {
+    data = py::array_t<Complex, py::array::c_style | py::array::forcecast>::ensure(
+        py::module_::import("numpy").attr("asarray")(response, "complex128"));
+  } catch (const py::error_already_set& e) {
+    throw_invalid("response", std::string("expected complex numbers (") + e.what() + ")");
+  }
+  if (!data || (data.ndim() != 1 && data.ndim() != 3))
+    throw_invalid("response", "expected a complex array p x m x nw (or nw), got " +
+                                  (data ? std::to_string(data.ndim()) + " dimensions"
+                                        : std::string("no numeric array")));
+  const Index p = data.ndim() == 3 ? data.shape(0) : 1, m = data.ndim() == 3 ? data.shape(1) : 1;
+  const Index nw = data.shape(data.ndim() - 1);
+  if (nw != w.size())
+    throw_invalid("response", "expected " + std::to_string(w.size()) +
+                                  " frequencies in the last dimension, got " + std::to_string(nw));
+  const auto* values = static_cast<const Complex*>(data.data());
+  std::vector<ComplexMatrix> samples(static_cast<std::size_t>(nw), ComplexMatrix(p, m));
+  for (Index i = 0; i < p; ++i)
+    for (Index j = 0; j < m; ++j)
+      for (Index k = 0; k < nw; ++k)
+        samples[static_cast<std::size_t>(k)](i, j) = values[(i * m + j) * nw + k];
+  return lti::FrequencyResponse(w, std::move(samples));
+}
+
 }  // namespace
 
 void bind_models(py::module_& m) {
@@ -154,6 +183,9 @@ void bind_models(py::module_& m) {
   py::class_<lti::FrequencyResponse>(m, "FrequencyResponse",
                                      "H(jw) (or H(e^{jw Ts})): response[i, j, k] = H_ij(w_k) as "
                                      "python-control's fresp; near_pole and rcond per frequency.")
+      .def(py::init(&make_frequency_response), "frequencies"_a, "response"_a,
+           "Data (a measured FRF): frequencies rad/s increasing, response complex p x m x nw "
+           "(or nw for SISO).")
       .def_property_readonly("frequencies", &lti::FrequencyResponse::frequencies, "rad/s")
       .def_property_readonly("omega", &lti::FrequencyResponse::frequencies, "the same, rad/s")
       .def_property_readonly("response", &response_array, "complex, p x m x nw")

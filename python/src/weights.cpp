@@ -1,8 +1,13 @@
 // Weights: W2 performance weights (weights/performance_weight.hpp: makeweight and the seed's
-// first-order form) and the certified W1 uncertainty-weight fit (weights/w1_fit.hpp). Fields as
-// `kestrel weights perf` ("weight") and the `kestrel weights fit` report.
+// first-order form), measured FRFs and their uncertainty radius (weights/frf_readers.hpp,
+// weights/uncertainty.hpp) and the certified W1 uncertainty-weight fit (weights/w1_fit.hpp).
+// Fields as `kestrel weights perf` ("weight") and the `kestrel weights fit` report.
+#include <optional>
+
 #include "bindings.hpp"
+#include "kestrel/weights/frf_readers.hpp"
 #include "kestrel/weights/performance_weight.hpp"
+#include "kestrel/weights/uncertainty.hpp"
 #include "kestrel/weights/w1_fit.hpp"
 
 namespace kestrel::python {
@@ -14,6 +19,39 @@ weights::W1Optimizer optimizer_from_string(const std::string& name) {
   if (name == "nlopt") return weights::W1Optimizer::kNlopt;
   if (name == "both") return weights::W1Optimizer::kBoth;
   throw_invalid("optimizer", "expected ipopt, nlopt or both, got \"" + name + "\"");
+}
+
+weights::UncertaintyForm form_from_string(const std::string& name) {
+  if (name == "additive") return weights::UncertaintyForm::kAdditive;
+  if (name == "input") return weights::UncertaintyForm::kInputMultiplicative;
+  if (name == "output") return weights::UncertaintyForm::kOutputMultiplicative;
+  throw_invalid("form", "expected additive, input or output, got \"" + name + "\"");
+}
+
+std::string to_string(weights::UncertaintyStatus status) {
+  switch (status) {
+    case weights::UncertaintyStatus::kOk:
+      return "ok";
+    case weights::UncertaintyStatus::kNominalSingular:
+      return "nominal_singular";
+    case weights::UncertaintyStatus::kUnboundedRandomError:
+      return "unbounded_random_error";
+  }
+  return "unknown";
+}
+
+// Measurements on one grid (interpolated onto the common one as `kestrel weights fit` does),
+// then the radius about the nominal: a model or, with nominal None, the minimax centre.
+weights::UncertaintyRadius radius_of(const std::vector<lti::FrequencyResponse>& measurements,
+                                     const std::optional<lti::StateSpace>& nominal,
+                                     const std::string& form) {
+  weights::UncertaintyOptions options;
+  options.form = form_from_string(form);
+  const weights::MeasurementSet set = weights::combine_measurements(measurements);
+  if (nominal) return weights::uncertainty_radius(set.measurements, *nominal, options);
+  return weights::uncertainty_radius(
+      set.measurements,
+      weights::measurement_centre(set.measurements, weights::CloudCentre::kMinimax), options);
 }
 
 }  // namespace
@@ -46,6 +84,29 @@ void bind_weights(py::module_& m) {
         "stable and minimum phase; crossover in rad/s.");
   m.def("performance_weight", &weights::first_order_performance_weight, "ms"_a, "wb"_a, "a"_a,
         "W2(s) = (s/Ms + wb) / (s + wb A): Ms > 1, wb > 0 rad/s, 0 < A < 1.");
+
+  m.def(
+      "read_frf", [](const std::string& path) { return weights::read_frf_file(path); }, "path"_a,
+      "Measured FRFs of a file (CSV/TSV with instrument or MATLAB headers, UFF 58, .mat frd), "
+      "as FrequencyResponse objects.");
+  using weights::UncertaintyRadius;
+  py::class_<UncertaintyRadius>(m, "UncertaintyRadius",
+                                "r(w_k) = max over the measurements of the deviation from the "
+                                "nominal (additive, or input / output multiplicative).")
+      .def_readonly("frequencies", &UncertaintyRadius::frequencies, "rad/s")
+      .def_readonly("radius", &UncertaintyRadius::radius)
+      .def_readonly("attained_by", &UncertaintyRadius::attained_by)
+      .def_readonly("random_error", &UncertaintyRadius::random_error)
+      .def_property_readonly("status",
+                             [](const UncertaintyRadius& r) { return to_string(r.status); })
+      .def_readonly("message", &UncertaintyRadius::message)
+      .def("__repr__", [](py::handle self) {
+        return repr_fields(self, "UncertaintyRadius", {"status", "frequencies", "radius"});
+      });
+  m.def("uncertainty_radius", &radius_of, "measurements"_a, "nominal"_a = py::none(),
+        "form"_a = "additive",
+        "Radius of the measurements about a nominal model (None: the minimax centre of the "
+        "cloud), the input of fit_w1.");
 
   py::class_<W1OrderRow>(m, "W1OrderRow", "One order of the W1 fit, certified.")
       .def_readonly("order", &W1OrderRow::order)

@@ -72,3 +72,45 @@ def test_fit_w1_rejects_a_negative_radius():
         kestrel.fit_w1(w, r)
     with pytest.raises(ValueError, match="optimizer"):
         kestrel.fit_w1(w, np.ones(10), optimizer="simplex")
+
+
+def nominal_and_measurements(w):
+    """G = 1/(s + 1) and three 'measurements' G (1 + d_i e^{j phi_i}) with known deviations."""
+    G = kestrel.tf2ss([1.0], [1.0, 1.0])
+    g = numpy_freqresp(G.A, G.B, G.C, G.D, w)[0, 0]
+    deviations = [0.1 * np.exp(0.3j), 0.2 * np.exp(-1.0j), 0.05 * np.exp(2.0j)]
+    data = [kestrel.FrequencyResponse(w, g * (1.0 + d) * (1.0 + 0.5 * w / (w + 10.0)))
+            for d in deviations]
+    expected = np.max([np.abs(g * (1.0 + d) * (1.0 + 0.5 * w / (w + 10.0)) - g)
+                       for d in deviations], axis=0)
+    return G, data, expected
+
+
+def test_uncertainty_radius_of_measurements_about_a_model_feeds_the_w1_fit():
+    w = np.logspace(-1, 2, 30)
+    G, data, expected = nominal_and_measurements(w)
+    radius = kestrel.uncertainty_radius(data, G)
+    assert radius.status == "ok" and np.array_equal(radius.frequencies, w)
+    assert np.allclose(radius.radius, expected, rtol=1e-12)
+    fit = kestrel.fit_w1(radius.frequencies, radius.radius, order=1)
+    assert fit.certified
+    assert np.all(magnitude(fit.weight, w) >= expected * (1 - 1e-9))
+
+
+def test_read_frf_reads_an_instrument_csv(tmp_path):
+    f_hz = np.logspace(-1, 2, 20)
+    w = 2 * np.pi * f_hz
+    h = 1.0 / (1j * w / 5.0 + 1.0)
+    rows = [f"{f!r},{20 * np.log10(abs(x))!r},{np.degrees(np.angle(x))!r}" for f, x in zip(f_hz, h)]
+    path = tmp_path / "frf.csv"
+    path.write_text("Frequency (Hz),Magnitude (dB),Phase (deg)\n" + "\n".join(rows) + "\n")
+    (data,) = kestrel.read_frf(str(path))
+    assert np.allclose(data.frequencies, w, rtol=1e-14)
+    assert np.allclose(data.response[0, 0], h, rtol=1e-12)
+
+
+def test_frequency_response_data_rejects_a_grid_mismatch():
+    with pytest.raises(ValueError, match="response: expected 3 frequencies"):
+        kestrel.FrequencyResponse([1.0, 2.0, 3.0], np.ones((1, 1, 2)))
+    with pytest.raises(ValueError, match="form"):
+        kestrel.uncertainty_radius([kestrel.FrequencyResponse([1.0], [1.0])], None, form="relative")
