@@ -24,7 +24,7 @@ message(STATUS "Kestrel: Python module for ${Python3_EXECUTABLE} (${Python3_VERS
                "pybind11 ${pybind11_VERSION}")
 
 # The module links the static floors into a shared object, so they are position independent.
-set_target_properties(kestrel_solvers kestrel_lti kestrel_weights PROPERTIES
+set_target_properties(kestrel_base kestrel_solvers kestrel_lti kestrel_weights PROPERTIES
                       POSITION_INDEPENDENT_CODE ON)
 
 pybind11_add_module(kestrel_python MODULE
