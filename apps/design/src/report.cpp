@@ -107,6 +107,24 @@ struct Page {
   }
 };
 
+// "inertia 0.8, lens_frequency 1.05, ...": a JSON object of factors as words that wrap (a raw
+// JSON dump is one unbreakable token that makes the page scroll sideways).
+std::string factor_list(const json& factors) {
+  std::string out;
+  if (!factors.is_object()) return format(factors);
+  for (const auto& [name, value] : factors.items()) {
+    if (!out.empty()) out += ", ";
+    out += name + " " + format(value);
+  }
+  return out;
+}
+
+// Measured runs often coincide over most of the band: drawn thick to thin (run 1 widest), each
+// stays visible as a rim around the ones drawn after it.
+double run_line_width(std::size_t run, std::size_t runs) {
+  return 1.0 + 1.5 * static_cast<double>(runs - 1 - run);
+}
+
 // A data file of the scratch directory, as the scripts name it (relative: see render).
 std::string dat(const std::string& name) {
   std::string quoted = "'";
@@ -130,27 +148,40 @@ void frequency_plots(Page& page, const json& frequency, const json& design) {
     plot << "set logscale xy\nset format y '10^{%T}'\nset xlabel 'frequency [Hz]'\n"
          << "set ylabel '|G| [rad/V]'\nplot ";
     for (std::size_t r = 0; r < data["runs"].size(); ++r)
-      plot << dat("frf_" + s) << " using 1:" << 5 + r << " with lines lw 1 title 'run " << r + 1
-           << "', ";
+      plot << dat("frf_" + s) << " using 1:" << 5 + r << " with lines lw "
+           << run_line_width(r, data["runs"].size()) << " title 'run " << r + 1 << "', ";
     plot << dat("frf_" + s) << " using 1:2 with lines lw 3 lc 'black' title 'nominal'";
-    page.figure("frf_" + s, "Measured FRFs (" + s + ") against the nominal model", plot.str());
+    page.figure("frf_" + s,
+                "Measured FRFs (" + s + ") against the nominal model (runs drawn thick to thin, "
+                "so that coinciding runs stay visible)",
+                plot.str());
 
     std::ostringstream radius;
     radius << "set logscale xy\nset format y '10^{%T}'\nset xlabel 'frequency [Hz]'\n"
            << "set ylabel 'magnitude [v units]'\n";
     const json& weight = design["weights"][stage];
+    // W1 is fitted and certified inside the band only: shaded, so that a weight below the
+    // radius outside it does not read as a failed overbound.
+    const bool has_band = weight.contains("fit_band_hz") && weight["fit_band_hz"].size() == 2;
+    if (has_band)
+      radius << "set object 1 rect from " << number(weight["fit_band_hz"][0]) << ", graph 0 to "
+             << number(weight["fit_band_hz"][1])
+             << ", graph 1 behind fillcolor rgb '#e8eef8' fillstyle solid 1.0 noborder\n";
     if (weight.contains("tightest_frequency_hz"))
       radius << "set arrow from " << number(weight["tightest_frequency_hz"]) << ", graph 0 to "
              << number(weight["tightest_frequency_hz"])
              << ", graph 1 nohead dt 2 lc 'red'\nset label 'tightest point' at "
-             << number(weight["tightest_frequency_hz"]) << ", graph 0.95 tc 'red'\n";
+             << number(weight["tightest_frequency_hz"])
+             << ", graph 0.95 right tc 'red' offset -0.5,0\n";
     radius << "plot " << dat("frf_" + s) << " using 1:3 with lines lw 2 title '|Delta| radius', "
            << dat("frf_" + s) << " using 1:4 with lines lw 2 title '|W1| / rho'";
     if (has_target)
       radius << ", " << dat("frf_" + s) << " using 1:" << 5 + data["runs"].size()
              << " with lines lw 1 dt 2 title 'fit target (certified)'";
     page.figure("radius_" + s,
-                "Additive uncertainty radius of the measured runs and the weight (" + s + ")",
+                "Additive uncertainty radius of the measured runs and the weight (" + s + ")" +
+                    (has_band ? std::string("; shaded: the band W1 is fitted and certified on")
+                              : std::string()),
                 radius.str());
   }
 }
@@ -228,9 +259,12 @@ void monte_carlo_plot(Page& page, const json& mc) {
        << "\nbin(x) = lo + width * floor((x - lo) / width) + width / 2\n"
        << "set boxwidth width * 0.9\nset style fill solid 0.6\n"
        << "set xlabel 'log_{10} max |e| [deg]'\nset ylabel 'draws'\nset yrange [0:*]\n"
+       // The range holds every bin and the limit with a bin to spare, so the limit line and
+       // its label sit inside the axes, clear of the key.
+       << "set xrange [" << lo - width << ":" << hi + 1.5 * width << "]\n"
        << "set arrow from " << limit << ", graph 0 to " << limit
        << ", graph 1 nohead dt 2 lc 'red'\nset label 'limit' at " << limit
-       << ", graph 0.95 tc 'red' offset 0.5,0\nplot " << dat("montecarlo")
+       << ", graph 0.95 right tc 'red' offset -0.5,0\nplot " << dat("montecarlo")
        << " using (bin(log10($1))):(1.0) smooth frequency with boxes title 'draws'";
   page.figure("montecarlo",
               "Monte-Carlo: max |e| of " + format(mc["runs"]) + " random truth plants (" +
@@ -269,7 +303,7 @@ void tables(std::ostringstream& html, const json& summary) {
        << "<tr><td>linear loop at the box corners</td><td>" << format(mc["corners"]["unstable"])
        << " of " << format(mc["corners"]["tested"]) << " unstable; worst max Re "
        << format(mc["corners"]["worst_max_real_pole"]) << " at "
-       << escape(mc["corners"]["worst_factors"].dump()) << "</td></tr>\n"
+       << escape(factor_list(mc["corners"]["worst_factors"])) << "</td></tr>\n"
        << "<tr><td>generated controller</td><td>" << escape(format(summary["controller"]["source"]))
        << ": " << escape(format(verification["status"]));
   if (verification.contains("steps"))
@@ -407,10 +441,13 @@ void loop_frequency_plots(Page& page, const json& f) {
   plot << "set logscale xy\nset format y '10^{%T}'\nset xlabel 'frequency [Hz]'\n"
        << "set ylabel '|G|'\nplot ";
   for (std::size_t r = 0; r < f["runs"].size(); ++r)
-    plot << dat("loop_frf") << " using 1:" << 8 + r << " with lines lw 1 title 'run " << r + 1
-         << "', ";
+    plot << dat("loop_frf") << " using 1:" << 8 + r << " with lines lw "
+         << run_line_width(r, f["runs"].size()) << " title 'run " << r + 1 << "', ";
   plot << dat("loop_frf") << " using 1:2 with lines lw 3 lc 'black' title 'nominal'";
-  page.figure("loop_frf", "Measured runs against the nominal model", plot.str());
+  page.figure("loop_frf",
+              "Measured runs against the nominal model (drawn thick to thin, so that coinciding "
+              "runs stay visible)",
+              plot.str());
   page.figure("loop_radius", "Uncertainty radius of the runs about the nominal and |W1|",
               "set logscale xy\nset format y '10^{%T}'\nset xlabel 'frequency [Hz]'\n"
               "set ylabel 'magnitude'\nplot " +

@@ -11,19 +11,8 @@ namespace kestrel::dualstage {
 namespace {
 
 constexpr double kTwoPi = 2.0 * std::numbers::pi;
-constexpr std::uint64_t kGolden = 0x9E3779B97F4A7C15ull;
-constexpr std::uint64_t kGyroStream = 1, kLensStream = 2;
-
-// The SplitMix64 finalizer (Steele, Lea & Flood 2014).
-std::uint64_t mix(std::uint64_t z) {
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
-
-std::uint64_t stream_seed(std::uint64_t seed, std::uint64_t stream) {
-  return mix(seed + stream * kGolden);
-}
+// The sensors' substreams of the configured seed (kestrel/base/random.hpp).
+constexpr std::uint64_t kGyroStream = 0, kLensStream = 1;
 
 double quantize(double x, double step) { return step > 0.0 ? step * std::round(x / step) : x; }
 
@@ -82,28 +71,22 @@ SensorSettings ideal_sensors() {
   return s;
 }
 
-double MeasurementChannel::NormalStream::uniform() {
-  state_ += kGolden;
-  return (static_cast<double>(mix(state_) >> 11) + 0.5) * 0x1.0p-53;  // (0, 1)
-}
-
 double MeasurementChannel::NormalStream::next() {
   if (has_spare_) {
     has_spare_ = false;
     return spare_;
   }
-  const double r = std::sqrt(-2.0 * std::log(uniform()));
-  const double phase = kTwoPi * uniform();
-  spare_ = r * std::sin(phase);
+  const auto [first, second] = standard_normal_pair(engine_);
+  spare_ = second;
   has_spare_ = true;
-  return r * std::cos(phase);
+  return first;
 }
 
 MeasurementChannel::MeasurementChannel(const SensorSettings& settings, double control_period)
     : settings_(settings),
       Ts_(control_period),
-      gyro_noise_(stream_seed(settings.seed, kGyroStream)),
-      lens_noise_(stream_seed(settings.seed, kLensStream)) {
+      gyro_noise_(substream_seed(settings.seed, kGyroStream)),
+      lens_noise_(substream_seed(settings.seed, kLensStream)) {
   settings_.validate(control_period);
   if (settings_.ideal) return;
   if (settings_.encoder_bits > 0) encoder_step_ = kTwoPi / std::ldexp(1.0, settings_.encoder_bits);

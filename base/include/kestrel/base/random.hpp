@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <limits>
 #include <numbers>
+#include <utility>
 
 namespace kestrel {
 
@@ -50,6 +51,12 @@ double uniform01(Engine& engine) {
   return static_cast<double>(engine() >> 11) * 0x1.0p-53;
 }
 
+// Uniform on (0, 1): never 0 or 1 (for logarithms).
+template <class Engine>
+double uniform_open01(Engine& engine) {
+  return (static_cast<double>(engine() >> 11) + 0.5) * 0x1.0p-53;
+}
+
 // Uniform on [lower, upper).
 template <class Engine>
 double uniform(Engine& engine, double lower, double upper) {
@@ -59,9 +66,17 @@ double uniform(Engine& engine, double lower, double upper) {
 // Standard normal by Box-Muller from two uniforms (the first in (0, 1), so the log is finite).
 template <class Engine>
 double standard_normal(Engine& engine) {
-  const double u1 = (static_cast<double>(engine() >> 11) + 0.5) * 0x1.0p-53;
+  const double u1 = uniform_open01(engine);
   const double u2 = uniform01(engine);
   return std::sqrt(-2 * std::log(u1)) * std::cos(2 * std::numbers::pi * u2);
+}
+
+// Two independent standard normals from one Box-Muller step: r cos(phase), r sin(phase).
+template <class Engine>
+std::pair<double, double> standard_normal_pair(Engine& engine) {
+  const double r = std::sqrt(-2.0 * std::log(uniform_open01(engine)));
+  const double phase = 2.0 * std::numbers::pi * uniform_open01(engine);
+  return {r * std::cos(phase), r * std::sin(phase)};
 }
 
 }  // namespace kestrel

@@ -26,6 +26,7 @@
 
 #include <cstdint>
 
+#include "kestrel/base/random.hpp"
 #include "kestrel/dualstage/controller.hpp"
 
 namespace kestrel::dualstage {
@@ -72,12 +73,11 @@ class MeasurementChannel {
  private:
   class NormalStream {
    public:
-    explicit NormalStream(std::uint64_t seed) : state_(seed) {}
+    explicit NormalStream(std::uint64_t seed) : engine_(seed) {}
     double next();  // N(0, 1)
 
    private:
-    double uniform();  // (0, 1)
-    std::uint64_t state_;
+    SplitMix64 engine_;
     bool has_spare_ = false;
     double spare_ = 0.0;
   };
