@@ -457,6 +457,7 @@ HinfNormResult hinf_norm(const StateSpace& sys, const HinfNormOptions& options) 
   const double g_a_norm = g.A().stableNorm();
   const double max_frequency = discrete ? std::numbers::pi / ts : kInf;
   std::vector<Complex> poles;
+  poles.reserve(pole_list.size());
   for (const Pole& pole : pole_list) {
     poles.emplace_back(std::ldexp(pole.value.real(), -k), std::ldexp(pole.value.imag(), -k));
   }

@@ -19,7 +19,10 @@ void require_rows(Index rows, Index expected, std::string_view name, std::string
 SparseStateSpace::SparseStateSpace(SparseMatrix A, SparseMatrix E, Matrix B, Matrix C, Matrix D,
                                    std::vector<std::string> input_names,
                                    std::vector<std::string> output_names)
-    : A_(std::move(A)), E_(std::move(E)), B_(std::move(B)), C_(std::move(C)), D_(std::move(D)) {
+    : B_(std::move(B)), C_(std::move(C)), D_(std::move(D)) {
+  // Eigen 3.4's SparseMatrix has no move constructor: swap instead of a second copy.
+  A_.swap(A);
+  E_.swap(E);
   if (A_.rows() != A_.cols()) {
     std::ostringstream os;
     os << "expected a square matrix, got " << A_.rows() << " x " << A_.cols();

@@ -60,7 +60,8 @@ double exact_line_search(const LowRank& old, const Matrix& W, const Matrix& dK) 
     return Matrix(T.middleCols(at, cols) * T.middleCols(at, cols).transpose());
   };
   const Matrix S0 = gram(0, a) - gram(a, b), SL = gram(a + b, c), SV = gram(a + b + c, e);
-  const Matrix P0 = S0, P1 = SL - S0, P2 = -SV;
+  const Matrix& P0 = S0;
+  const Matrix P1 = SL - S0, P2 = -SV;
   auto dot = [](const Matrix& X, const Matrix& Y) { return X.cwiseProduct(Y).sum(); };
   const double c0 = dot(P0, P0), c1 = 2 * dot(P0, P1), c2 = dot(P1, P1) + 2 * dot(P0, P2),
                c3 = 2 * dot(P1, P2), c4 = dot(P2, P2);
@@ -301,9 +302,8 @@ void solve_newton_adi(const Data& d, const SparsePencil& pencil,
   Matrix Kt = given_k0 ? Matrix(options.initial_feedback.transpose()) : Matrix::Zero(d.n, d.m);
   // Newton-ADI (unlike RADI) needs a stable A - B K_0: check it first where it is affordable.
   {
-    SparseRiccatiOptions check = options;
     std::string how;
-    const double margin = closed_loop_margin(d, pencil, Kt.transpose(), check, &how);
+    const double margin = closed_loop_margin(d, pencil, Kt.transpose(), options, &how);
     if (margin <= 0) {
       r.status = Status::unstable;
       r.message = std::string("Newton-ADI needs a stable A - B K0") +

@@ -89,7 +89,7 @@ lti::SparseStateSpace read_mat(const std::filesystem::path& path) {
   SparseMatrix D = mat_variable(file, "D", false, &has_d);
   limit_dense_copies(B, C, D, file.file_size(), source);
   try {
-    return lti::SparseStateSpace(std::move(A), std::move(E), Matrix(B), Matrix(C),
+    return lti::SparseStateSpace(A, E, Matrix(B), Matrix(C),
                                  has_d ? Matrix(D) : Matrix());
   } catch (const InvalidInput& e) {
     fail(source, e.what());
@@ -121,7 +121,7 @@ lti::SparseStateSpace read_matrix_market_set(const std::filesystem::path& base) 
   SparseMatrix E = read(".E", false), D = read(".D", false);
   limit_dense_copies(B, C, D, input_bytes, base.string());
   try {
-    return lti::SparseStateSpace(std::move(A), std::move(E), Matrix(B), Matrix(C),
+    return lti::SparseStateSpace(A, E, Matrix(B), Matrix(C),
                                  D.size() ? Matrix(D) : Matrix());
   } catch (const InvalidInput& e) {
     fail(base.string(), e.what());
@@ -187,7 +187,7 @@ lti::SparseStateSpace read_json_model(const std::filesystem::path& path) {
     return list;
   };
   try {
-    return lti::SparseStateSpace(std::move(A), std::move(E), Matrix(B), Matrix(C),
+    return lti::SparseStateSpace(A, E, Matrix(B), Matrix(C),
                                  has_d ? Matrix(D) : Matrix(), names("inputs"), names("outputs"));
   } catch (const InvalidInput& e) {
     fail(source, e.what());
