@@ -4,7 +4,8 @@
 #include "kestrel/campaign/campaign.hpp"
 #include "kestrel/dualstage/simulation_io.hpp"
 #include "kestrel/io/model_json.hpp"
-#include "kestrel/solvers/common.hpp"
+#include "kestrel/base/format.hpp"
+#include "kestrel/base/invalid_input.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const auto path = kestrel::fuzz::scratch_file(data, size, ".journal");

@@ -5,7 +5,8 @@
 
 #include "fuzz_support.hpp"
 #include "kestrel/io/mat_file.hpp"
-#include "kestrel/solvers/common.hpp"
+#include "kestrel/base/format.hpp"
+#include "kestrel/base/invalid_input.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const auto path = kestrel::fuzz::scratch_file(data, size, ".mat");

@@ -6,7 +6,8 @@
 #include <sstream>
 #include <string>
 
-#include "kestrel/solvers/common.hpp"
+#include "kestrel/base/format.hpp"
+#include "kestrel/base/invalid_input.hpp"
 
 namespace kestrel::lti::detail {
 

@@ -9,7 +9,8 @@
 #include <utility>
 #include <vector>
 
-#include "kestrel/solvers/common.hpp"
+#include "kestrel/base/format.hpp"
+#include "kestrel/base/invalid_input.hpp"
 
 namespace kestrel::solvers::detail {
 

@@ -15,7 +15,8 @@
 // sees. Balanced, X_s has entries of comparable size and normwise accuracy is entrywise.
 #pragma once
 
-#include "kestrel/solvers/common.hpp"
+#include "kestrel/base/format.hpp"
+#include "kestrel/base/invalid_input.hpp"
 #include "kestrel/solvers/riccati.hpp"
 
 namespace kestrel::solvers::detail {

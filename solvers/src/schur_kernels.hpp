@@ -7,7 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "kestrel/solvers/common.hpp"
+#include "kestrel/base/format.hpp"
+#include "kestrel/base/invalid_input.hpp"
 
 namespace kestrel::solvers::detail {
 

@@ -2,7 +2,8 @@
 // right-hand side, as Bartels-Stewart leaves it after the Schur form of A.
 #pragma once
 
-#include "kestrel/solvers/common.hpp"
+#include "kestrel/base/format.hpp"
+#include "kestrel/base/invalid_input.hpp"
 
 namespace kestrel::solvers::detail {
 

@@ -12,7 +12,8 @@
 #include <thread>
 
 #include "kestrel/io/atomic_file.hpp"
-#include "kestrel/solvers/common.hpp"
+#include "kestrel/base/format.hpp"
+#include "kestrel/base/invalid_input.hpp"
 
 namespace kestrel::campaign {
 namespace {

@@ -15,7 +15,8 @@
 #include "kestrel/lti/frequency_response.hpp"
 #include "kestrel/lti/interconnect.hpp"
 #include "kestrel/lti/transfer_function.hpp"
-#include "kestrel/solvers/common.hpp"
+#include "kestrel/base/format.hpp"
+#include "kestrel/base/invalid_input.hpp"
 #include "kestrel/weights/w1_fit.hpp"
 #include "test_support.hpp"
 

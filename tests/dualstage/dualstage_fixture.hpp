@@ -8,7 +8,8 @@
 
 #include "kestrel/dualstage/config.hpp"
 #include "kestrel/dualstage/design_procedure.hpp"
-#include "kestrel/solvers/common.hpp"
+#include "kestrel/base/format.hpp"
+#include "kestrel/base/invalid_input.hpp"
 
 namespace kestrel::testing {
 

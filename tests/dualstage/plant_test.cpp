@@ -9,7 +9,8 @@
 #include "dualstage_fixture.hpp"
 #include "kestrel/dualstage/design_procedure.hpp"
 #include "kestrel/lti/frequency_response.hpp"
-#include "kestrel/solvers/common.hpp"
+#include "kestrel/base/format.hpp"
+#include "kestrel/base/invalid_input.hpp"
 
 namespace kestrel::dualstage {
 namespace {

@@ -18,7 +18,8 @@
 #include "kestrel/io/model_json.hpp"
 #include "kestrel/io/sparse_model.hpp"
 #include "kestrel/io/structured_document.hpp"
-#include "kestrel/solvers/common.hpp"
+#include "kestrel/base/format.hpp"
+#include "kestrel/base/invalid_input.hpp"
 
 namespace kestrel::io {
 namespace {

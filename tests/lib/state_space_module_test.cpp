@@ -17,7 +17,8 @@
 
 #include "kestrel/io/atomic_file.hpp"
 #include "kestrel/lti/discretization.hpp"
-#include "kestrel/solvers/common.hpp"
+#include "kestrel/base/format.hpp"
+#include "kestrel/base/invalid_input.hpp"
 #include "test_support.hpp"
 
 namespace kestrel::codegen {

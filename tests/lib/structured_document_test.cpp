@@ -4,7 +4,8 @@
 
 #include <gtest/gtest.h>
 
-#include "kestrel/solvers/common.hpp"
+#include "kestrel/base/format.hpp"
+#include "kestrel/base/invalid_input.hpp"
 
 namespace kestrel::io {
 namespace {

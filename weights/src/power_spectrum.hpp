@@ -3,7 +3,8 @@
 
 #include <vector>
 
-#include "kestrel/solvers/common.hpp"
+#include "kestrel/base/format.hpp"
+#include "kestrel/base/invalid_input.hpp"
 #include "kestrel/weights/w1_fit.hpp"
 
 namespace kestrel::weights::detail {

@@ -5,7 +5,8 @@
 #include <sstream>
 
 #include "dispatcher.hpp"
-#include "kestrel/solvers/common.hpp"
+#include "kestrel/base/format.hpp"
+#include "kestrel/base/invalid_input.hpp"
 
 namespace kestrel::campaign {
 

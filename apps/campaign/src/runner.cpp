@@ -2,7 +2,8 @@
 
 #include "dispatcher.hpp"
 #include "kestrel/base/parallel.hpp"
-#include "kestrel/solvers/common.hpp"
+#include "kestrel/base/format.hpp"
+#include "kestrel/base/invalid_input.hpp"
 #include "mpi_runner.hpp"  // NOLINT: empty without MPI
 
 namespace kestrel::campaign {

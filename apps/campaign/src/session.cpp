@@ -3,7 +3,8 @@
 #include <cstdlib>
 
 #include "kestrel/campaign/campaign.hpp"
-#include "kestrel/solvers/common.hpp"
+#include "kestrel/base/format.hpp"
+#include "kestrel/base/invalid_input.hpp"
 
 #ifdef KESTREL_WITH_MPI
 // Every MPI call here and in mpi_runner.cpp goes through the PMPI_ names: Ipopt's sequential

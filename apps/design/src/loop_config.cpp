@@ -7,7 +7,8 @@
 
 #include "kestrel/io/json_fields.hpp"
 #include "kestrel/io/structured_document.hpp"
-#include "kestrel/solvers/common.hpp"
+#include "kestrel/base/format.hpp"
+#include "kestrel/base/invalid_input.hpp"
 
 namespace kestrel::design {
 

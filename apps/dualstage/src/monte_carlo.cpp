@@ -8,7 +8,8 @@
 
 #include "kestrel/base/parallel.hpp"
 #include "kestrel/base/random.hpp"
-#include "kestrel/solvers/common.hpp"
+#include "kestrel/base/format.hpp"
+#include "kestrel/base/invalid_input.hpp"
 
 namespace kestrel::dualstage {
 

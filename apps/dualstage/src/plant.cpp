@@ -5,7 +5,8 @@
 #include <string>
 
 #include "kestrel/dualstage/config.hpp"
-#include "kestrel/solvers/common.hpp"
+#include "kestrel/base/format.hpp"
+#include "kestrel/base/invalid_input.hpp"
 
 namespace kestrel::dualstage {
 

@@ -11,7 +11,8 @@
 #include <sstream>
 #include <string_view>
 
-#include "kestrel/solvers/common.hpp"
+#include "kestrel/base/format.hpp"
+#include "kestrel/base/invalid_input.hpp"
 
 namespace kestrel::codegen {
 namespace {

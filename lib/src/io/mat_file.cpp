@@ -9,7 +9,8 @@
 #include <cstring>
 #include <fstream>
 
-#include "kestrel/solvers/common.hpp"
+#include "kestrel/base/format.hpp"
+#include "kestrel/base/invalid_input.hpp"
 
 namespace kestrel::io {
 

@@ -13,7 +13,8 @@
 #include <string>
 
 #include "kestrel/io/model_json.hpp"
-#include "kestrel/solvers/common.hpp"
+#include "kestrel/base/format.hpp"
+#include "kestrel/base/invalid_input.hpp"
 
 namespace kestrel::io {
 namespace {

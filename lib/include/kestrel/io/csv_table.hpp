@@ -10,7 +10,8 @@
 #include <string_view>
 #include <vector>
 
-#include "kestrel/solvers/common.hpp"
+#include "kestrel/base/format.hpp"
+#include "kestrel/base/invalid_input.hpp"
 
 namespace kestrel::io {
 

@@ -6,7 +6,8 @@
 #include <nlohmann/json.hpp>
 #include <string_view>
 
-#include "kestrel/solvers/common.hpp"
+#include "kestrel/base/format.hpp"
+#include "kestrel/base/invalid_input.hpp"
 
 namespace kestrel::io {
 

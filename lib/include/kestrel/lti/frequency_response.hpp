@@ -12,7 +12,8 @@
 
 #include "kestrel/lti/frequency_response_data.hpp"
 #include "kestrel/lti/state_space.hpp"
-#include "kestrel/solvers/common.hpp"
+#include "kestrel/base/format.hpp"
+#include "kestrel/base/invalid_input.hpp"
 
 namespace kestrel::lti {
 

@@ -13,7 +13,8 @@
 
 #include <string>
 
-#include "kestrel/solvers/common.hpp"
+#include "kestrel/base/format.hpp"
+#include "kestrel/base/invalid_input.hpp"
 #include "kestrel/solvers/status.hpp"
 
 namespace kestrel::solvers {

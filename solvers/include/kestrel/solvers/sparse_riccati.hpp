@@ -37,7 +37,8 @@
 #include <string>
 #include <vector>
 
-#include "kestrel/solvers/common.hpp"
+#include "kestrel/base/format.hpp"
+#include "kestrel/base/invalid_input.hpp"
 #include "kestrel/solvers/sparse_pencil.hpp"
 #include "kestrel/solvers/status.hpp"
 

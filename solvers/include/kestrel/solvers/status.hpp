@@ -5,7 +5,8 @@
 #include <string>
 #include <string_view>
 
-#include "kestrel/solvers/common.hpp"
+#include "kestrel/base/format.hpp"
+#include "kestrel/base/invalid_input.hpp"
 
 namespace kestrel::solvers {
 

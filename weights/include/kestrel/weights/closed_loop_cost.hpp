@@ -13,7 +13,8 @@
 #include <string>
 
 #include "kestrel/lti/state_space.hpp"
-#include "kestrel/solvers/common.hpp"
+#include "kestrel/base/format.hpp"
+#include "kestrel/base/invalid_input.hpp"
 #include "kestrel/weights/uncertainty.hpp"
 
 namespace kestrel::weights {

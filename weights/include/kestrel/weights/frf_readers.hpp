@@ -15,7 +15,8 @@
 #include <vector>
 
 #include "kestrel/lti/frequency_response_data.hpp"
-#include "kestrel/solvers/common.hpp"
+#include "kestrel/base/format.hpp"
+#include "kestrel/base/invalid_input.hpp"
 
 namespace kestrel::weights {
 

@@ -13,7 +13,8 @@
 #pragma once
 
 #include "kestrel/lti/state_space.hpp"
-#include "kestrel/solvers/common.hpp"
+#include "kestrel/base/format.hpp"
+#include "kestrel/base/invalid_input.hpp"
 
 namespace kestrel::weights {
 

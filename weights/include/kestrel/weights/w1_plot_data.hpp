@@ -7,7 +7,8 @@
 #include <vector>
 
 #include "kestrel/lti/state_space.hpp"
-#include "kestrel/solvers/common.hpp"
+#include "kestrel/base/format.hpp"
+#include "kestrel/base/invalid_input.hpp"
 
 namespace kestrel::weights {
 

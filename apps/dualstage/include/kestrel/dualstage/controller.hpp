@@ -25,7 +25,8 @@
 #include <string>
 
 #include "kestrel/dualstage/design.hpp"
-#include "kestrel/solvers/common.hpp"
+#include "kestrel/base/format.hpp"
+#include "kestrel/base/invalid_input.hpp"
 
 namespace kestrel::dualstage {
 
